@@ -1,0 +1,238 @@
+"""Fractal Impedance Control (FIC): the per-axis stiffness law of the seed paper.
+
+Every function here acts on one task-space axis. The error ``e = x_d - x`` is in metres
+for a translational axis and in radians (one component of a rotation vector) for a
+rotational one; forces are then in N or N m, stiffnesses in N/m or N m/rad.
+
+Divergence (|e| growing), seed eq. 1-2::
+
+    K_nu(e) = exp(beta e^2)            for |e| <= x_b
+    K_nu(e) = F_max/|e| - K_zeta       for |e| >  x_b    (the force saturates at F_max)
+    K_d(e)  = K_zeta + K_nu(e),        F = K_d(e) e
+
+The seed prints ``beta = sqrt(ln(F_max/x_b - K_zeta)) / x_b^2``, which is dimensionally
+inconsistent and makes the force jump at ``x_b``. Continuity at ``x_b`` requires
+``exp(beta x_b^2) = F_max/x_b - K_zeta``, i.e. ``beta = ln(F_max/x_b - K_zeta) / x_b^2``;
+that is the form used here, and parameters with ``F_max/x_b - K_zeta <= 1`` (beta <= 0)
+are rejected.
+
+Convergence (|e| shrinking), seed eq. 1: the stiffness becomes the constant
+``K_conv = 4/e_max^2 * integral_0^e_max K_d(s) s ds`` and the attractor moves to half the
+largest error, ``F = K_conv (e - e_max/2)`` (the authors' implementation). A mass released
+at rest from ``e_max`` then stops exactly at the target: the work done by the field over
+the return is zero, so the energy stored during divergence is never handed back with
+interest. The integral has the closed form used in :func:`stored_energy`. The later
+published variant ``F = F_d(e_max)/e_max (2e - e_max)`` is continuous at the switch and
+has the same zero-work property; it is available as ``convergence="continuous"``.
+
+The scalar kernels are compiled with numba and called from the 1 kHz torque loop; the
+public functions are numpy ufuncs built from the very same kernels.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+DIVERGENCE = 1
+CONVERGENCE = 0
+
+
+@dataclass(frozen=True)
+class FICAxisParams:
+    """Stiffness-law parameters of one task-space axis.
+
+    Attributes:
+        k_zeta: constant stiffness K_zeta, N/m (translation) or N m/rad (rotation).
+        x_b: error at which the force saturates, m or rad.
+        f_max: saturation force F_max, N or N m.
+    """
+
+    k_zeta: float
+    x_b: float
+    f_max: float
+
+    def __post_init__(self) -> None:
+        for name in ("k_zeta", "x_b", "f_max"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"FICAxisParams.{name} must be finite, got {value!r}")
+        if self.k_zeta < 0.0:
+            raise ValueError(f"FICAxisParams.k_zeta must be >= 0, got {self.k_zeta}")
+        if self.x_b <= 0.0:
+            raise ValueError(f"FICAxisParams.x_b must be > 0, got {self.x_b}")
+        if self.f_max <= 0.0:
+            raise ValueError(f"FICAxisParams.f_max must be > 0, got {self.f_max}")
+        margin = self.f_max / self.x_b - self.k_zeta
+        if margin <= 1.0:
+            raise ValueError(
+                "FIC needs F_max/x_b - K_zeta > 1 so that beta = ln(F_max/x_b - K_zeta)/x_b^2 "
+                f"is positive; got F_max/x_b - K_zeta = {self.f_max}/{self.x_b} - {self.k_zeta} "
+                f"= {margin:.6g}"
+            )
+
+    @property
+    def beta(self) -> float:
+        """Exponent of the variable stiffness, 1/m^2 or 1/rad^2 (continuous form)."""
+        return math.log(self.f_max / self.x_b - self.k_zeta) / self.x_b**2
+
+
+# ---------------------------------------------------------------------------------------
+# Scalar kernels (numba). Arguments: k = K_zeta, xb = x_b, fmax = F_max, beta.
+# ---------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _divergence_force(e: float, k: float, xb: float, fmax: float, beta: float) -> float:
+    a = abs(e)
+    if a > xb:
+        return fmax if e > 0.0 else -fmax
+    return (k + math.exp(beta * e * e)) * e
+
+
+@numba.njit(cache=True)
+def _stored_energy(e_max: float, k: float, xb: float, fmax: float, beta: float) -> float:
+    """integral_0^|e_max| K_d(s) s ds in closed form (J, or J/rad^2 * rad^2 = J)."""
+    a = abs(e_max)
+    if a <= xb:
+        return 0.5 * k * a * a + (math.exp(beta * a * a) - 1.0) / (2.0 * beta)
+    at_xb = 0.5 * k * xb * xb + (math.exp(beta * xb * xb) - 1.0) / (2.0 * beta)
+    return at_xb + fmax * (a - xb)
+
+
+@numba.njit(cache=True)
+def _convergence_stiffness(e_max: float, k: float, xb: float, fmax: float, beta: float) -> float:
+    a = abs(e_max)
+    if a < 1e-9:
+        # Limit of 4/e^2 * integral_0^e (K_zeta + exp(beta s^2)) s ds as e -> 0.
+        return 2.0 * (k + 1.0)
+    return 4.0 * _stored_energy(a, k, xb, fmax, beta) / (a * a)
+
+
+@numba.njit(cache=True)
+def _convergence_force(
+    e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool
+) -> float:
+    if continuous:
+        if abs(e_max) < 1e-12:
+            return 0.0
+        return _divergence_force(e_max, k, xb, fmax, beta) / e_max * (2.0 * e - e_max)
+    return _convergence_stiffness(e_max, k, xb, fmax, beta) * (e - 0.5 * e_max)
+
+
+@numba.njit(cache=True)
+def fic_axis_update(
+    e: float,
+    e_rate: float,
+    e_max: float,
+    phase: int,
+    k: float,
+    xb: float,
+    fmax: float,
+    beta: float,
+    error_deadband: float,
+    rate_deadband: float,
+    continuous: bool,
+) -> tuple[float, float, int]:
+    """One control tick of the stateful FIC law on one axis.
+
+    Phase rule (the authors' implementations, with explicit dead-bands): the axis diverges
+    while the error grows (``e * de/dt > 0``) and converges while it shrinks; inside the
+    rate dead-band the phase is held. Within the error dead-band, or when ``e`` changes
+    sign, a new divergence starts from zero. An error beyond the held ``e_max`` is always
+    divergence. ``e_max`` follows ``e`` during divergence and is held during convergence.
+
+    Returns:
+        (force, e_max, phase): the axis force (N or N m), the updated signed largest
+        error of the current excursion, and DIVERGENCE or CONVERGENCE.
+    """
+    if abs(e) <= error_deadband or e * e_max < 0.0 or abs(e) > abs(e_max):
+        phase = DIVERGENCE
+    elif abs(e_rate) > rate_deadband:
+        phase = DIVERGENCE if e * e_rate > 0.0 else CONVERGENCE
+    if phase == DIVERGENCE:
+        return _divergence_force(e, k, xb, fmax, beta), e, phase
+    return _convergence_force(e, e_max, k, xb, fmax, beta, continuous), e_max, phase
+
+
+# ---------------------------------------------------------------------------------------
+# Public vectorised API: numpy ufuncs over the same kernels.
+# ---------------------------------------------------------------------------------------
+
+_SIG = ["float64(float64, float64, float64, float64, float64)"]
+
+
+@numba.vectorize(_SIG, cache=True)
+def _divergence_force_ufunc(e, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
+    return _divergence_force(e, k, xb, fmax, beta)
+
+
+@numba.vectorize(_SIG, cache=True)
+def _stored_energy_ufunc(e_max, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
+    return _stored_energy(e_max, k, xb, fmax, beta)
+
+
+@numba.vectorize(_SIG, cache=True)
+def _convergence_stiffness_ufunc(e_max, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
+    return _convergence_stiffness(e_max, k, xb, fmax, beta)
+
+
+@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64, boolean)"], cache=True)
+def _convergence_force_ufunc(e, e_max, k, xb, fmax, beta, continuous):  # type: ignore[no-untyped-def]
+    return _convergence_force(e, e_max, k, xb, fmax, beta, continuous)
+
+
+def _args(params: FICAxisParams) -> tuple[float, float, float, float]:
+    return params.k_zeta, params.x_b, params.f_max, params.beta
+
+
+def divergence_force(e: np.ndarray | float, params: FICAxisParams) -> np.ndarray:
+    """Divergence-phase force ``K_d(e) e`` (N or N m) for errors ``e`` (m or rad)."""
+    return _divergence_force_ufunc(np.asarray(e, dtype=np.float64), *_args(params))
+
+
+def divergence_stiffness(e: np.ndarray | float, params: FICAxisParams) -> np.ndarray:
+    """Divergence-phase stiffness ``K_d(e) = K_zeta + K_nu(e)`` (N/m or N m/rad)."""
+    e = np.asarray(e, dtype=np.float64)
+    a = np.abs(e)
+    inside = params.k_zeta + np.exp(params.beta * np.minimum(a, params.x_b) ** 2)
+    with np.errstate(divide="ignore"):
+        saturated = params.f_max / a
+    return np.where(a <= params.x_b, inside, saturated)
+
+
+def stored_energy(e_max: np.ndarray | float, params: FICAxisParams) -> np.ndarray:
+    """Energy stored over a divergence from 0 to ``e_max``: integral of ``K_d(s) s ds`` (J)."""
+    return _stored_energy_ufunc(np.asarray(e_max, dtype=np.float64), *_args(params))
+
+
+def convergence_stiffness(e_max: np.ndarray | float, params: FICAxisParams) -> np.ndarray:
+    """Convergence stiffness ``K_conv = 4/e_max^2 integral_0^e_max K_d(s) s ds`` (seed eq. 1)."""
+    return _convergence_stiffness_ufunc(np.asarray(e_max, dtype=np.float64), *_args(params))
+
+
+def convergence_force(
+    e: np.ndarray | float, e_max: np.ndarray | float, params: FICAxisParams, variant: str = "energy"
+) -> np.ndarray:
+    """Convergence-phase force (N or N m) at error ``e`` after an excursion to ``e_max``.
+
+    ``variant="energy"`` is the seed's ``K_conv (e - e_max/2)``; ``"continuous"`` is the
+    later published ``F_d(e_max)/e_max (2e - e_max)``.
+    """
+    continuous = convergence_variant_is_continuous(variant)
+    return _convergence_force_ufunc(
+        np.asarray(e, dtype=np.float64), np.asarray(e_max, dtype=np.float64), *_args(params), continuous
+    )
+
+
+CONVERGENCE_VARIANTS = ("energy", "continuous")
+
+
+def convergence_variant_is_continuous(variant: str) -> bool:
+    """Validate a convergence-variant name; True for the continuous-at-switch variant."""
+    if variant not in CONVERGENCE_VARIANTS:
+        raise ValueError(f"unknown FIC convergence variant {variant!r}; choose one of {CONVERGENCE_VARIANTS}")
+    return variant == "continuous"

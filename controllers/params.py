@@ -1,0 +1,122 @@
+"""Controller parameters: dataclasses with validation; defaults are the authors' Panda values.
+
+Sources (see shared/DESIGN.md, section 3): the authors' public libfranka code for the
+Panda. Task-space axes are ordered (x, y, z, rx, ry, rz) in the world frame, which is
+also each arm's base frame (both bases are mounted without rotation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controllers.fic import CONVERGENCE_VARIANTS, FICAxisParams
+
+# Panda facts (Franka data sheet; also the URDF's effort limits).
+PANDA_TORQUE_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)  # N m, joints 1-7
+PANDA_TORQUE_RATE_LIMIT = 1000.0  # N m/s per joint (libfranka)
+# Home posture used by franka_ros and the example-robot-data SRDF ("default" state), rad.
+PANDA_HOME = (0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398)
+
+_TRANSLATION = FICAxisParams(k_zeta=100.0, x_b=0.05, f_max=17.5)  # N/m, m, N
+_ROTATION = FICAxisParams(k_zeta=5.0, x_b=0.785, f_max=20.0)  # N m/rad, rad, N m
+_ROTATION_X = FICAxisParams(k_zeta=5.0, x_b=0.785, f_max=30.0)  # authors: 30 N m about x
+
+
+def _default_axes() -> tuple[FICAxisParams, ...]:
+    return (_TRANSLATION, _TRANSLATION, _TRANSLATION, _ROTATION_X, _ROTATION, _ROTATION)
+
+
+def _check_vector(name: str, values: tuple[float, ...], size: int, positive: bool = False) -> None:
+    if len(values) != size:
+        raise ValueError(f"{name} needs {size} values, got {len(values)}")
+    for v in values:
+        if not math.isfinite(v) or v < 0.0 or (positive and v == 0.0):
+            kind = "> 0" if positive else ">= 0"
+            raise ValueError(f"{name} values must be finite and {kind}, got {values}")
+
+
+@dataclass(frozen=True)
+class TaskSpaceGains:
+    """Per-axis stiffness law, damping and FIC phase dead-bands.
+
+    Attributes:
+        axes: six FICAxisParams (x, y, z, rx, ry, rz). IC uses only their ``k_zeta``.
+        damping: task-space damping D, N s/m (translation) and N m s/rad (rotation).
+        error_deadband: |e| below which an axis restarts divergence from zero (m, rad).
+            The authors' code uses 0.01 in mixed units; 1 mm / 0.01 rad is the SI reading.
+        rate_deadband: |de/dt| below which the phase is held (m/s, rad/s).
+        convergence: "energy" (seed eq. 1, default) or "continuous" (later variant).
+    """
+
+    axes: tuple[FICAxisParams, ...] = field(default_factory=_default_axes)
+    damping: tuple[float, ...] = (2.5, 2.5, 2.5, 1.25, 1.25, 1.25)
+    error_deadband: tuple[float, ...] = (1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2)
+    rate_deadband: tuple[float, ...] = (1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2)
+    convergence: str = "energy"
+
+    def __post_init__(self) -> None:
+        if len(self.axes) != 6 or not all(isinstance(a, FICAxisParams) for a in self.axes):
+            raise ValueError("TaskSpaceGains.axes needs six FICAxisParams (x, y, z, rx, ry, rz)")
+        _check_vector("TaskSpaceGains.damping", self.damping, 6)
+        _check_vector("TaskSpaceGains.error_deadband", self.error_deadband, 6)
+        _check_vector("TaskSpaceGains.rate_deadband", self.rate_deadband, 6)
+        if self.convergence not in CONVERGENCE_VARIANTS:
+            raise ValueError(
+                f"unknown FIC convergence variant {self.convergence!r}; choose one of {CONVERGENCE_VARIANTS}"
+            )
+
+    def axis_arrays(self) -> dict[str, np.ndarray]:
+        """Per-axis parameter arrays (shape (6,)) for the compiled torque kernel."""
+        return {
+            "k_zeta": np.array([a.k_zeta for a in self.axes]),
+            "x_b": np.array([a.x_b for a in self.axes]),
+            "f_max": np.array([a.f_max for a in self.axes]),
+            "beta": np.array([a.beta for a in self.axes]),
+            "damping": np.array(self.damping, dtype=np.float64),
+            "error_deadband": np.array(self.error_deadband, dtype=np.float64),
+            "rate_deadband": np.array(self.rate_deadband, dtype=np.float64),
+        }
+
+
+@dataclass(frozen=True)
+class NullSpaceParams:
+    """Null-space posture torque ``tau_null = kp (q0 - q) - kd qdot`` (authors' Panda values).
+
+    Attributes:
+        kp: posture stiffness, N m/rad.
+        kd: posture damping, N m s/rad.
+        posture: q0, rad (7 joints).
+    """
+
+    kp: float = 50.0
+    kd: float = 5.0
+    posture: tuple[float, ...] = PANDA_HOME
+
+    def __post_init__(self) -> None:
+        _check_vector("NullSpaceParams.kp/kd", (self.kp, self.kd), 2)
+        if len(self.posture) != 7 or not all(math.isfinite(q) for q in self.posture):
+            raise ValueError(f"NullSpaceParams.posture needs 7 finite joint angles, got {self.posture}")
+
+
+@dataclass(frozen=True)
+class TorqueLimits:
+    """Joint torque clamp (N m) and torque-rate clamp (N m/s), as on the real Panda."""
+
+    torque: tuple[float, ...] = PANDA_TORQUE_LIMITS
+    rate: float = PANDA_TORQUE_RATE_LIMIT
+
+    def __post_init__(self) -> None:
+        _check_vector("TorqueLimits.torque", self.torque, 7, positive=True)
+        _check_vector("TorqueLimits.rate", (self.rate,), 1, positive=True)
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Everything a task-space interaction controller needs; one set serves every task."""
+
+    gains: TaskSpaceGains = field(default_factory=TaskSpaceGains)
+    null_space: NullSpaceParams = field(default_factory=NullSpaceParams)
+    limits: TorqueLimits = field(default_factory=TorqueLimits)

@@ -1,0 +1,111 @@
+"""Rotation helpers on SO(3), compiled with numba for use inside the 1 kHz loop.
+
+Rotation vectors are axis * angle in radians, expressed in the frame the rotation acts in
+(here always the world frame). Matrices are 3x3 rotation matrices, row-major numpy arrays.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_SMALL_ANGLE = 1e-9  # rad; below it the first-order expansions are exact to float64
+
+
+@numba.njit(cache=True, fastmath=False)
+def rotvec_to_matrix_into(r: np.ndarray, out: np.ndarray) -> None:
+    """Rodrigues' formula: write exp([r]x) into ``out`` (3x3)."""
+    theta = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    if theta < _SMALL_ANGLE:
+        a = 1.0
+        b = 0.5
+    else:
+        a = np.sin(theta) / theta
+        b = (1.0 - np.cos(theta)) / (theta * theta)
+    x, y, z = r[0], r[1], r[2]
+    out[0, 0] = 1.0 - b * (y * y + z * z)
+    out[0, 1] = -a * z + b * x * y
+    out[0, 2] = a * y + b * x * z
+    out[1, 0] = a * z + b * x * y
+    out[1, 1] = 1.0 - b * (x * x + z * z)
+    out[1, 2] = -a * x + b * y * z
+    out[2, 0] = -a * y + b * x * z
+    out[2, 1] = a * x + b * y * z
+    out[2, 2] = 1.0 - b * (x * x + y * y)
+
+
+@numba.njit(cache=True, fastmath=False)
+def matrix_to_rotvec_into(R: np.ndarray, out: np.ndarray) -> None:
+    """Logarithm of a rotation matrix: write the rotation vector (rad) into ``out`` (3,).
+
+    Accurate over the whole range, including angles close to pi, where the skew part
+    vanishes and the axis is read from the symmetric part instead.
+    """
+    cos_theta = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    cos_theta = min(1.0, max(-1.0, cos_theta))
+    wx = 0.5 * (R[2, 1] - R[1, 2])
+    wy = 0.5 * (R[0, 2] - R[2, 0])
+    wz = 0.5 * (R[1, 0] - R[0, 1])
+    sin_theta = np.sqrt(wx * wx + wy * wy + wz * wz)
+    theta = np.arctan2(sin_theta, cos_theta)
+    if theta < _SMALL_ANGLE:
+        out[0], out[1], out[2] = wx, wy, wz
+    elif theta < 3.0:
+        k = theta / sin_theta
+        out[0], out[1], out[2] = k * wx, k * wy, k * wz
+    else:
+        # Near pi: R = I + 2 [u u^T - I] sin^2(theta/2)-ish; take the axis from the
+        # largest diagonal entry of (R + I) / 2 = u u^T (1 - cos) / 2 + cos I.
+        one_minus_cos = 1.0 - cos_theta
+        i = 0
+        if R[1, 1] > R[i, i]:
+            i = 1
+        if R[2, 2] > R[i, i]:
+            i = 2
+        ui = np.sqrt(max(0.0, (R[i, i] - cos_theta) / one_minus_cos))
+        u0 = (R[0, i] + R[i, 0]) / (2.0 * one_minus_cos * ui)
+        u1 = (R[1, i] + R[i, 1]) / (2.0 * one_minus_cos * ui)
+        u2 = (R[2, i] + R[i, 2]) / (2.0 * one_minus_cos * ui)
+        if i == 0:
+            u0 = ui
+        elif i == 1:
+            u1 = ui
+        else:
+            u2 = ui
+        # Pick the sign that agrees with the (small but non-zero) skew part.
+        if u0 * wx + u1 * wy + u2 * wz < 0.0:
+            u0, u1, u2 = -u0, -u1, -u2
+        out[0], out[1], out[2] = theta * u0, theta * u1, theta * u2
+
+
+@numba.njit(cache=True, fastmath=False)
+def orientation_error_into(R_desired: np.ndarray, R: np.ndarray, out: np.ndarray) -> None:
+    """World-frame rotation-vector error ``log(R_d R^T)`` (rad) written into ``out``."""
+    E = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = R_desired[i, 0] * R[j, 0] + R_desired[i, 1] * R[j, 1] + R_desired[i, 2] * R[j, 2]
+    matrix_to_rotvec_into(E, out)
+
+
+def rotvec_to_matrix(r: np.ndarray) -> np.ndarray:
+    """exp([r]x) for a rotation vector ``r`` (rad, shape (3,))."""
+    out = np.empty((3, 3))
+    rotvec_to_matrix_into(np.ascontiguousarray(r, dtype=np.float64), out)
+    return out
+
+
+def matrix_to_rotvec(R: np.ndarray) -> np.ndarray:
+    """log of a rotation matrix as a rotation vector (rad, shape (3,))."""
+    out = np.empty(3)
+    matrix_to_rotvec_into(np.ascontiguousarray(R, dtype=np.float64), out)
+    return out
+
+
+def orientation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """World-frame rotation-vector error ``log(R_d R^T)`` (rad, shape (3,))."""
+    out = np.empty(3)
+    orientation_error_into(
+        np.ascontiguousarray(R_desired, dtype=np.float64), np.ascontiguousarray(R, dtype=np.float64), out
+    )
+    return out

@@ -1,0 +1,81 @@
+"""The arrays a task-space controller reads each tick, and the reference it tracks.
+
+A backend fills :class:`RobotState` in place: the simulator hands views of its MuJoCo
+buffers (no copies per tick), :class:`controllers.robot_model.PandaModel` fills it from
+pinocchio for a standalone or real-robot use. Index arrays pick each arm's entries out of
+the full vectors, so one compiled kernel serves any number of arms in any model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+ARM_DOF = 7  # Panda arm joints
+
+
+@dataclass
+class RobotState:
+    """Joint and tool-frame state of ``n_arms`` arms, all in the world frame, SI units.
+
+    Attributes:
+        qpos: generalised positions of the whole model (nq,), rad for arm joints.
+        qvel: generalised velocities of the whole model (nv,), rad/s.
+        bias: nonlinear effects (gravity + Coriolis/centrifugal) per dof (nv,), N m.
+        site_pos: tool-centre-point positions, (nsite, 3), m.
+        site_mat: tool-frame rotation matrices, row-major flattened, (nsite, 9).
+        jacobian: world-aligned tool Jacobians, (n_arms, 6, nv): rows 0-2 linear
+            velocity of the tool point (m/s per rad/s), rows 3-5 angular velocity.
+        qpos_index: (n_arms, 7) index of each arm joint in ``qpos``.
+        dof_index: (n_arms, 7) index of each arm joint in ``qvel``/``bias``/``jacobian``.
+        site_index: (n_arms,) row of each arm's tool frame in ``site_pos``/``site_mat``.
+    """
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    bias: np.ndarray
+    site_pos: np.ndarray
+    site_mat: np.ndarray
+    jacobian: np.ndarray
+    qpos_index: np.ndarray
+    dof_index: np.ndarray
+    site_index: np.ndarray
+
+    @property
+    def n_arms(self) -> int:
+        return int(self.site_index.shape[0])
+
+    def arm_qpos(self, arm: int) -> np.ndarray:
+        return self.qpos[self.qpos_index[arm]]
+
+    def arm_qvel(self, arm: int) -> np.ndarray:
+        return self.qvel[self.dof_index[arm]]
+
+    def tool_pose(self, arm: int) -> tuple[np.ndarray, np.ndarray]:
+        """Tool-frame position (m) and rotation matrix of ``arm`` in the world frame."""
+        s = self.site_index[arm]
+        return self.site_pos[s].copy(), self.site_mat[s].reshape(3, 3).copy()
+
+
+@dataclass
+class TaskReference:
+    """Desired tool poses and twists of ``n_arms`` arms, world frame.
+
+    Attributes:
+        position: (n_arms, 3) desired tool position x_d, m.
+        rotation: (n_arms, 3, 3) desired tool orientation R_d.
+        twist: (n_arms, 6) desired linear (m/s) and angular (rad/s) velocity.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    twist: np.ndarray
+
+    @classmethod
+    def zeros(cls, n_arms: int) -> TaskReference:
+        return cls(
+            position=np.zeros((n_arms, 3)),
+            rotation=np.tile(np.eye(3), (n_arms, 1, 1)),
+            twist=np.zeros((n_arms, 6)),
+        )
