@@ -1,0 +1,363 @@
+"""Base environment: two Pandas under FIC or IC, one operator action per step.
+
+The env owns the inner loop (Gymnasium's ``MujocoEnv.do_simulation`` would hold ``ctrl``
+constant): each ``step()`` decodes one operator action into synchronous via-points, then
+runs ``frame_skip`` physics ticks of 1 ms, each with the trajectory evaluated and both
+arms' controllers recomputed (``mj_step1`` -> controller -> ``mj_step2``).
+
+Tasks subclass :class:`TeleCoopEnv` and override the ``_task_*`` hooks: scene props,
+episode reset, extra observation fields, reward, termination and info.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from controllers.impedance import CONTROLLERS, make_controller
+from controllers.params import PANDA_HOME, ControllerParams
+from controllers.robot_description import tool_spec
+from controllers.so3 import matrix_to_rotvec
+from controllers.state import ARM_DOF
+from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
+from telecoop_envs.mujoco_state import MujocoRobotState
+from telecoop_envs.observations import ObservationField, ObservationLayout
+from telecoop_envs.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, SceneConfig, build_scene
+from telecoop_envs.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
+
+ACTION_MODES = ("via_point",)
+# A joint faster than this multiple of its rated limit means the simulation diverged.
+DIVERGENCE_VELOCITY_FACTOR = 4.0
+_INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+def default_workspace(base_position: np.ndarray) -> WorkspaceBounds:
+    """Set-point box in front of an arm: 0.3-0.7 m ahead, +-0.3 m aside, 5-60 cm above the table."""
+    x, y, _ = base_position
+    return WorkspaceBounds(
+        low=(x + 0.30, y - 0.30, TABLE_TOP_HEIGHT + 0.05), high=(x + 0.70, y + 0.30, TABLE_TOP_HEIGHT + 0.60)
+    )
+
+
+class TeleCoopEnv(gym.Env):
+    """Dual-arm tele-cooperation environment (see the README for every kwarg).
+
+    Args:
+        controller: "fic" (Fractal Impedance Control) or "ic" (classic impedance control).
+        controller_params: gains shared by both arms; defaults are the authors' Panda values.
+        action_mode: "via_point" (Cartesian set-points for both arms).
+        target_mode: "absolute" or "delta" via-points.
+        obs_mode: "flat" (Box) or "dict".
+        frame_skip: 1 ms physics ticks per step (100: a 10 Hz operator).
+        trajectory_limits: speed limits of the cubic via-point paths.
+        reset_noise_scale: half-width of the uniform joint noise added to the home posture at
+            reset, rad (drawn from ``np_random``).
+        render_mode: None or "rgb_array".
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        controller: str = "fic",
+        controller_params: ControllerParams | None = None,
+        action_mode: str = "via_point",
+        target_mode: str = "absolute",
+        obs_mode: str = "flat",
+        frame_skip: int = 100,
+        trajectory_limits: TrajectoryLimits | None = None,
+        reset_noise_scale: float = 0.02,
+        render_mode: str | None = None,
+        render_width: int = 640,
+        render_height: int = 480,
+    ) -> None:
+        if controller not in CONTROLLERS:
+            raise ValueError(f"unknown controller {controller!r}; choose one of {sorted(CONTROLLERS)}")
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {ACTION_MODES}")
+        if not (isinstance(frame_skip, int | np.integer) and frame_skip >= 1):
+            raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
+        if not (np.isfinite(reset_noise_scale) and reset_noise_scale >= 0.0):
+            raise ValueError(f"reset_noise_scale must be finite and >= 0, got {reset_noise_scale}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}; choose one of {self.metadata['render_modes']}")
+        self.controller_name = controller
+        self.action_mode = action_mode
+        self.frame_skip = int(frame_skip)
+        self.reset_noise_scale = float(reset_noise_scale)
+        self.render_mode = render_mode
+        self._render_size = (render_height, render_width)
+        self._renderer: mujoco.Renderer | None = None
+
+        self.scene = build_scene(self._task_scene_config())
+        self.model = self.scene.model
+        self.data = mujoco.MjData(self.model)
+        self.arms = self.scene.arms
+        self.n_arms = len(self.arms)
+        self.dt = self.model.opt.timestep * self.frame_skip
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
+
+        self.controller = make_controller(controller, controller_params, n_arms=self.n_arms, dt=self.model.opt.timestep)
+        self.trajectory = ViaPointTrajectory(self.n_arms, trajectory_limits)
+        self._robot = MujocoRobotState(self.model, self.data, self.arms)
+        self._ctrl_index = np.stack([a.actuator_index for a in self.arms])
+        self._home_qpos = self._home_configuration()
+        self.nominal_rotations = self._nominal_tool_rotations()
+        self.workspaces = tuple(self._task_workspace(arm.base_position) for arm in self.arms)
+        self.action_map = ViaPointActionMap(ViaPointActionConfig(target_mode=target_mode), self.workspaces, self.nominal_rotations)
+        self.action_space = self.action_map.space
+        self.observation_layout = ObservationLayout(self._robot_observation_fields() + self._task_observation_fields(), obs_mode)
+        self.observation_space = self.observation_layout.space()
+        self.tool_command = np.zeros(self.n_arms)
+        self._failed = False
+
+    # ------------------------------------------------------------------ task hooks
+    def _task_scene_config(self) -> SceneConfig:
+        return SceneConfig()
+
+    def _task_workspace(self, base_position: np.ndarray) -> WorkspaceBounds:
+        return default_workspace(base_position)
+
+    def _task_reset(self) -> None:
+        """Draw the episode's task state (from ``self.np_random``)."""
+
+    def _task_observation_fields(self) -> list[ObservationField]:
+        return []
+
+    def _task_observation(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def _task_advance(self) -> None:
+        """Update the task after the physics of one step (e.g. switch targets)."""
+
+    def _task_reward(self) -> float:
+        return 0.0
+
+    def _task_terminated(self) -> bool:
+        return False
+
+    def _task_info(self) -> dict[str, Any]:
+        return {}
+
+    def _task_initial_tool_command(self) -> np.ndarray:
+        """Tool commands at reset: the hand open (+1), a spindle off (-1)."""
+        return np.array([1.0 if tool_spec(arm.tool).command == "gripper" else -1.0 for arm in self.arms])
+
+    # ------------------------------------------------------------------ setup helpers
+    def _home_configuration(self) -> np.ndarray:
+        qpos = self.model.qpos0.copy()
+        for arm in self.arms:
+            qpos[arm.qpos_index] = PANDA_HOME
+        return qpos
+
+    def _nominal_tool_rotations(self) -> np.ndarray:
+        """TCP orientation of each arm at the home posture (tool pointing down)."""
+        self.data.qpos[:] = self._home_qpos
+        mujoco.mj_kinematics(self.model, self.data)
+        return np.stack([self.data.site_xmat[a.tcp_site].reshape(3, 3).copy() for a in self.arms])
+
+    def _robot_observation_fields(self) -> list[ObservationField]:
+        fields = []
+        for arm in self.arms:
+            n = arm.name
+            fields += [
+                ObservationField(f"{n}/joint_pos", ARM_DOF, "joint angles, rad"),
+                ObservationField(f"{n}/joint_vel", ARM_DOF, "joint velocities, rad/s"),
+                ObservationField(f"{n}/tcp_pos", 3, "tool-centre point, world frame, m"),
+                ObservationField(f"{n}/tcp_rot", 3, "TCP orientation as rotation vector from nominal, world frame, rad"),
+                ObservationField(f"{n}/setpoint_pos", 3, "current via-point set-point, world frame, m"),
+                ObservationField(f"{n}/setpoint_rot", 3, "set-point orientation from nominal, rad"),
+                ObservationField(f"{n}/flange_wrench", 6, "wrench on the tool from the environment at the F/T sensor, world axes, N and N m"),
+                ObservationField(f"{n}/tool_command", 1, "last tool command in [-1, 1]"),
+            ]
+        return fields
+
+    # ------------------------------------------------------------------ gym API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        mujoco.mj_resetData(self.model, self.data)
+        noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, size=(self.n_arms, ARM_DOF))
+        qpos = self._home_qpos.copy()
+        for i, arm in enumerate(self.arms):
+            qpos[arm.qpos_index] += noise[i]
+        self.tool_command = self._task_initial_tool_command().astype(np.float64)
+        self._apply_tool_commands()
+        for arm, command in zip(self.arms, self.tool_command, strict=True):
+            if arm.gripper_actuator >= 0:
+                qpos[self.model.jnt_qposadr[self.model.actuator_trnid[arm.gripper_actuator, 0]]] = self.data.ctrl[arm.gripper_actuator]
+        self._set_physics_state(qpos, np.zeros(self.model.nv))
+        self._task_reset()
+        self._failed = False
+        return self._observation(), self._info()
+
+    def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Set joint positions and velocities; controllers and paths re-anchor at the new pose."""
+        qpos = np.asarray(qpos, dtype=np.float64)
+        qvel = np.asarray(qvel, dtype=np.float64)
+        if qpos.shape != (self.model.nq,) or qvel.shape != (self.model.nv,):
+            raise ValueError(f"set_state needs qpos ({self.model.nq},) and qvel ({self.model.nv},), got {qpos.shape}, {qvel.shape}")
+        if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
+            raise ValueError("set_state got non-finite qpos or qvel")
+        self._set_physics_state(qpos, qvel)
+
+    def _set_physics_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        self.data.qpos[:] = qpos
+        self.data.qvel[:] = qvel
+        mujoco.mj_forward(self.model, self.data)
+        state = self._robot.refresh()
+        self.controller.reset(np.stack([self.data.qfrc_bias[a.dof_index] for a in self.arms]))
+        self.trajectory.reset(
+            self.data.time,
+            np.stack([state.site_pos[a.tcp_site] for a in self.arms]),
+            np.stack([state.site_mat[a.tcp_site].reshape(3, 3) for a in self.arms]),
+        )
+
+    def step(self, action: np.ndarray):
+        if self._failed:
+            raise RuntimeError("the simulation diverged in an earlier step; call reset() before step()")
+        action = self._validated_action(action)
+        position, rotation, tool = self.action_map.decode(action, self.trajectory.goal_position, self.trajectory.goal_rotation)
+        self.trajectory.set_via_points(self.data.time, position, rotation)
+        self.tool_command[:] = tool
+        self._apply_tool_commands()
+        self._simulate(self.frame_skip)
+        failure = self._divergence_reason()
+        if failure is not None:
+            self._failed = True
+            info = {"failure": failure}
+            return self._last_observation, 0.0, False, True, info
+        self._task_advance()
+        observation = self._observation()
+        return observation, float(self._task_reward()), bool(self._task_terminated()), False, self._info()
+
+    def _validated_action(self, action: np.ndarray) -> np.ndarray:
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"action must be a numeric array of shape {self.action_space.shape}") from exc
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action contains NaN or inf: {a}")
+        return a
+
+    def _apply_tool_commands(self) -> None:
+        for arm, command in zip(self.arms, self.tool_command, strict=True):
+            if arm.gripper_actuator >= 0:
+                self.data.ctrl[arm.gripper_actuator] = 0.5 * (command + 1.0) * FINGER_TRAVEL
+
+    def _simulate(self, n_ticks: int) -> None:
+        """The 1 kHz loop: paths, both controllers and physics, ``n_ticks`` times."""
+        m, d = self.model, self.data
+        robot, trajectory, controller, ctrl_index = self._robot, self.trajectory, self.controller, self._ctrl_index
+        self._warnings_before = [d.warning[w].number for w in _INSTABILITY_WARNINGS]
+        for _ in range(n_ticks):
+            mujoco.mj_step1(m, d)
+            controller.compute(robot.refresh(), trajectory.evaluate(d.time), d.ctrl, ctrl_index)
+            mujoco.mj_step2(m, d)
+        mujoco.mj_forward(m, d)
+
+    def _divergence_reason(self) -> str | None:
+        d = self.data
+        for w, before in zip(_INSTABILITY_WARNINGS, self._warnings_before, strict=True):
+            if d.warning[w].number > before:
+                return f"MuJoCo reported {w.name} (unstable simulation) before t = {d.time:.3f} s"
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            return f"non-finite joint state at t = {d.time:.3f} s"
+        for arm in self.arms:
+            speed = np.abs(d.qvel[arm.dof_index])
+            limit = DIVERGENCE_VELOCITY_FACTOR * arm.velocity_limit
+            if np.any(speed > limit):
+                j = int(np.argmax(speed / limit))
+                return (
+                    f"{arm.name} joint {j + 1} at {speed[j]:.2f} rad/s, over {DIVERGENCE_VELOCITY_FACTOR:g}x its "
+                    f"{arm.velocity_limit[j]:.3f} rad/s limit, at t = {d.time:.3f} s"
+                )
+        return None
+
+    # ------------------------------------------------------------------ readouts
+    def tool_pose(self, arm: int) -> tuple[np.ndarray, np.ndarray]:
+        """TCP position (m) and rotation matrix of arm ``arm``, world frame."""
+        site = self.arms[arm].tcp_site
+        return self.data.site_xpos[site].copy(), self.data.site_xmat[site].reshape(3, 3).copy()
+
+    def flange_wrench(self, arm: int) -> np.ndarray:
+        """Wrench the environment applies to the tool, at the F/T sensor, world axes (N, N m).
+
+        The sensor reads the wrench the flange applies to the tool subtree; the tool's own
+        weight is removed (as a tared real sensor would), inertial loads are not.
+        """
+        handles = self.arms[arm]
+        d, m = self.data, self.model
+        R = d.site_xmat[handles.ft_site].reshape(3, 3)
+        force = R @ d.sensordata[handles.force_sensor_adr : handles.force_sensor_adr + 3]
+        torque = R @ d.sensordata[handles.torque_sensor_adr : handles.torque_sensor_adr + 3]
+        weight = m.body_subtreemass[handles.tool_body] * m.opt.gravity
+        lever = d.subtree_com[handles.tool_body] - d.site_xpos[handles.ft_site]
+        return np.concatenate([-force - weight, -torque - np.cross(lever, weight)])
+
+    def _robot_observation(self) -> dict[str, np.ndarray]:
+        d, values = self.data, {}
+        for i, arm in enumerate(self.arms):
+            position, rotation = self.tool_pose(i)
+            n = arm.name
+            values[f"{n}/joint_pos"] = d.qpos[arm.qpos_index]
+            values[f"{n}/joint_vel"] = d.qvel[arm.dof_index]
+            values[f"{n}/tcp_pos"] = position
+            values[f"{n}/tcp_rot"] = matrix_to_rotvec(rotation @ self.nominal_rotations[i].T)
+            values[f"{n}/setpoint_pos"] = self.trajectory.goal_position[i]
+            values[f"{n}/setpoint_rot"] = matrix_to_rotvec(self.trajectory.goal_rotation[i] @ self.nominal_rotations[i].T)
+            values[f"{n}/flange_wrench"] = self.flange_wrench(i)
+            values[f"{n}/tool_command"] = self.tool_command[i : i + 1]
+        return values
+
+    def _observation(self):
+        observation = self.observation_layout.build({**self._robot_observation(), **self._task_observation()})
+        self._last_observation = observation
+        return observation
+
+    def tracking_errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-arm distance (m) and angle (rad) between the TCP and the path's desired pose."""
+        ref = self.trajectory.evaluate(self.data.time)
+        position = np.empty(self.n_arms)
+        angle = np.empty(self.n_arms)
+        for i in range(self.n_arms):
+            p, R = self.tool_pose(i)
+            position[i] = np.linalg.norm(ref.position[i] - p)
+            angle[i] = np.linalg.norm(matrix_to_rotvec(ref.rotation[i] @ R.T))
+        return position, angle
+
+    def _info(self) -> dict[str, Any]:
+        position_error, angle_error = self.tracking_errors()
+        info: dict[str, Any] = {"time": float(self.data.time)}
+        for i, arm in enumerate(self.arms):
+            info[arm.name] = {
+                "tracking_error_pos": float(position_error[i]),
+                "tracking_error_rot": float(angle_error[i]),
+                "flange_wrench": self.flange_wrench(i),
+                "commanded_wrench": self.controller.wrench[i].copy(),
+                "phase": self.controller.phase[i].copy(),
+                "torque": self.controller.torque[i].copy(),
+            }
+        info.update(self._task_info())
+        return info
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            height, width = self._render_size
+            self._renderer = mujoco.Renderer(self.model, height=height, width=width)
+        self._renderer.update_scene(self.data, camera="overview")
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+__all__ = ["ARM_NAMES", "TeleCoopEnv", "default_workspace"]

@@ -1,0 +1,1 @@
+"""Tasks: each a TeleCoopEnv subclass that adds props, goals, reward and termination."""

@@ -1,0 +1,109 @@
+"""ViaPointReach: both arms track random synchronous via-points in free space.
+
+Every ``target_period`` seconds a new target pose is drawn for each arm (uniformly in a
+box inside its workspace, orientation within ``max_target_tilt`` of the nominal), both at
+the same instant. The operator sees the targets and issues via-points; the reward is the
+negative tracking error of the TCPs to the targets. A task for tracking comparisons
+(FIC vs IC) and for RL sanity checks.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from controllers.so3 import matrix_to_rotvec, rotvec_to_matrix
+from telecoop_envs.base_env import TeleCoopEnv
+from telecoop_envs.observations import ObservationField
+
+# Weight that converts orientation error to an equivalent distance in the reward, m/rad:
+# 0.1 m/rad makes 0.1 rad (5.7 deg) cost as much as 1 cm.
+ROTATION_REWARD_WEIGHT = 0.1
+TARGET_MARGIN = 0.05  # m: targets stay this far inside the workspace box
+SUCCESS_POSITION_TOLERANCE = 0.01  # m
+SUCCESS_ROTATION_TOLERANCE = 0.05  # rad
+
+
+class ViaPointReachEnv(TeleCoopEnv):
+    """Both arms reach random synchronous targets.
+
+    Args:
+        target_period: seconds between target switches (a multiple of the step is not needed).
+        max_target_tilt: largest target orientation offset from nominal, rad.
+        **kwargs: :class:`TeleCoopEnv` arguments.
+    """
+
+    def __init__(self, target_period: float = 3.0, max_target_tilt: float = 0.3, **kwargs: Any) -> None:
+        if not (np.isfinite(target_period) and target_period > 0.0):
+            raise ValueError(f"target_period must be finite and > 0 s, got {target_period}")
+        if not (np.isfinite(max_target_tilt) and 0.0 <= max_target_tilt < np.pi):
+            raise ValueError(f"max_target_tilt must be in [0, pi) rad, got {max_target_tilt}")
+        self.target_period = float(target_period)
+        self.max_target_tilt = float(max_target_tilt)
+        super().__init__(**kwargs)
+        if self.max_target_tilt > self.action_map.config.max_tilt:
+            raise ValueError(
+                f"max_target_tilt {self.max_target_tilt} rad exceeds the action space's max_tilt "
+                f"{self.action_map.config.max_tilt} rad: targets would be unreachable"
+            )
+        self.target_position = np.zeros((self.n_arms, 3))
+        self.target_rotation = np.tile(np.eye(3), (self.n_arms, 1, 1))
+        self._next_switch = 0.0
+
+    def _draw_targets(self) -> None:
+        for i, box in enumerate(self.workspaces):
+            low = np.asarray(box.low) + TARGET_MARGIN
+            high = np.asarray(box.high) - TARGET_MARGIN
+            self.target_position[i] = self.np_random.uniform(low, high)
+            direction = self.np_random.normal(size=3)
+            direction /= np.linalg.norm(direction)
+            angle = self.np_random.uniform(0.0, self.max_target_tilt)
+            self.target_rotation[i] = rotvec_to_matrix(direction * angle) @ self.nominal_rotations[i]
+        self._next_switch = self.data.time + self.target_period
+
+    def _task_reset(self) -> None:
+        self._draw_targets()
+
+    def _task_advance(self) -> None:
+        if self.data.time >= self._next_switch - 1e-9:
+            self._draw_targets()
+
+    def _task_observation_fields(self) -> list[ObservationField]:
+        fields = []
+        for arm in self.arms:
+            fields += [
+                ObservationField(f"{arm.name}/target_pos", 3, "target TCP position, world frame, m"),
+                ObservationField(f"{arm.name}/target_rot", 3, "target orientation from nominal, rotation vector, rad"),
+            ]
+        return fields + [ObservationField("time_to_switch", 1, "time until the next targets, s")]
+
+    def _task_observation(self) -> dict[str, np.ndarray]:
+        values: dict[str, np.ndarray] = {}
+        for i, arm in enumerate(self.arms):
+            values[f"{arm.name}/target_pos"] = self.target_position[i]
+            values[f"{arm.name}/target_rot"] = matrix_to_rotvec(self.target_rotation[i] @ self.nominal_rotations[i].T)
+        values["time_to_switch"] = np.array([self._next_switch - self.data.time])
+        return values
+
+    def target_errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-arm distance (m) and angle (rad) from the TCP to the task target."""
+        position = np.empty(self.n_arms)
+        angle = np.empty(self.n_arms)
+        for i in range(self.n_arms):
+            p, R = self.tool_pose(i)
+            position[i] = np.linalg.norm(self.target_position[i] - p)
+            angle[i] = np.linalg.norm(matrix_to_rotvec(self.target_rotation[i] @ R.T))
+        return position, angle
+
+    def _task_reward(self) -> float:
+        position, angle = self.target_errors()
+        return -float(np.sum(position + ROTATION_REWARD_WEIGHT * angle))
+
+    def _task_info(self) -> dict[str, Any]:
+        position, angle = self.target_errors()
+        return {
+            "target_error_pos": position,
+            "target_error_rot": angle,
+            "is_success": bool(np.all(position < SUCCESS_POSITION_TOLERANCE) and np.all(angle < SUCCESS_ROTATION_TOLERANCE)),
+        }

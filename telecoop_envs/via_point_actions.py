@@ -1,0 +1,147 @@
+"""The ``via_point`` action space: per arm a target pose and a tool command in [-1, 1].
+
+Layout of one arm's 7 entries: ``[px, py, pz, rx, ry, rz, tool]``.
+
+- ``target_mode="absolute"``: ``p`` maps linearly onto the arm's workspace box (world
+  frame, m); ``r`` times ``max_tilt`` is a rotation vector (world frame, rad) applied to
+  the arm's nominal tool orientation, ``R_d = exp(r max_tilt) R_nominal``.
+- ``target_mode="delta"``: ``p`` times ``max_position_step`` (m) and ``r`` times
+  ``max_rotation_step`` (rad) move the current set-point; the result is clipped to the
+  workspace box and to ``max_tilt`` from the nominal orientation.
+- ``tool``: the tool command; for the Panda hand -1 closes and +1 opens the fingers, for
+  the Dremel a positive value runs the spindle, the pad ignores it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from controllers.so3 import matrix_to_rotvec, rotvec_to_matrix
+
+ARM_ACTION_SIZE = 7
+TARGET_MODES = ("absolute", "delta")
+
+
+@dataclass(frozen=True)
+class WorkspaceBounds:
+    """Axis-aligned box of allowed TCP set-points, world frame, m."""
+
+    low: tuple[float, float, float]
+    high: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        low, high = np.asarray(self.low, dtype=np.float64), np.asarray(self.high, dtype=np.float64)
+        if low.shape != (3,) or high.shape != (3,) or not (np.all(np.isfinite(low)) and np.all(np.isfinite(high))):
+            raise ValueError(f"WorkspaceBounds needs finite 3-vectors, got low={self.low}, high={self.high}")
+        if np.any(high <= low):
+            raise ValueError(f"WorkspaceBounds needs high > low on every axis, got low={self.low}, high={self.high}")
+
+    def clip(self, position: np.ndarray) -> np.ndarray:
+        return np.clip(position, self.low, self.high)
+
+
+@dataclass(frozen=True)
+class ViaPointActionConfig:
+    """Scaling of the normalised via-point action.
+
+    Attributes:
+        target_mode: "absolute" or "delta".
+        max_tilt: largest orientation offset from the nominal tool orientation, rad.
+        max_position_step: largest set-point move per action in delta mode, m.
+        max_rotation_step: largest set-point rotation per action in delta mode, rad.
+    """
+
+    target_mode: str = "absolute"
+    max_tilt: float = 0.6
+    max_position_step: float = 0.05
+    max_rotation_step: float = 0.15
+
+    def __post_init__(self) -> None:
+        if self.target_mode not in TARGET_MODES:
+            raise ValueError(f"unknown target_mode {self.target_mode!r}; choose one of {TARGET_MODES}")
+        for name in ("max_tilt", "max_position_step", "max_rotation_step"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise ValueError(f"ViaPointActionConfig.{name} must be finite and > 0, got {value}")
+        if self.max_tilt >= np.pi:
+            raise ValueError(f"ViaPointActionConfig.max_tilt must be < pi rad, got {self.max_tilt}")
+
+
+def _clip_rotvec(rotvec: np.ndarray, max_norm: float) -> np.ndarray:
+    norm = float(np.linalg.norm(rotvec))
+    return rotvec if norm <= max_norm else rotvec * (max_norm / norm)
+
+
+class ViaPointActionMap:
+    """Decodes (and, for scripted operators, encodes) normalised via-point actions."""
+
+    def __init__(
+        self,
+        config: ViaPointActionConfig,
+        workspaces: tuple[WorkspaceBounds, ...],
+        nominal_rotations: np.ndarray,
+    ) -> None:
+        self.config = config
+        self.workspaces = workspaces
+        self.n_arms = len(workspaces)
+        self.nominal_rotations = np.asarray(nominal_rotations, dtype=np.float64)
+        self.space = gym.spaces.Box(-1.0, 1.0, shape=(self.n_arms * ARM_ACTION_SIZE,), dtype=np.float32)
+
+    def _rotation_offset(self, rotation: np.ndarray, arm: int) -> np.ndarray:
+        """World-frame rotation vector of ``rotation`` relative to the nominal, rad."""
+        return matrix_to_rotvec(rotation @ self.nominal_rotations[arm].T)
+
+    def decode(
+        self, action: np.ndarray, goal_position: np.ndarray, goal_rotation: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Set-points (n_arms, 3) m, (n_arms, 3, 3) and tool commands (n_arms,) in [-1, 1].
+
+        ``action`` must already be validated (shape, finite); it is clipped to [-1, 1].
+        """
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0).reshape(self.n_arms, ARM_ACTION_SIZE)
+        cfg = self.config
+        position = np.empty((self.n_arms, 3))
+        rotation = np.empty((self.n_arms, 3, 3))
+        for i, box in enumerate(self.workspaces):
+            low, high = np.asarray(box.low), np.asarray(box.high)
+            if cfg.target_mode == "absolute":
+                position[i] = low + 0.5 * (a[i, :3] + 1.0) * (high - low)
+                offset = a[i, 3:6] * cfg.max_tilt
+            else:
+                position[i] = box.clip(goal_position[i] + a[i, :3] * cfg.max_position_step)
+                moved = rotvec_to_matrix(a[i, 3:6] * cfg.max_rotation_step) @ goal_rotation[i]
+                offset = _clip_rotvec(self._rotation_offset(moved, i), cfg.max_tilt)
+            rotation[i] = rotvec_to_matrix(offset) @ self.nominal_rotations[i]
+        return position, rotation, a[:, 6].copy()
+
+    def encode(
+        self,
+        position: np.ndarray,
+        rotation: np.ndarray,
+        tool: np.ndarray,
+        goal_position: np.ndarray | None = None,
+        goal_rotation: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The action that asks for the given set-points (the inverse of :meth:`decode`).
+
+        In delta mode the current set-points ``goal_position``/``goal_rotation`` are needed;
+        a move larger than one step is clipped to one step toward the target.
+        """
+        cfg = self.config
+        action = np.empty((self.n_arms, ARM_ACTION_SIZE))
+        for i, box in enumerate(self.workspaces):
+            low, high = np.asarray(box.low), np.asarray(box.high)
+            if cfg.target_mode == "absolute":
+                action[i, :3] = 2.0 * (np.asarray(position[i]) - low) / (high - low) - 1.0
+                action[i, 3:6] = self._rotation_offset(rotation[i], i) / cfg.max_tilt
+            else:
+                if goal_position is None or goal_rotation is None:
+                    raise ValueError("delta-mode encoding needs the current set-points")
+                action[i, :3] = (np.asarray(position[i]) - goal_position[i]) / cfg.max_position_step
+                step = matrix_to_rotvec(rotation[i] @ goal_rotation[i].T) / cfg.max_rotation_step
+                action[i, 3:6] = _clip_rotvec(step, 1.0)
+            action[i, 6] = tool[i]
+        return np.clip(action, -1.0, 1.0).astype(np.float32).ravel()
