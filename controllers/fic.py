@@ -141,17 +141,20 @@ def fic_axis_update(
 
     Phase rule (the authors' implementations, with explicit dead-bands): the axis diverges
     while the error grows (``e * de/dt > 0``) and converges while it shrinks; inside the
-    rate dead-band the phase is held. Within the error dead-band, or when ``e`` changes
-    sign, a new divergence starts from zero. An error beyond the held ``e_max`` is always
-    divergence. ``e_max`` follows ``e`` during divergence and is held during convergence.
+    rate dead-band the phase is held. A sign change of ``e``, or an error beyond the held
+    ``e_max``, always starts (or continues) a divergence. A divergence whose error is inside
+    the error dead-band is not switched to convergence (no chattering at the target),
+    while a running convergence is kept until ``e`` crosses zero: ending it early would
+    drop the braking force and let the remaining speed overshoot the target. ``e_max``
+    follows ``e`` during divergence and is held during convergence.
 
     Returns:
         (force, e_max, phase): the axis force (N or N m), the updated signed largest
         error of the current excursion, and DIVERGENCE or CONVERGENCE.
     """
-    if abs(e) <= error_deadband or e * e_max < 0.0 or abs(e) > abs(e_max):
+    if e * e_max < 0.0 or abs(e) > abs(e_max):
         phase = DIVERGENCE
-    elif abs(e_rate) > rate_deadband:
+    elif abs(e_rate) > rate_deadband and not (phase == DIVERGENCE and abs(e) <= error_deadband):
         phase = DIVERGENCE if e * e_rate > 0.0 else CONVERGENCE
     if phase == DIVERGENCE:
         return _divergence_force(e, k, xb, fmax, beta), e, phase

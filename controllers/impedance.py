@@ -27,7 +27,7 @@ from controllers.state import ARM_DOF, RobotState, TaskReference
 LAW_CONSTANT = 0
 LAW_FIC = 1
 # Tikhonov term on J J^T (m^2): keeps the projector defined at a kinematic singularity.
-_JJT_REGULARISATION = 1e-8
+JJT_REGULARISATION = 1e-8
 
 
 @numba.njit(cache=True)
@@ -160,7 +160,7 @@ def task_space_torque_kernel(
                 for c in range(ARM_DOF):
                     acc2 += J[r, c] * J[r2, c]
                 JJt[r, r2] = acc2
-            JJt[r, r] += _JJT_REGULARISATION
+            JJt[r, r] += JJT_REGULARISATION
         _solve_spd_6(JJt, Jtn, y)
         for c in range(ARM_DOF):
             acc = bias[dof_index[a, c]] + tn[c]

@@ -45,7 +45,7 @@ class TaskSpaceGains:
     Attributes:
         axes: six FICAxisParams (x, y, z, rx, ry, rz). IC uses only their ``k_zeta``.
         damping: task-space damping D, N s/m (translation) and N m s/rad (rotation).
-        error_deadband: |e| below which an axis restarts divergence from zero (m, rad).
+        error_deadband: |e| below which a divergence is not switched to convergence (m, rad).
             The authors' code uses 0.01 in mixed units; 1 mm / 0.01 rad is the SI reading.
         rate_deadband: |de/dt| below which the phase is held (m/s, rad/s).
         convergence: "energy" (seed eq. 1, default) or "continuous" (later variant).

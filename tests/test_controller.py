@@ -1,0 +1,142 @@
+"""The compiled torque law against seed eq. 4/10 computed with numpy from pinocchio."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from controllers import ControllerParams, TorqueLimits, make_controller
+from controllers.fic import divergence_force
+from controllers.impedance import JJT_REGULARISATION
+from controllers.params import PANDA_HOME, PANDA_TORQUE_LIMITS
+from controllers.robot_model import PandaModel
+from controllers.so3 import orientation_error, rotvec_to_matrix
+from controllers.state import TaskReference
+
+Q = np.array([0.2, -0.6, 0.1, -2.2, 0.15, 1.7, 0.6])
+DQ = np.array([0.1, -0.2, 0.05, 0.3, -0.1, 0.2, 0.1])
+NO_RATE_LIMIT = ControllerParams(limits=TorqueLimits(rate=1e12))
+
+
+def _reference(pm: PandaModel, offset: np.ndarray, tilt: np.ndarray) -> TaskReference:
+    position, rotation = pm.tool_pose(Q)
+    ref = TaskReference.zeros(1)
+    ref.position[0] = position + offset
+    ref.rotation[0] = rotvec_to_matrix(tilt) @ rotation
+    return ref
+
+
+def _numpy_torque(pm: PandaModel, ref: TaskReference, force_law, params: ControllerParams) -> np.ndarray:
+    """tau = J^T (F(e) - D xdot) + F_ND + (I - J^T (J J^T)^-1 J) tau_null, written plainly.
+
+    J J^T carries the controller's tiny Tikhonov term (1e-8 m^2), which keeps the projector
+    defined at singularities; without it the two differ by ~1e-7 relative.
+    """
+    position, rotation = pm.tool_pose(Q)
+    J = pm.jacobian(Q)
+    e = np.concatenate([ref.position[0] - position, orientation_error(ref.rotation[0], rotation)])
+    xdot = J @ DQ
+    wrench = force_law(e) - np.array(params.gains.damping) * xdot
+    ns = params.null_space
+    tau_null = ns.kp * (np.array(ns.posture) - Q) - ns.kd * DQ
+    projector = np.eye(7) - J.T @ np.linalg.solve(J @ J.T + JJT_REGULARISATION * np.eye(6), J)
+    return J.T @ wrench + pm.nonlinear_effects(Q, DQ) + projector @ tau_null
+
+
+@pytest.mark.parametrize("name", ["ic", "fic"])
+def test_kernel_matches_the_equation(name: str) -> None:
+    pm = PandaModel("dremel")
+    params = NO_RATE_LIMIT
+    ref = _reference(pm, np.array([0.02, -0.01, 0.03]), np.array([0.05, -0.1, 0.02]))
+    controller = make_controller(name, params)
+    controller.reset(np.zeros((1, 7)))
+    tau = controller.compute(pm.robot_state(Q, DQ), ref)
+    axes = params.gains.axes
+    if name == "ic":
+        law = lambda e: np.array([a.k_zeta for a in axes]) * e  # noqa: E731
+    else:  # first tick from rest: every axis diverges, F = K_d(e) e
+        law = lambda e: np.array([divergence_force(ei, a) for ei, a in zip(e, axes, strict=True)])  # noqa: E731
+    np.testing.assert_allclose(tau[0], _numpy_torque(pm, ref, law, params), rtol=1e-9, atol=1e-9)
+
+
+def test_fic_and_ic_differ_only_beyond_small_errors() -> None:
+    pm = PandaModel("pad")
+    small = _reference(pm, np.array([0.002, 0.0, 0.0]), np.zeros(3))
+    large = _reference(pm, np.array([0.049, 0.0, 0.0]), np.zeros(3))
+    wrenches = {}
+    for name in ("ic", "fic"):
+        for label, ref in (("small", small), ("large", large)):
+            c = make_controller(name, NO_RATE_LIMIT)
+            c.reset(np.zeros((1, 7)))
+            c.compute(pm.robot_state(Q, np.zeros(7)), ref)
+            wrenches[name, label] = c.wrench[0, 0]
+    assert wrenches["fic", "small"] == pytest.approx(wrenches["ic", "small"], rel=0.02)
+    assert wrenches["fic", "large"] > 2.5 * wrenches["ic", "large"]
+
+
+def test_torque_and_rate_limits_hold_under_a_huge_error() -> None:
+    pm = PandaModel("hand")
+    q = np.concatenate([Q, [0.02, 0.02]])
+    state = pm.robot_state(q, np.zeros(9))
+    ref = TaskReference.zeros(1)
+    ref.position[0] = state.site_pos[0] + np.array([5.0, -5.0, 5.0])
+    ref.rotation[0] = rotvec_to_matrix(np.array([0.0, 3.0, 0.0]))
+    limits = np.array(PANDA_TORQUE_LIMITS)
+    for name in ("ic", "fic"):
+        c = make_controller(name, ControllerParams(), dt=0.001)
+        c.reset(np.zeros((1, 7)))
+        previous = np.zeros(7)
+        for _ in range(400):
+            tau = c.compute(state, ref).copy()
+            assert np.all(np.abs(tau[0]) <= limits + 1e-12)
+            assert np.all(np.abs(tau[0] - previous) <= 1000.0 * 0.001 + 1e-12)
+            previous = tau[0]
+        # The clamp was really active: at least one joint sits at its limit.
+        assert np.any(np.isclose(np.abs(previous), limits))
+
+
+def test_unknown_controller_and_bad_params_raise() -> None:
+    with pytest.raises(ValueError, match="unknown controller 'pid'"):
+        make_controller("pid")
+    with pytest.raises(TypeError, match="ControllerParams"):
+        make_controller("fic", params={"k": 1})
+    with pytest.raises(ValueError, match="TorqueLimits.torque"):
+        TorqueLimits(torque=(1.0,) * 6)
+    with pytest.raises(ValueError, match="initial_torque"):
+        make_controller("ic", n_arms=2).reset(np.zeros((1, 7)))
+
+
+def _run_steps(env, n: int, left_goal=None, right_goal=None):
+    u = env.unwrapped
+    position = u.trajectory.goal_position.copy()
+    if left_goal is not None:
+        position[0] = left_goal
+    if right_goal is not None:
+        position[1] = right_goal
+    action = u.action_map.encode(position, u.trajectory.goal_rotation, u.tool_command)
+    for _ in range(n):
+        env.step(action)
+
+
+@pytest.mark.parametrize("controller", ["fic", "ic"])
+def test_both_arms_respond_independently(controller: str) -> None:
+    env = gym.make("TeleCoop/ViaPointReach-v0", controller=controller, reset_noise_scale=0.0)
+    u = env.unwrapped
+    env.reset(seed=0)
+    _run_steps(env, 10)  # settle on the reset pose
+    start = [u.tool_pose(i)[0] for i in range(2)]
+    for moved in (0, 1):
+        env.reset(seed=0)
+        _run_steps(env, 10)
+        goal = start[moved] + np.array([0.05, 0.08 * (1 - 2 * moved), -0.1])
+        _run_steps(env, 40, **({"left_goal": goal} if moved == 0 else {"right_goal": goal}))
+        still = 1 - moved
+        # IC with the authors' light damping still rings after 4 s on the frictionless model.
+        assert np.linalg.norm(u.tool_pose(moved)[0] - goal) < 0.03
+        assert np.linalg.norm(u.tool_pose(still)[0] - start[still]) < 2e-3
+    env.close()
+
+
+def test_posture_default_is_the_panda_home() -> None:
+    assert ControllerParams().null_space.posture == PANDA_HOME
