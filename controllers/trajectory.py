@@ -19,6 +19,11 @@ from controllers.so3 import matrix_to_rotvec_into, rotvec_to_matrix_into
 from controllers.state import TaskReference
 
 
+# Set-points closer than this (m, and rotation-matrix entries) count as unchanged: a
+# decoded action that only differs from the goal by round-off must not restart the path.
+SAME_SET_POINT = 1e-9
+
+
 @dataclass(frozen=True)
 class TrajectoryLimits:
     """Speed limits of via-point paths.
@@ -106,11 +111,12 @@ class ViaPointTrajectory:
         """Start synchronous paths at time ``t`` (s) toward new set-points.
 
         Paths start from the current desired pose. A set-point equal to the current goal
-        leaves a path running undisturbed. Returns the path duration (s).
+        (to round-off, ``SAME_SET_POINT``) leaves a running path undisturbed. Returns the
+        remaining path duration (s).
         """
         position = np.asarray(position, dtype=np.float64)
         rotation = np.asarray(rotation, dtype=np.float64)
-        if np.array_equal(position, self.goal_position) and np.array_equal(rotation, self.goal_rotation):
+        if np.max(np.abs(position - self.goal_position)) < SAME_SET_POINT and np.max(np.abs(rotation - self.goal_rotation)) < SAME_SET_POINT:
             return max(0.0, self._t0 + self._duration - t)
         self.evaluate(t)
         self._start_pos[:] = self.reference.position

@@ -1,0 +1,159 @@
+"""Gymnasium compliance, determinism, bad input and divergence handling of every env."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from controllers import ControllerParams, FICAxisParams, TaskSpaceGains
+from scripted_operators import ViaPointReachOperator
+
+
+@pytest.mark.parametrize("obs_mode", ["flat", "dict"])
+@pytest.mark.parametrize("controller", ["fic", "ic"])
+def test_check_env(env_id: str, obs_mode: str, controller: str) -> None:
+    env = gym.make(env_id, controller=controller, obs_mode=obs_mode)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def _rollout(env_id: str, seed: int, steps: int = 50, **kwargs) -> tuple[np.ndarray, np.ndarray]:
+    env = gym.make(env_id, **kwargs)
+    env.action_space.seed(seed)
+    obs, _ = env.reset(seed=seed)
+    observations, rewards = [obs], []
+    for _ in range(steps):
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        observations.append(obs)
+        rewards.append(reward)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    env.close()
+    return np.array(observations), np.array(rewards)
+
+
+@pytest.mark.parametrize("target_mode", ["absolute", "delta"])
+def test_same_seed_same_rollout(env_id: str, target_mode: str) -> None:
+    obs_a, rew_a = _rollout(env_id, seed=11, target_mode=target_mode)
+    obs_b, rew_b = _rollout(env_id, seed=11, target_mode=target_mode)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    np.testing.assert_array_equal(rew_a, rew_b)
+    obs_c, _ = _rollout(env_id, seed=12, steps=2, target_mode=target_mode)
+    assert not np.array_equal(obs_a[:3], obs_c)
+
+
+def test_make_vec_runs(env_id: str) -> None:
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="sync", controller="ic")
+    obs, _ = envs.reset(seed=3)
+    assert obs.shape == (2, *envs.single_observation_space.shape)
+    obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
+    assert reward.shape == (2,) and np.all(np.isfinite(reward))
+    envs.close()
+
+
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [
+        (np.full(14, np.nan), "NaN or inf"),
+        (np.r_[np.zeros(13), np.inf], "NaN or inf"),
+        (np.zeros(13), r"shape \(14,\)"),
+        (np.zeros((2, 7)), r"shape \(14,\)"),
+        ("left", "numeric array"),
+    ],
+)
+def test_bad_actions_raise(reach_env, action, message: str) -> None:
+    reach_env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        reach_env.step(action)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"controller": "pid"}, "unknown controller 'pid'"),
+        ({"action_mode": "joystick"}, "unknown action_mode 'joystick'"),
+        ({"target_mode": "relative"}, "unknown target_mode 'relative'"),
+        ({"obs_mode": "image"}, "unknown obs_mode 'image'"),
+        ({"frame_skip": 0}, "frame_skip must be a positive integer"),
+        ({"render_mode": "depth_array"}, "unknown render_mode 'depth_array'"),
+        ({"target_period": -1.0}, "target_period"),
+    ],
+)
+def test_bad_options_raise_at_construction(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        gym.make("TeleCoop/ViaPointReach-v0", **kwargs)
+
+
+def test_impossible_fic_parameters_raise_at_construction() -> None:
+    with pytest.raises(ValueError, match=r"F_max/x_b - K_zeta > 1"):
+        params = ControllerParams(gains=TaskSpaceGains(axes=(FICAxisParams(100.0, 0.05, 5.0),) * 6))
+        gym.make("TeleCoop/ViaPointReach-v0", controller_params=params)
+
+
+def test_divergence_truncates_with_a_reason(reach_env) -> None:
+    u = reach_env.unwrapped
+    reach_env.reset(seed=0)
+    qvel = np.zeros(u.model.nv)
+    qvel[u.arms[1].dof_index[3]] = 50.0  # rad/s: far past the 2.175 rad/s limit
+    u.set_state(u.data.qpos.copy(), qvel)
+    obs, reward, terminated, truncated, info = reach_env.step(np.zeros(14))
+    assert truncated and not terminated
+    assert "failure" in info and "right joint" in info["failure"]
+    assert np.all(np.isfinite(obs))
+    with pytest.raises(RuntimeError, match="call reset"):
+        reach_env.step(np.zeros(14))
+    reach_env.reset(seed=1)
+    reach_env.step(np.zeros(14))
+
+
+def test_non_finite_state_is_reported_not_returned(reach_env) -> None:
+    u = reach_env.unwrapped
+    reach_env.reset(seed=0)
+    u.data.qacc_warmstart[:] = 0.0
+    u.data.qvel[2] = np.nan  # corrupt the physics state directly, as a bad plugin would
+    obs, _, _, truncated, info = reach_env.step(np.zeros(14))
+    assert truncated and "mjWARN" in info["failure"]
+    assert np.all(np.isfinite(obs))
+
+
+def test_set_state_validates(reach_env) -> None:
+    u = reach_env.unwrapped
+    reach_env.reset(seed=0)
+    with pytest.raises(ValueError, match="set_state needs"):
+        u.set_state(np.zeros(3), np.zeros(u.model.nv))
+    with pytest.raises(ValueError, match="non-finite"):
+        u.set_state(np.full(u.model.nq, np.nan), np.zeros(u.model.nv))
+
+
+def test_info_reports_tracking_wrench_phase_torque(reach_env) -> None:
+    reach_env.reset(seed=0)
+    _, _, _, _, info = reach_env.step(reach_env.action_space.sample())
+    for arm in ("left", "right"):
+        entry = info[arm]
+        assert set(entry) >= {"tracking_error_pos", "tracking_error_rot", "flange_wrench", "phase", "torque"}
+        assert entry["flange_wrench"].shape == (6,) and entry["torque"].shape == (7,)
+    assert info["target_error_pos"].shape == (2,)
+
+
+def test_free_tool_wrench_is_near_zero_at_rest(reach_env) -> None:
+    """The tared F/T reading of a tool touching nothing is ~0 once the arm settles."""
+    u = reach_env.unwrapped
+    reach_env.reset(seed=0)
+    hold = u.action_map.encode(u.trajectory.goal_position, u.trajectory.goal_rotation, u.tool_command)
+    for _ in range(20):
+        _, _, _, _, info = reach_env.step(hold)
+    for arm in ("left", "right"):
+        assert np.all(np.abs(info[arm]["flange_wrench"][:3]) < 0.2)
+
+
+@pytest.mark.parametrize("target_mode", ["absolute", "delta"])
+def test_scripted_operator_reaches_targets(target_mode: str) -> None:
+    env = gym.make("TeleCoop/ViaPointReach-v0", controller="fic", target_mode=target_mode, target_period=6.0)
+    operator = ViaPointReachOperator(env)
+    obs, _ = env.reset(seed=5)
+    for _ in range(55):
+        obs, _, _, _, info = env.step(operator.act(obs))
+    assert np.all(info["target_error_pos"] < 0.01)
+    env.close()
