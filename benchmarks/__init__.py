@@ -1,0 +1,1 @@
+"""Benchmarks: FIC-vs-IC comparisons (the main job) and speed measurements."""

@@ -1,0 +1,123 @@
+"""Main job: FIC vs IC on the same commands, same seeds, same gains.
+
+Part 1 (this file, ``TeleCoop/ViaPointReach-v0``): both arms track random synchronous
+via-points in free space, driven by the scripted GUI-style operator. For each controller
+and seed it records, every 100 ms step, the TCP's distance to the cubic path's desired
+pose (tracking error) and to the task target (reach error), and the reach error just
+before each target switch (settled accuracy).
+
+    python -m benchmarks.fic_vs_ic [--seeds 5] [--out results]
+
+Writes ``results/fic_vs_ic_tracking.json`` and ``results/fic_vs_ic_tracking.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+import gymnasium as gym
+import numpy as np
+
+import telecoop_envs  # noqa: F401  (registers the environments)
+from benchmarks.results_io import write_json
+from scripted_operators import ViaPointReachOperator
+
+ENV_ID = "TeleCoop/ViaPointReach-v0"
+CONTROLLERS = ("fic", "ic")
+
+
+def run_episode(controller: str, seed: int) -> dict[str, np.ndarray]:
+    """One full episode; per-step arrays of shape (steps, 2 arms)."""
+    env = gym.make(ENV_ID, controller=controller)
+    operator = ViaPointReachOperator(env)
+    obs, _ = env.reset(seed=seed)
+    u = env.unwrapped
+    time, tracking_pos, tracking_rot, reach_pos, settled, force = [], [], [], [], [], []
+    layout = u.observation_layout
+    while True:
+        obs, _, terminated, truncated, info = env.step(operator.act(obs))
+        if "failure" in info:
+            raise RuntimeError(f"{controller} seed {seed}: {info['failure']}")
+        time.append(info["time"])
+        tracking_pos.append([info[a]["tracking_error_pos"] for a in ("left", "right")])
+        tracking_rot.append([info[a]["tracking_error_rot"] for a in ("left", "right")])
+        reach_pos.append(info["target_error_pos"])
+        force.append([np.linalg.norm(info[a]["commanded_wrench"][:3]) for a in ("left", "right")])
+        # The last step before a target switch: how well the arm settled on the target.
+        if 0.0 < layout.get(obs, "time_to_switch")[0] <= u.dt + 1e-9:
+            settled.append(info["target_error_pos"])
+        if terminated or truncated:
+            break
+    env.close()
+    return {
+        "time": np.array(time),
+        "tracking_pos": np.array(tracking_pos),
+        "tracking_rot": np.array(tracking_rot),
+        "reach_pos": np.array(reach_pos),
+        "settled_pos": np.array(settled),
+        "force": np.array(force),
+    }
+
+
+def summarise(episodes: list[dict[str, np.ndarray]]) -> dict[str, float]:
+    cat = {k: np.concatenate([e[k] for e in episodes]) for k in ("tracking_pos", "tracking_rot", "reach_pos", "settled_pos", "force")}
+    return {
+        "tracking_error_mean_mm": 1e3 * float(cat["tracking_pos"].mean()),
+        "tracking_error_rms_mm": 1e3 * float(np.sqrt((cat["tracking_pos"] ** 2).mean())),
+        "tracking_error_max_mm": 1e3 * float(cat["tracking_pos"].max()),
+        "tracking_error_rot_mean_deg": float(np.degrees(cat["tracking_rot"].mean())),
+        "settled_reach_error_mean_mm": 1e3 * float(cat["settled_pos"].mean()),
+        "settled_reach_error_max_mm": 1e3 * float(cat["settled_pos"].max()),
+        "commanded_force_mean_N": float(cat["force"].mean()),
+        "commanded_force_max_N": float(cat["force"].max()),
+        "samples": int(cat["tracking_pos"].size),
+    }
+
+
+def plot(episodes: dict[str, dict[str, np.ndarray]], path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for controller, colour in zip(CONTROLLERS, ("tab:blue", "tab:orange"), strict=True):
+        e = episodes[controller]
+        axes[0].plot(e["time"], 1e3 * e["tracking_pos"][:, 0], color=colour, label=controller.upper())
+        axes[1].plot(e["time"], 1e3 * e["reach_pos"][:, 0], color=colour, label=controller.upper())
+    axes[0].set_ylabel("tracking error to path [mm]")
+    axes[1].set_ylabel("distance to target [mm]")
+    axes[1].set_yscale("log")
+    axes[1].set_xlabel("time [s]")
+    axes[0].legend()
+    axes[0].set_title(f"{ENV_ID}, left arm, seed 0: same operator, same gains")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=5, help="episodes per controller (seeds 0..N-1)")
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="output folder")
+    parser.add_argument("--no-plot", action="store_true", help="skip the PNG (no matplotlib needed)")
+    args = parser.parse_args(argv)
+    if args.seeds < 1:
+        parser.error("--seeds must be >= 1")
+    runs = {c: [run_episode(c, seed) for seed in range(args.seeds)] for c in CONTROLLERS}
+    summary = {c: summarise(runs[c]) for c in CONTROLLERS}
+    command = f"python -m benchmarks.fic_vs_ic --seeds {args.seeds}"
+    json_path = write_json(args.out, "fic_vs_ic_tracking", {"env": ENV_ID, "seeds": args.seeds, "results": summary}, command)
+    if not args.no_plot:
+        plot({c: runs[c][0] for c in CONTROLLERS}, args.out / "fic_vs_ic_tracking.png")
+    header = f"{'metric':34s}" + "".join(f"{c.upper():>12s}" for c in CONTROLLERS)
+    print(header)
+    for key in summary[CONTROLLERS[0]]:
+        print(f"{key:34s}" + "".join(f"{summary[c][key]:12.2f}" for c in CONTROLLERS))
+    print(f"wrote {json_path}")
+    return summary
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,123 @@
+"""Speed: env time per 1 ms tick vs raw ``mj_step`` of the same compiled model, and the
+controller's time per arm per tick, measured side by side in one run.
+
+    python -m benchmarks.speed [--steps 200] [--out results]
+
+- env tick: ``env.step`` wall time / ``frame_skip`` (paths, both controllers, physics,
+  plus the per-step observation and info), with random via-point actions;
+- raw ``mj_step``: the same compiled model over the same states (each env step's start
+  state restored, the controllers' torques of that moment held for the step's ticks);
+- controller per arm: ``MujocoRobotState.refresh`` (two ``mj_jacSite``) plus the compiled
+  torque kernel for both arms, divided by two; and the kernel alone.
+
+Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import time
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import telecoop_envs  # noqa: F401
+from benchmarks.results_io import write_json
+
+ENV_ID = "TeleCoop/ViaPointReach-v0"
+
+
+def _best(fn, repeats: int) -> float:
+    best = np.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def measure(controller: str, steps: int, repeats: int) -> dict[str, float]:
+    env = gym.make(ENV_ID, controller=controller)
+    u = env.unwrapped
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    for a in actions[:5]:  # warm-up: numba kernels are compiled or loaded from cache
+        env.step(a)
+
+    def run_env() -> None:
+        env.reset(seed=0)
+        for a in actions:
+            env.step(a)
+
+    ticks = steps * u.frame_skip
+    env_tick = _best(run_env, repeats) / ticks
+
+    # Raw physics over the same states: at the start of each env step, restore the state
+    # the env had there and hold the torques its controllers were sending.
+    env.reset(seed=0)
+    snapshots = []
+    for a in actions:
+        snapshots.append((u.data.qpos.copy(), u.data.qvel.copy(), u.data.ctrl.copy()))
+        env.step(a)
+    model = u.model
+    data = mujoco.MjData(model)
+
+    def run_raw() -> None:
+        for qpos, qvel, ctrl in snapshots:
+            data.qpos[:] = qpos
+            data.qvel[:] = qvel
+            data.ctrl[:] = ctrl
+            for _ in range(u.frame_skip):
+                mujoco.mj_step(model, data)
+
+    raw_tick = _best(run_raw, repeats) / ticks
+
+    robot, ctrl, ref = u._robot, u.controller, u.trajectory.evaluate(u.data.time)
+    n_calls = 20_000
+
+    def run_controller() -> None:
+        for _ in range(n_calls):
+            ctrl.compute(robot.refresh(), ref)
+
+    def run_kernel() -> None:
+        state = robot.state
+        for _ in range(n_calls):
+            ctrl.compute(state, ref)
+
+    controller_per_arm = _best(run_controller, repeats) / n_calls / u.n_arms
+    kernel_per_arm = _best(run_kernel, repeats) / n_calls / u.n_arms
+    env.close()
+    return {
+        "env_tick_us": 1e6 * env_tick,
+        "raw_mj_step_us": 1e6 * raw_tick,
+        "env_over_raw": env_tick / raw_tick,
+        "real_time_factor": model.opt.timestep / env_tick,
+        "controller_per_arm_tick_us": 1e6 * controller_per_arm,
+        "kernel_per_arm_tick_us": 1e6 * kernel_per_arm,
+    }
+
+
+def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, default=200, help="env steps per timing run (100 ticks each)")
+    parser.add_argument("--repeats", type=int, default=3, help="timing runs; the best is kept")
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
+    args = parser.parse_args(argv)
+    results = {c: measure(c, args.steps, args.repeats) for c in ("fic", "ic")}
+    command = f"python -m benchmarks.speed --steps {args.steps} --repeats {args.repeats}"
+    path = write_json(args.out, "speed", {"env": ENV_ID, "results": results}, command)
+    for controller, r in results.items():
+        print(
+            f"{controller.upper()}: env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw mj_step "
+            f"({r['raw_mj_step_us']:.1f} us), {r['real_time_factor']:.0f}x real time; controller "
+            f"{r['controller_per_arm_tick_us']:.1f} us/arm/tick (kernel alone {r['kernel_per_arm_tick_us']:.1f})"
+        )
+    print(f"wrote {path}")
+    return results
+
+
+if __name__ == "__main__":
+    main()

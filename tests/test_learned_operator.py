@@ -1,0 +1,30 @@
+"""A stable-baselines3 operator trains, saves, loads and acts (needs the train extra)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+import gymnasium as gym  # noqa: E402
+
+from learned_operators import PolicyOperator  # noqa: E402
+from learned_operators.policy_operator import algorithm_class  # noqa: E402
+from learned_operators.train import train  # noqa: E402
+
+
+def test_train_save_load_act(tmp_path) -> None:
+    path = train("TeleCoop/ViaPointReach-v0", "fic", "ppo", timesteps=128, out=tmp_path)
+    operator = PolicyOperator.load(path, "ppo")
+    env = gym.make("TeleCoop/ViaPointReach-v0")
+    obs, _ = env.reset(seed=0)
+    action = operator.act(obs)
+    assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0 + 1e-6)
+    env.step(np.clip(action, -1.0, 1.0))
+    env.close()
+
+
+def test_unknown_algorithm_raises() -> None:
+    with pytest.raises(ValueError, match="unknown algorithm 'dqn'"):
+        algorithm_class("dqn")
