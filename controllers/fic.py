@@ -39,6 +39,7 @@ import numpy as np
 
 DIVERGENCE = 1
 CONVERGENCE = 0
+CONVERGENCE_VARIANTS = ("energy", "continuous")
 
 
 @dataclass(frozen=True)
@@ -229,9 +230,6 @@ def convergence_force(
     return _convergence_force_ufunc(
         np.asarray(e, dtype=np.float64), np.asarray(e_max, dtype=np.float64), *_args(params), continuous
     )
-
-
-CONVERGENCE_VARIANTS = ("energy", "continuous")
 
 
 def convergence_variant_is_continuous(variant: str) -> bool:

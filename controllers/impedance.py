@@ -57,46 +57,52 @@ def _solve_spd_6(A: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
         out[i] = s / A[i, i]
 
 
+# Rows of the packed per-axis parameter array (7, 6) and of the per-axis state (n, 4, 6).
+AXIS_K_ZETA, AXIS_X_B, AXIS_F_MAX, AXIS_BETA, AXIS_DAMPING, AXIS_ERROR_DB, AXIS_RATE_DB = range(7)
+STATE_E_MAX, STATE_PHASE, STATE_ERROR, STATE_WRENCH = range(4)
+# Entries of the packed scalar array.
+SCALAR_LAW, SCALAR_CONTINUOUS, SCALAR_NULL_KP, SCALAR_NULL_KD, SCALAR_MAX_TORQUE_STEP = range(5)
+
+
 @numba.njit(cache=True)
 def task_space_torque_kernel(
-    law: int,
-    continuous: bool,
     qpos: np.ndarray,
     qvel: np.ndarray,
     bias: np.ndarray,
     site_pos: np.ndarray,
     site_mat: np.ndarray,
     jacobian: np.ndarray,
-    qpos_index: np.ndarray,
-    dof_index: np.ndarray,
-    site_index: np.ndarray,
-    x_d: np.ndarray,
-    R_d: np.ndarray,
-    twist_d: np.ndarray,
-    k_zeta: np.ndarray,
-    x_b: np.ndarray,
-    f_max: np.ndarray,
-    beta: np.ndarray,
-    damping: np.ndarray,
-    error_deadband: np.ndarray,
-    rate_deadband: np.ndarray,
-    posture: np.ndarray,
-    null_kp: float,
-    null_kd: float,
-    torque_limit: np.ndarray,
-    max_torque_step: float,
-    e_max: np.ndarray,
-    phase: np.ndarray,
+    index: np.ndarray,
+    reference: np.ndarray,
+    axis: np.ndarray,
+    scalars: np.ndarray,
+    joint: np.ndarray,
+    axis_state: np.ndarray,
     tau: np.ndarray,
-    error: np.ndarray,
-    wrench: np.ndarray,
     ctrl: np.ndarray,
     ctrl_index: np.ndarray,
 ) -> None:
-    """One control tick for every arm. Updates ``e_max``, ``phase``, ``tau`` (also the
-    previous torque for the rate clamp), ``error``, ``wrench`` in place and writes the
-    torques into ``ctrl[ctrl_index]`` (pass an empty ``ctrl_index`` row count to skip)."""
-    n_arms = site_index.shape[0]
+    """One control tick for every arm (arguments packed: numba's per-argument dispatch
+    cost dominates a tick otherwise).
+
+    Args:
+        qpos, qvel, bias, site_pos, site_mat, jacobian: see :class:`RobotState`.
+        index: (n, 15) qpos indices (7), dof indices (7), TCP site row (1) per arm.
+        reference: (n, 18) x_d (3), R_d row-major (9), desired twist (6) per arm.
+        axis: (7, 6) per-axis K_zeta, x_b, F_max, beta, D, error and rate dead-bands.
+        scalars: law, continuous (0/1), null-space kp, kd, torque step per tick.
+        joint: (n, 2, 7) posture q0 and torque limit per arm.
+        axis_state: (n, 4, 6) e_max, phase, error, wrench per arm; updated.
+        tau: (n, 7) previous torque on entry (for the rate clamp), new torque on exit.
+        ctrl, ctrl_index: the torques are also written to ``ctrl[ctrl_index[a]]``
+            (``ctrl_index`` with 0 columns skips this).
+    """
+    law = int(scalars[SCALAR_LAW])
+    continuous = scalars[SCALAR_CONTINUOUS] != 0.0
+    null_kp = scalars[SCALAR_NULL_KP]
+    null_kd = scalars[SCALAR_NULL_KD]
+    max_step = scalars[SCALAR_MAX_TORQUE_STEP]
+    n_arms = index.shape[0]
     J = np.empty((6, ARM_DOF))
     JJt = np.empty((6, 6))
     v = np.empty(6)
@@ -105,51 +111,55 @@ def task_space_torque_kernel(
     Jtn = np.empty(6)
     tn = np.empty(ARM_DOF)
     R = np.empty((3, 3))
+    R_d = np.empty((3, 3))
     rot_err = np.empty(3)
     for a in range(n_arms):
-        s = site_index[a]
+        s = index[a, 2 * ARM_DOF]
         for r in range(6):
             for c in range(ARM_DOF):
-                J[r, c] = jacobian[a, r, dof_index[a, c]]
+                J[r, c] = jacobian[a, r, index[a, ARM_DOF + c]]
         for r in range(3):
             for c in range(3):
                 R[r, c] = site_mat[s, 3 * r + c]
+                R_d[r, c] = reference[a, 3 + 3 * r + c]
         for i in range(3):
-            error[a, i] = x_d[a, i] - site_pos[s, i]
-        orientation_error_into(R_d[a], R, rot_err)
+            axis_state[a, STATE_ERROR, i] = reference[a, i] - site_pos[s, i]
+        orientation_error_into(R_d, R, rot_err)
         for i in range(3):
-            error[a, 3 + i] = rot_err[i]
+            axis_state[a, STATE_ERROR, 3 + i] = rot_err[i]
         # Task-space velocity xdot = J qdot.
         for r in range(6):
             acc = 0.0
             for c in range(ARM_DOF):
-                acc += J[r, c] * qvel[dof_index[a, c]]
+                acc += J[r, c] * qvel[index[a, ARM_DOF + c]]
             v[r] = acc
         # Per-axis wrench law, then damping on the tool velocity (seed eq. 4: -D xdot).
         for i in range(6):
-            e = error[a, i]
+            e = axis_state[a, STATE_ERROR, i]
             if law == LAW_CONSTANT:
-                f = k_zeta[i] * e
-                phase[a, i] = DIVERGENCE
+                f = axis[AXIS_K_ZETA, i] * e
+                axis_state[a, STATE_PHASE, i] = DIVERGENCE
             else:
-                f, e_max[a, i], phase[a, i] = fic_axis_update(
+                f, e_max, phase = fic_axis_update(
                     e,
-                    twist_d[a, i] - v[i],
-                    e_max[a, i],
-                    phase[a, i],
-                    k_zeta[i],
-                    x_b[i],
-                    f_max[i],
-                    beta[i],
-                    error_deadband[i],
-                    rate_deadband[i],
+                    reference[a, 12 + i] - v[i],
+                    axis_state[a, STATE_E_MAX, i],
+                    int(axis_state[a, STATE_PHASE, i]),
+                    axis[AXIS_K_ZETA, i],
+                    axis[AXIS_X_B, i],
+                    axis[AXIS_F_MAX, i],
+                    axis[AXIS_BETA, i],
+                    axis[AXIS_ERROR_DB, i],
+                    axis[AXIS_RATE_DB, i],
                     continuous,
                 )
-            w[i] = f - damping[i] * v[i]
-            wrench[a, i] = w[i]
+                axis_state[a, STATE_E_MAX, i] = e_max
+                axis_state[a, STATE_PHASE, i] = phase
+            w[i] = f - axis[AXIS_DAMPING, i] * v[i]
+            axis_state[a, STATE_WRENCH, i] = w[i]
         # Null-space posture torque, projected with I - J^T (J J^T)^-1 J.
         for c in range(ARM_DOF):
-            tn[c] = null_kp * (posture[a, c] - qpos[qpos_index[a, c]]) - null_kd * qvel[dof_index[a, c]]
+            tn[c] = null_kp * (joint[a, 0, c] - qpos[index[a, c]]) - null_kd * qvel[index[a, ARM_DOF + c]]
         for r in range(6):
             acc = 0.0
             for c in range(ARM_DOF):
@@ -163,14 +173,14 @@ def task_space_torque_kernel(
             JJt[r, r] += JJT_REGULARISATION
         _solve_spd_6(JJt, Jtn, y)
         for c in range(ARM_DOF):
-            acc = bias[dof_index[a, c]] + tn[c]
+            acc = bias[index[a, ARM_DOF + c]] + tn[c]
             for r in range(6):
                 acc += J[r, c] * (w[r] - y[r])
             # Torque-rate clamp against the previous command, then the joint torque clamp.
             prev = tau[a, c]
-            acc = min(max(acc, prev - max_torque_step), prev + max_torque_step)
-            acc = min(max(acc, -torque_limit[c]), torque_limit[c])
-            tau[a, c] = acc
+            acc = min(max(acc, prev - max_step), prev + max_step)
+            limit = joint[a, 1, c]
+            tau[a, c] = min(max(acc, -limit), limit)
         for c in range(ctrl_index.shape[1]):
             ctrl[ctrl_index[a, c]] = tau[a, c]
 
@@ -198,29 +208,56 @@ class TaskSpaceImpedanceController:
         self.params = params
         self.n_arms = n_arms
         self.dt = dt
-        self._axis = params.gains.axis_arrays()
-        self._continuous = params.gains.convergence == "continuous"
-        self._posture = np.tile(np.array(params.null_space.posture, dtype=np.float64), (n_arms, 1))
-        self._torque_limit = np.array(params.limits.torque, dtype=np.float64)
-        self._max_torque_step = params.limits.rate * dt
-        self.e_max = np.zeros((n_arms, 6))
-        self.phase = np.full((n_arms, 6), DIVERGENCE, dtype=np.int64)
+        arrays = params.gains.axis_arrays()
+        self._axis = np.ascontiguousarray(
+            np.stack([arrays[k] for k in ("k_zeta", "x_b", "f_max", "beta", "damping", "error_deadband", "rate_deadband")])
+        )
+        self._scalars = np.array(
+            [
+                float(self._law),
+                1.0 if params.gains.convergence == "continuous" else 0.0,
+                params.null_space.kp,
+                params.null_space.kd,
+                params.limits.rate * dt,
+            ]
+        )
+        self._joint = np.empty((n_arms, 2, ARM_DOF))
+        self._joint[:, 0] = params.null_space.posture
+        self._joint[:, 1] = params.limits.torque
+        self._axis_state = np.zeros((n_arms, 4, 6))
         self.torque = np.zeros((n_arms, ARM_DOF))
-        self.error = np.zeros((n_arms, 6))
-        self.wrench = np.zeros((n_arms, 6))
         self._no_ctrl = np.zeros(1)
         self._no_ctrl_index = np.zeros((n_arms, 0), dtype=np.int64)
+        self.reset(np.zeros((n_arms, ARM_DOF)))
+
+    @property
+    def e_max(self) -> np.ndarray:
+        """(n_arms, 6) signed largest error of each axis' current excursion (m, rad)."""
+        return self._axis_state[:, STATE_E_MAX]
+
+    @property
+    def phase(self) -> np.ndarray:
+        """(n_arms, 6) FIC phase per axis: 1 divergence, 0 convergence (IC: always 1)."""
+        return self._axis_state[:, STATE_PHASE].astype(np.int64)
+
+    @property
+    def error(self) -> np.ndarray:
+        """(n_arms, 6) task-space error ``(x_d - x, log(R_d R^T))`` of the last tick (m, rad)."""
+        return self._axis_state[:, STATE_ERROR]
+
+    @property
+    def wrench(self) -> np.ndarray:
+        """(n_arms, 6) commanded task wrench ``F(e) - D xdot`` of the last tick (N, N m)."""
+        return self._axis_state[:, STATE_WRENCH]
 
     def reset(self, initial_torque: np.ndarray) -> None:
         """Clear the law's state; the rate clamp starts from ``initial_torque`` (n_arms, 7)."""
         initial_torque = np.asarray(initial_torque, dtype=np.float64)
         if initial_torque.shape != (self.n_arms, ARM_DOF):
             raise ValueError(f"initial_torque must have shape {(self.n_arms, ARM_DOF)}, got {initial_torque.shape}")
-        self.e_max[:] = 0.0
-        self.phase[:] = DIVERGENCE
+        self._axis_state[:] = 0.0
+        self._axis_state[:, STATE_PHASE] = DIVERGENCE
         self.torque[:] = initial_torque
-        self.error[:] = 0.0
-        self.wrench[:] = 0.0
 
     def compute(
         self,
@@ -230,39 +267,20 @@ class TaskSpaceImpedanceController:
         ctrl_index: np.ndarray | None = None,
     ) -> np.ndarray:
         """Joint torques (n_arms, 7), N m, for one tick; the returned array is internal state."""
-        axis = self._axis
         task_space_torque_kernel(
-            self._law,
-            self._continuous,
             state.qpos,
             state.qvel,
             state.bias,
             state.site_pos,
             state.site_mat,
             state.jacobian,
-            state.qpos_index,
-            state.dof_index,
-            state.site_index,
-            reference.position,
-            reference.rotation,
-            reference.twist,
-            axis["k_zeta"],
-            axis["x_b"],
-            axis["f_max"],
-            axis["beta"],
-            axis["damping"],
-            axis["error_deadband"],
-            axis["rate_deadband"],
-            self._posture,
-            self.params.null_space.kp,
-            self.params.null_space.kd,
-            self._torque_limit,
-            self._max_torque_step,
-            self.e_max,
-            self.phase,
+            state.packed_index,
+            reference.packed,
+            self._axis,
+            self._scalars,
+            self._joint,
+            self._axis_state,
             self.torque,
-            self.error,
-            self.wrench,
             self._no_ctrl if ctrl is None else ctrl,
             self._no_ctrl_index if ctrl_index is None else ctrl_index,
         )

@@ -30,6 +30,9 @@ class RobotState:
         qpos_index: (n_arms, 7) index of each arm joint in ``qpos``.
         dof_index: (n_arms, 7) index of each arm joint in ``qvel``/``bias``/``jacobian``.
         site_index: (n_arms,) row of each arm's tool frame in ``site_pos``/``site_mat``.
+
+    The index arrays are fixed at construction (they are packed once for the kernel); the
+    value arrays may be views that a backend refreshes in place.
     """
 
     qpos: np.ndarray
@@ -41,6 +44,17 @@ class RobotState:
     qpos_index: np.ndarray
     dof_index: np.ndarray
     site_index: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = self.site_index.shape[0]
+        if self.qpos_index.shape != (n, ARM_DOF) or self.dof_index.shape != (n, ARM_DOF):
+            raise ValueError(f"qpos_index and dof_index must have shape ({n}, {ARM_DOF})")
+        if self.jacobian.shape[:2] != (n, 6):
+            raise ValueError(f"jacobian must have shape ({n}, 6, nv), got {self.jacobian.shape}")
+        # The three index arrays side by side, (n_arms, 15), for the compiled kernel.
+        self.packed_index = np.ascontiguousarray(
+            np.hstack([self.qpos_index, self.dof_index, self.site_index[:, None]]), dtype=np.int64
+        )
 
     @property
     def n_arms(self) -> int:
@@ -58,9 +72,11 @@ class RobotState:
         return self.site_pos[s].copy(), self.site_mat[s].reshape(3, 3).copy()
 
 
-@dataclass
 class TaskReference:
     """Desired tool poses and twists of ``n_arms`` arms, world frame.
+
+    All three are views of one (n_arms, 18) buffer, ``packed``, that the compiled kernel
+    reads: position (3), rotation matrix row-major (9), twist (6).
 
     Attributes:
         position: (n_arms, 3) desired tool position x_d, m.
@@ -68,14 +84,14 @@ class TaskReference:
         twist: (n_arms, 6) desired linear (m/s) and angular (rad/s) velocity.
     """
 
-    position: np.ndarray
-    rotation: np.ndarray
-    twist: np.ndarray
+    def __init__(self, n_arms: int) -> None:
+        self.packed = np.zeros((n_arms, 18))
+        self.position = self.packed[:, 0:3]
+        self.rotation = self.packed[:, 3:12].reshape(n_arms, 3, 3)
+        self.twist = self.packed[:, 12:18]
+        self.rotation[:] = np.eye(3)
 
     @classmethod
     def zeros(cls, n_arms: int) -> TaskReference:
-        return cls(
-            position=np.zeros((n_arms, 3)),
-            rotation=np.tile(np.eye(3), (n_arms, 1, 1)),
-            twist=np.zeros((n_arms, 6)),
-        )
+        """Zero positions and twists, identity orientations."""
+        return cls(n_arms)

@@ -25,7 +25,7 @@ from controllers.state import ARM_DOF
 from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
 from telecoop_envs.mujoco_state import MujocoRobotState
 from telecoop_envs.observations import ObservationField, ObservationLayout
-from telecoop_envs.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, SceneConfig, build_scene
+from telecoop_envs.scene import FINGER_TRAVEL, TABLE_TOP_HEIGHT, SceneConfig, build_scene
 from telecoop_envs.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
 
 ACTION_MODES = ("via_point",)
@@ -113,6 +113,8 @@ class TeleCoopEnv(gym.Env):
         self.observation_space = self.observation_layout.space()
         self.tool_command = np.zeros(self.n_arms)
         self._failed = False
+        self._warnings_before = [0] * len(_INSTABILITY_WARNINGS)
+        self._last_observation: np.ndarray | dict[str, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ task hooks
     def _task_scene_config(self) -> SceneConfig:
@@ -185,9 +187,10 @@ class TeleCoopEnv(gym.Env):
             qpos[arm.qpos_index] += noise[i]
         self.tool_command = self._task_initial_tool_command().astype(np.float64)
         self._apply_tool_commands()
-        for arm, command in zip(self.arms, self.tool_command, strict=True):
+        for arm in self.arms:  # start the fingers where their servo holds them
             if arm.gripper_actuator >= 0:
-                qpos[self.model.jnt_qposadr[self.model.actuator_trnid[arm.gripper_actuator, 0]]] = self.data.ctrl[arm.gripper_actuator]
+                finger = self.model.actuator_trnid[arm.gripper_actuator, 0]
+                qpos[self.model.jnt_qposadr[finger]] = self.data.ctrl[arm.gripper_actuator]
         self._set_physics_state(qpos, np.zeros(self.model.nv))
         self._task_reset()
         self._failed = False
@@ -319,16 +322,20 @@ class TeleCoopEnv(gym.Env):
         self._last_observation = observation
         return observation
 
-    def tracking_errors(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per-arm distance (m) and angle (rad) between the TCP and the path's desired pose."""
-        ref = self.trajectory.evaluate(self.data.time)
-        position = np.empty(self.n_arms)
+    def pose_errors(self, positions: np.ndarray, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-arm distance (m) and angle (rad) from each TCP to the given world poses."""
+        distance = np.empty(self.n_arms)
         angle = np.empty(self.n_arms)
         for i in range(self.n_arms):
             p, R = self.tool_pose(i)
-            position[i] = np.linalg.norm(ref.position[i] - p)
-            angle[i] = np.linalg.norm(matrix_to_rotvec(ref.rotation[i] @ R.T))
-        return position, angle
+            distance[i] = np.linalg.norm(positions[i] - p)
+            angle[i] = np.linalg.norm(matrix_to_rotvec(rotations[i] @ R.T))
+        return distance, angle
+
+    def tracking_errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-arm distance (m) and angle (rad) between the TCP and the path's desired pose."""
+        ref = self.trajectory.evaluate(self.data.time)
+        return self.pose_errors(ref.position, ref.rotation)
 
     def _info(self) -> dict[str, Any]:
         position_error, angle_error = self.tracking_errors()
@@ -359,5 +366,3 @@ class TeleCoopEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
 
-
-__all__ = ["ARM_NAMES", "TeleCoopEnv", "default_workspace"]

@@ -31,7 +31,6 @@ from controllers.robot_description import (
     panda_urdf,
     tool_spec,
 )
-from controllers.state import ARM_DOF
 
 ARM_NAMES = ("left", "right")
 TIMESTEP = 0.001  # s: the 1 kHz control and physics rate of the real Panda
@@ -192,6 +191,4 @@ def build_scene(config: SceneConfig | None = None) -> Scene:
     """Compile the dual-arm scene and collect each arm's indices."""
     config = SceneConfig() if config is None else config
     model = build_spec(config).compile()
-    arms = tuple(_arm_handles(model, name, config.tools[name]) for name in ARM_NAMES)
-    assert all(len(a.qpos_index) == ARM_DOF for a in arms)
-    return Scene(model=model, arms=arms)
+    return Scene(model=model, arms=tuple(_arm_handles(model, name, config.tools[name]) for name in ARM_NAMES))

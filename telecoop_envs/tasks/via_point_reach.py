@@ -88,13 +88,7 @@ class ViaPointReachEnv(TeleCoopEnv):
 
     def target_errors(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-arm distance (m) and angle (rad) from the TCP to the task target."""
-        position = np.empty(self.n_arms)
-        angle = np.empty(self.n_arms)
-        for i in range(self.n_arms):
-            p, R = self.tool_pose(i)
-            position[i] = np.linalg.norm(self.target_position[i] - p)
-            angle[i] = np.linalg.norm(matrix_to_rotvec(self.target_rotation[i] @ R.T))
-        return position, angle
+        return self.pose_errors(self.target_position, self.target_rotation)
 
     def _task_reward(self) -> float:
         position, angle = self.target_errors()
