@@ -18,7 +18,7 @@ from telecoop_envs.tasks.via_point_reach import ViaPointReachEnv
 
 # id -> (entry point, episode length in steps)
 ENVIRONMENTS = {
-    "TeleCoop/ViaPointReach-v0": ("telecoop_envs.tasks.via_point_reach:ViaPointReachEnv", 150),
+    "TeleCoop/ViaPointReach-v0": ("telecoop_envs.tasks.via_point_reach:ViaPointReachEnv", 200),
 }
 
 for _env_id, (_entry_point, _steps) in ENVIRONMENTS.items():

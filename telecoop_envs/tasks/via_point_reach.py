@@ -34,7 +34,7 @@ class ViaPointReachEnv(TeleCoopEnv):
         **kwargs: :class:`TeleCoopEnv` arguments.
     """
 
-    def __init__(self, target_period: float = 3.0, max_target_tilt: float = 0.3, **kwargs: Any) -> None:
+    def __init__(self, target_period: float = 5.0, max_target_tilt: float = 0.3, **kwargs: Any) -> None:
         if not (np.isfinite(target_period) and target_period > 0.0):
             raise ValueError(f"target_period must be finite and > 0 s, got {target_period}")
         if not (np.isfinite(max_target_tilt) and 0.0 <= max_target_tilt < np.pi):
