@@ -6,7 +6,7 @@ and seed it records, every 100 ms step, the TCP's distance to the cubic path's d
 pose (tracking error) and to the task target (reach error), and the reach error just
 before each target switch (settled accuracy).
 
-    python -m benchmarks.fic_vs_ic [--seeds 5] [--out results]
+    python -m benchmarks.fic_vs_ic [--seeds 10] [--out results]
 
 Writes ``results/fic_vs_ic_tracking.json`` and ``results/fic_vs_ic_tracking.png``.
 """
@@ -28,17 +28,20 @@ CONTROLLERS = ("fic", "ic")
 
 
 def run_episode(controller: str, seed: int) -> dict[str, np.ndarray]:
-    """One full episode; per-step arrays of shape (steps, 2 arms)."""
+    """One full episode; per-step arrays of shape (steps, 2 arms) and, if the simulation
+    diverged, ``failure`` (the env's reason; the episode's samples stop there)."""
     env = gym.make(ENV_ID, controller=controller)
     operator = ViaPointReachOperator(env)
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
     time, tracking_pos, tracking_rot, reach_pos, settled, force = [], [], [], [], [], []
     layout = u.observation_layout
+    failure = None
     while True:
         obs, _, terminated, truncated, info = env.step(operator.act(obs))
         if "failure" in info:
-            raise RuntimeError(f"{controller} seed {seed}: {info['failure']}")
+            failure = f"seed {seed}: {info['failure']}"
+            break
         time.append(info["time"])
         tracking_pos.append([info[a]["tracking_error_pos"] for a in ("left", "right")])
         tracking_rot.append([info[a]["tracking_error_rot"] for a in ("left", "right")])
@@ -57,6 +60,7 @@ def run_episode(controller: str, seed: int) -> dict[str, np.ndarray]:
         "reach_pos": np.array(reach_pos),
         "settled_pos": np.array(settled),
         "force": np.array(force),
+        "failure": failure,
     }
 
 
@@ -72,6 +76,8 @@ def summarise(episodes: list[dict[str, np.ndarray]]) -> dict[str, float]:
         "commanded_force_mean_N": float(cat["force"].mean()),
         "commanded_force_max_N": float(cat["force"].max()),
         "samples": int(cat["tracking_pos"].size),
+        "episodes": len(episodes),
+        "episodes_diverged": sum(e["failure"] is not None for e in episodes),
     }
 
 
@@ -99,7 +105,7 @@ def plot(episodes: dict[str, dict[str, np.ndarray]], path: pathlib.Path) -> None
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=5, help="episodes per controller (seeds 0..N-1)")
+    parser.add_argument("--seeds", type=int, default=10, help="episodes per controller (seeds 0..N-1)")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="output folder")
     parser.add_argument("--no-plot", action="store_true", help="skip the PNG (no matplotlib needed)")
     args = parser.parse_args(argv)
@@ -108,13 +114,19 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     runs = {c: [run_episode(c, seed) for seed in range(args.seeds)] for c in CONTROLLERS}
     summary = {c: summarise(runs[c]) for c in CONTROLLERS}
     command = f"python -m benchmarks.fic_vs_ic --seeds {args.seeds}"
-    json_path = write_json(args.out, "fic_vs_ic_tracking", {"env": ENV_ID, "seeds": args.seeds, "results": summary}, command)
+    failures = {c: [e["failure"] for e in runs[c] if e["failure"] is not None] for c in CONTROLLERS}
+    payload = {"env": ENV_ID, "seeds": args.seeds, "results": summary, "failures": failures}
+    json_path = write_json(args.out, "fic_vs_ic_tracking", payload, command)
     if not args.no_plot:
         plot({c: runs[c][0] for c in CONTROLLERS}, args.out / "fic_vs_ic_tracking.png")
     header = f"{'metric':34s}" + "".join(f"{c.upper():>12s}" for c in CONTROLLERS)
     print(header)
     for key in summary[CONTROLLERS[0]]:
         print(f"{key:34s}" + "".join(f"{summary[c][key]:12.2f}" for c in CONTROLLERS))
+    for c in CONTROLLERS:
+        for e in runs[c]:
+            if e["failure"] is not None:
+                print(f"{c.upper()} diverged, {e['failure']}")
     print(f"wrote {json_path}")
     return summary
 

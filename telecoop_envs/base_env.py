@@ -35,10 +35,17 @@ _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjW
 
 
 def default_workspace(base_position: np.ndarray) -> WorkspaceBounds:
-    """Set-point box in front of an arm: 0.3-0.7 m ahead, +-0.3 m aside, 5-60 cm above the table."""
+    """Set-point box in front of an arm: 0.30-0.65 m ahead, +-0.30 m aside, 5-55 cm above
+    the table.
+
+    Kept inside the Panda's dexterous region with the hand pointing down: the far corner
+    leaves the wrist ~7 cm short of full stretch (0.7 m from the shoulder) and the near
+    low corner keeps joint 4 off its -3.07 rad limit. Targets beyond it are reachable only
+    through a singular or folded-to-the-limit arm.
+    """
     x, y, _ = base_position
     return WorkspaceBounds(
-        low=(x + 0.30, y - 0.30, TABLE_TOP_HEIGHT + 0.05), high=(x + 0.70, y + 0.30, TABLE_TOP_HEIGHT + 0.60)
+        low=(x + 0.30, y - 0.30, TABLE_TOP_HEIGHT + 0.05), high=(x + 0.65, y + 0.30, TABLE_TOP_HEIGHT + 0.55)
     )
 
 
@@ -255,11 +262,12 @@ class TeleCoopEnv(gym.Env):
     def _simulate(self, n_ticks: int) -> None:
         """The 1 kHz loop: paths, both controllers and physics, ``n_ticks`` times."""
         m, d = self.model, self.data
-        robot, trajectory, controller, ctrl_index = self._robot, self.trajectory, self.controller, self._ctrl_index
+        robot, trajectory, controller = self._robot, self.trajectory, self.controller
+        ctrl, ctrl_index = d.ctrl, self._ctrl_index
         self._warnings_before = [d.warning[w].number for w in _INSTABILITY_WARNINGS]
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
-            controller.compute(robot.refresh(), trajectory.evaluate(d.time), d.ctrl, ctrl_index)
+            controller.compute(robot.refresh(), trajectory.evaluate(d.time), ctrl, ctrl_index)
             mujoco.mj_step2(m, d)
         mujoco.mj_forward(m, d)
 

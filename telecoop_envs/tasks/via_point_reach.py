@@ -1,8 +1,8 @@
 """ViaPointReach: both arms track random synchronous via-points in free space.
 
 Every ``target_period`` seconds a new target pose is drawn for each arm (uniformly in a
-box inside its workspace, orientation within ``max_target_tilt`` of the nominal), both at
-the same instant. The operator sees the targets and issues via-points; the reward is the
+dexterous box inside its workspace, orientation within ``max_target_tilt`` of the
+nominal), both at the same instant. The operator sees the targets and issues via-points; the reward is the
 negative tracking error of the TCPs to the targets. A task for tracking comparisons
 (FIC vs IC) and for RL sanity checks.
 """
@@ -20,7 +20,11 @@ from telecoop_envs.observations import ObservationField
 # Weight that converts orientation error to an equivalent distance in the reward, m/rad:
 # 0.1 m/rad makes 0.1 rad (5.7 deg) cost as much as 1 cm.
 ROTATION_REWARD_WEIGHT = 0.1
-TARGET_MARGIN = 0.05  # m: targets stay this far inside the workspace box
+# Targets are drawn in a box inside the workspace (world frame offsets from the arm base,
+# m). With the hand pointing down, points lower than ~20 cm above the table close to the
+# base need a straight wrist (joint 6 near pi: joints 5 and 7 collinear, a singularity)
+# and the far corners a straight elbow; the box keeps every target dexterous.
+TARGET_BOX_FROM_BASE = ((0.35, -0.25, 0.20), (0.60, 0.25, 0.50))
 SUCCESS_POSITION_TOLERANCE = 0.01  # m
 SUCCESS_ROTATION_TOLERANCE = 0.05  # rad
 
@@ -52,10 +56,9 @@ class ViaPointReachEnv(TeleCoopEnv):
         self._next_switch = 0.0
 
     def _draw_targets(self) -> None:
-        for i, box in enumerate(self.workspaces):
-            low = np.asarray(box.low) + TARGET_MARGIN
-            high = np.asarray(box.high) - TARGET_MARGIN
-            self.target_position[i] = self.np_random.uniform(low, high)
+        low, high = (np.asarray(corner) for corner in TARGET_BOX_FROM_BASE)
+        for i, arm in enumerate(self.arms):
+            self.target_position[i] = arm.base_position + self.np_random.uniform(low, high)
             direction = self.np_random.normal(size=3)
             direction /= np.linalg.norm(direction)
             angle = self.np_random.uniform(0.0, self.max_target_tilt)
