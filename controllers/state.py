@@ -60,17 +60,6 @@ class RobotState:
     def n_arms(self) -> int:
         return int(self.site_index.shape[0])
 
-    def arm_qpos(self, arm: int) -> np.ndarray:
-        return self.qpos[self.qpos_index[arm]]
-
-    def arm_qvel(self, arm: int) -> np.ndarray:
-        return self.qvel[self.dof_index[arm]]
-
-    def tool_pose(self, arm: int) -> tuple[np.ndarray, np.ndarray]:
-        """Tool-frame position (m) and rotation matrix of ``arm`` in the world frame."""
-        s = self.site_index[arm]
-        return self.site_pos[s].copy(), self.site_mat[s].reshape(3, 3).copy()
-
 
 class TaskReference:
     """Desired tool poses and twists of ``n_arms`` arms, world frame.

@@ -57,6 +57,12 @@ class ObservationLayout:
             return out
         return {f.name: np.asarray(values[f.name], dtype=np.float64).reshape(f.size).copy() for f in self.fields}
 
+    def describe(self) -> str:
+        """One line per field: flat indices, name, size and meaning."""
+        return "\n".join(
+            f"{self.slices[f.name].start:3d}-{self.slices[f.name].stop - 1:3d}  {f.name}: {f.doc}" for f in self.fields
+        )
+
     def get(self, observation: np.ndarray | dict[str, np.ndarray], name: str) -> np.ndarray:
         """Read one field back out of an observation of either mode."""
         if isinstance(observation, dict):
