@@ -96,6 +96,7 @@ def measure(controller: str, steps: int, repeats: int) -> dict[str, float]:
         "env_over_raw": env_tick / raw_tick,
         "real_time_factor": model.opt.timestep / env_tick,
         "controller_per_arm_tick_us": 1e6 * controller_per_arm,
+        "controller_per_arm_over_raw": controller_per_arm / raw_tick,
         "kernel_per_arm_tick_us": 1e6 * kernel_per_arm,
     }
 
