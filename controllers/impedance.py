@@ -228,6 +228,7 @@ class TaskSpaceImpedanceController:
         self.torque = np.zeros((n_arms, ARM_DOF))
         self._no_ctrl = np.zeros(1)
         self._no_ctrl_index = np.zeros((n_arms, 0), dtype=np.int64)
+        self._checked_inputs: tuple[int, ...] = ()
         self.reset(np.zeros((n_arms, ARM_DOF)))
 
     @property
@@ -267,6 +268,12 @@ class TaskSpaceImpedanceController:
         ctrl_index: np.ndarray | None = None,
     ) -> np.ndarray:
         """Joint torques (n_arms, 7), N m, for one tick; the returned array is internal state."""
+        ctrl = self._no_ctrl if ctrl is None else ctrl
+        ctrl_index = self._no_ctrl_index if ctrl_index is None else ctrl_index
+        inputs = (id(state), id(reference), id(ctrl), id(ctrl_index))
+        if inputs != self._checked_inputs:  # the compiled kernel does no bounds checks
+            self._check_inputs(state, reference, ctrl, ctrl_index)
+            self._checked_inputs = inputs
         task_space_torque_kernel(
             state.qpos,
             state.qvel,
@@ -281,10 +288,19 @@ class TaskSpaceImpedanceController:
             self._joint,
             self._axis_state,
             self.torque,
-            self._no_ctrl if ctrl is None else ctrl,
-            self._no_ctrl_index if ctrl_index is None else ctrl_index,
+            ctrl,
+            ctrl_index,
         )
         return self.torque
+
+    def _check_inputs(self, state: RobotState, reference: TaskReference, ctrl: np.ndarray, ctrl_index: np.ndarray) -> None:
+        n = self.n_arms
+        if state.n_arms != n or reference.packed.shape != (n, 18):
+            raise ValueError(f"controller for {n} arm(s) got a state of {state.n_arms} and a reference of {reference.packed.shape[0]}")
+        if ctrl_index.shape[0] != n or ctrl_index.shape[1] not in (0, ARM_DOF):
+            raise ValueError(f"ctrl_index must have shape ({n}, {ARM_DOF}), got {ctrl_index.shape}")
+        if ctrl_index.size and (ctrl_index.min() < 0 or ctrl_index.max() >= ctrl.shape[0]):
+            raise ValueError(f"ctrl_index out of range for a ctrl vector of {ctrl.shape[0]}")
 
 
 class FractalImpedanceController(TaskSpaceImpedanceController):

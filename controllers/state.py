@@ -51,6 +51,15 @@ class RobotState:
             raise ValueError(f"qpos_index and dof_index must have shape ({n}, {ARM_DOF})")
         if self.jacobian.shape[:2] != (n, 6):
             raise ValueError(f"jacobian must have shape ({n}, 6, nv), got {self.jacobian.shape}")
+        nv = self.qvel.shape[0]
+        checks = (
+            (self.qpos_index, self.qpos.shape[0], "qpos_index"),
+            (self.dof_index, min(nv, self.bias.shape[0], self.jacobian.shape[2]), "dof_index"),
+            (self.site_index, min(self.site_pos.shape[0], self.site_mat.shape[0]), "site_index"),
+        )
+        for index, size, name in checks:
+            if index.min() < 0 or index.max() >= size:
+                raise ValueError(f"{name} out of range (size {size}): {index}")
         # The three index arrays side by side, (n_arms, 15), for the compiled kernel.
         self.packed_index = np.ascontiguousarray(
             np.hstack([self.qpos_index, self.dof_index, self.site_index[:, None]]), dtype=np.int64

@@ -140,3 +140,15 @@ def test_both_arms_respond_independently(controller: str) -> None:
 
 def test_posture_default_is_the_panda_home() -> None:
     assert ControllerParams().null_space.posture == PANDA_HOME
+
+
+def test_mismatched_inputs_raise_instead_of_reading_out_of_bounds() -> None:
+    pm = PandaModel("pad")
+    state = pm.robot_state(Q, DQ)
+    with pytest.raises(ValueError, match="controller for 2 arm"):
+        make_controller("fic", n_arms=2).compute(state, TaskReference.zeros(2))
+    with pytest.raises(ValueError, match="ctrl_index out of range"):
+        make_controller("fic").compute(state, TaskReference.zeros(1), np.zeros(7), np.arange(3, 10)[None, :])
+    with pytest.raises(ValueError, match="dof_index out of range"):
+        fields = {k: v for k, v in state.__dict__.items() if k != "packed_index"}
+        type(state)(**{**fields, "dof_index": state.dof_index + 5})
