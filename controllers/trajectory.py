@@ -1,11 +1,16 @@
 """Synchronous cubic via-point paths for several arms (the paper's non-haptic GUI mode).
 
-A new set-point starts, for every arm at once, a straight-line path from the current
-desired pose to the new one with the cubic time law ``s(t) = 3 tau^2 - 2 tau^3``
-(``tau = t / T``, zero velocity at both ends); the orientation follows the geodesic
-(slerp) ``R(s) = exp(s phi) R_0`` with ``phi = log(R_1 R_0^T)`` in the world frame. The
-duration ``T`` is shared by all arms (synchronous via-points) and chosen so that no arm
-exceeds its speed limits (the cubic's peak speed is 1.5 d/T).
+A new set-point starts, for every arm at once, a cubic path from the current desired pose
+to the new one, ending at rest. From rest this is the paper's path: the straight line with
+the time law ``s(tau) = 3 tau^2 - 2 tau^3`` (``tau = t / T``, zero velocity at both ends),
+and the orientation on the geodesic ``R = exp(s phi) R_0`` with ``phi = log(R_1 R_0^T)``
+(world frame). When a new set-point interrupts a running path, the new cubic starts with
+the current desired velocity instead of zero (cubic Hermite), so streamed set-points
+(an operator or a policy at 10 Hz) keep the arm moving rather than restarting it from
+rest at every step; the reference stays continuous in pose and velocity.
+
+The duration ``T`` is shared by all arms (synchronous via-points) and chosen so that a
+path from rest stays within the speed limits (the cubic's peak speed is 1.5 d/T).
 """
 
 from __future__ import annotations
@@ -18,7 +23,6 @@ import numpy as np
 from controllers.so3 import matrix_to_rotvec_into, rotvec_to_matrix_into
 from controllers.state import TaskReference
 
-
 # Set-points closer than this (m, and rotation-matrix entries) count as unchanged: a
 # decoded action that only differs from the goal by round-off must not restart the path.
 SAME_SET_POINT = 1e-9
@@ -29,8 +33,8 @@ class TrajectoryLimits:
     """Speed limits of via-point paths.
 
     Attributes:
-        max_speed: peak tool speed, m/s.
-        max_angular_speed: peak tool angular speed, rad/s.
+        max_speed: peak tool speed of a path from rest, m/s.
+        max_angular_speed: peak tool angular speed of a path from rest, rad/s.
         min_duration: shortest path, s (keeps tiny corrections smooth).
     """
 
@@ -46,12 +50,33 @@ class TrajectoryLimits:
 
 
 @numba.njit(cache=True)
+def _left_jacobian_times(phi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = J_l(phi) v: the angular velocity of exp(phi(t)) R_0 for dphi/dt = v."""
+    theta = np.sqrt(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2])
+    if theta < 1e-9:
+        a, b = 0.5, 1.0 / 6.0
+    else:
+        a = (1.0 - np.cos(theta)) / (theta * theta)
+        b = (theta - np.sin(theta)) / (theta * theta * theta)
+    c0 = phi[1] * v[2] - phi[2] * v[1]
+    c1 = phi[2] * v[0] - phi[0] * v[2]
+    c2 = phi[0] * v[1] - phi[1] * v[0]
+    cc0 = phi[1] * c2 - phi[2] * c1
+    cc1 = phi[2] * c0 - phi[0] * c2
+    cc2 = phi[0] * c1 - phi[1] * c0
+    out[0] = v[0] + a * c0 + b * cc0
+    out[1] = v[1] + a * c1 + b * cc1
+    out[2] = v[2] + a * c2 + b * cc2
+
+
+@numba.njit(cache=True)
 def _evaluate_kernel(
     t: float,
     t0: float,
     duration: float,
     start_pos: np.ndarray,
     delta_pos: np.ndarray,
+    start_twist: np.ndarray,
     start_rot: np.ndarray,
     delta_rotvec: np.ndarray,
     out_pos: np.ndarray,
@@ -63,18 +88,25 @@ def _evaluate_kernel(
         tau = 0.0
     elif tau >= 1.0:
         tau = 1.0
-    s = tau * tau * (3.0 - 2.0 * tau)
-    s_dot = 6.0 * tau * (1.0 - tau) / duration
+    # Cubic Hermite ending at rest: p = p0 + h01 delta + h10 T v0.
+    h01 = tau * tau * (3.0 - 2.0 * tau)
+    h10 = tau * (1.0 - tau) * (1.0 - tau)
+    dh01 = 6.0 * tau * (1.0 - tau) / duration
+    dh10 = (1.0 - tau) * (1.0 - 3.0 * tau) / duration
     R = np.empty((3, 3))
-    r = np.empty(3)
+    phi = np.empty(3)
+    phi_dot = np.empty(3)
+    omega = np.empty(3)
     for a in range(start_pos.shape[0]):
         for i in range(3):
-            out_pos[a, i] = start_pos[a, i] + s * delta_pos[a, i]
-            out_twist[a, i] = s_dot * delta_pos[a, i]
-            out_twist[a, 3 + i] = s_dot * delta_rotvec[a, i]
-            r[i] = s * delta_rotvec[a, i]
-        rotvec_to_matrix_into(r, R)
+            out_pos[a, i] = start_pos[a, i] + h01 * delta_pos[a, i] + h10 * duration * start_twist[a, i]
+            out_twist[a, i] = dh01 * delta_pos[a, i] + dh10 * duration * start_twist[a, i]
+            phi[i] = h01 * delta_rotvec[a, i] + h10 * duration * start_twist[a, 3 + i]
+            phi_dot[i] = dh01 * delta_rotvec[a, i] + dh10 * duration * start_twist[a, 3 + i]
+        _left_jacobian_times(phi, phi_dot, omega)
+        rotvec_to_matrix_into(phi, R)
         for i in range(3):
+            out_twist[a, 3 + i] = omega[i]
             for j in range(3):
                 out_rot[a, i, j] = R[i, 0] * start_rot[a, 0, j] + R[i, 1] * start_rot[a, 1, j] + R[i, 2] * start_rot[a, 2, j]
 
@@ -90,19 +122,21 @@ class ViaPointTrajectory:
         self.goal_rotation = np.tile(np.eye(3), (n_arms, 1, 1))
         self._start_pos = np.zeros((n_arms, 3))
         self._delta_pos = np.zeros((n_arms, 3))
+        self._start_twist = np.zeros((n_arms, 6))
         self._start_rot = np.tile(np.eye(3), (n_arms, 1, 1))
         self._delta_rotvec = np.zeros((n_arms, 3))
         self._t0 = 0.0
         self._duration = 1.0
 
     def reset(self, t: float, position: np.ndarray, rotation: np.ndarray) -> None:
-        """Hold the given poses (n_arms, 3) m and (n_arms, 3, 3) from time ``t`` (s)."""
+        """Hold the given poses (n_arms, 3) m and (n_arms, 3, 3) at rest from time ``t`` (s)."""
         self.goal_position[:] = position
         self.goal_rotation[:] = rotation
         self._start_pos[:] = position
         self._start_rot[:] = rotation
         self._delta_pos[:] = 0.0
         self._delta_rotvec[:] = 0.0
+        self._start_twist[:] = 0.0
         self._t0 = t
         self._duration = self.limits.min_duration
         self.evaluate(t)
@@ -110,9 +144,9 @@ class ViaPointTrajectory:
     def set_via_points(self, t: float, position: np.ndarray, rotation: np.ndarray) -> float:
         """Start synchronous paths at time ``t`` (s) toward new set-points.
 
-        Paths start from the current desired pose. A set-point equal to the current goal
-        (to round-off, ``SAME_SET_POINT``) leaves a running path undisturbed. Returns the
-        remaining path duration (s).
+        Paths start from the current desired pose and velocity. A set-point equal to the
+        current goal (to round-off, ``SAME_SET_POINT``) leaves a running path undisturbed.
+        Returns the remaining path duration (s).
         """
         position = np.asarray(position, dtype=np.float64)
         rotation = np.asarray(rotation, dtype=np.float64)
@@ -121,6 +155,7 @@ class ViaPointTrajectory:
         self.evaluate(t)
         self._start_pos[:] = self.reference.position
         self._start_rot[:] = self.reference.rotation
+        self._start_twist[:] = self.reference.twist
         self._delta_pos[:] = position - self._start_pos
         rotvec = np.empty(3)
         for a in range(self.n_arms):
@@ -147,6 +182,7 @@ class ViaPointTrajectory:
             self._duration,
             self._start_pos,
             self._delta_pos,
+            self._start_twist,
             self._start_rot,
             self._delta_rotvec,
             ref.position,

@@ -58,3 +58,35 @@ def test_unchanged_set_point_does_not_restart_the_path() -> None:
 def test_trajectory_limits_validate() -> None:
     with pytest.raises(ValueError, match="max_speed"):
         TrajectoryLimits(max_speed=0.0)
+
+
+def test_interrupting_a_path_keeps_pose_and_velocity_continuous() -> None:
+    traj = ViaPointTrajectory(1)
+    traj.reset(0.0, np.zeros((1, 3)), np.eye(3)[None])
+    traj.set_via_points(0.0, np.array([[0.3, 0.0, 0.0]]), rotvec_to_matrix([0.0, 0.0, 0.8])[None])
+    before = traj.evaluate(0.7)
+    position, rotation, twist = before.position.copy(), before.rotation.copy(), before.twist.copy()
+    assert np.linalg.norm(twist[0, :3]) > 0.05  # it is moving when interrupted
+    duration = traj.set_via_points(0.7, np.array([[0.1, 0.2, 0.0]]), rotvec_to_matrix([0.3, 0.0, 0.0])[None])
+    after = traj.evaluate(0.7)
+    np.testing.assert_allclose(after.position, position, atol=1e-12)
+    np.testing.assert_allclose(after.rotation, rotation, atol=1e-12)
+    np.testing.assert_allclose(after.twist, twist, atol=1e-12)
+    end = traj.evaluate(0.7 + duration)
+    np.testing.assert_allclose(end.position, [[0.1, 0.2, 0.0]], atol=1e-12)
+    np.testing.assert_allclose(end.rotation[0], rotvec_to_matrix([0.3, 0.0, 0.0]), atol=1e-12)
+    np.testing.assert_allclose(end.twist, 0.0, atol=1e-12)
+
+
+def test_twist_is_the_derivative_of_the_reference_pose() -> None:
+    traj = ViaPointTrajectory(1)
+    traj.reset(0.0, np.zeros((1, 3)), rotvec_to_matrix([0.2, -0.1, 0.4])[None])
+    traj.set_via_points(0.0, np.array([[0.1, -0.2, 0.05]]), rotvec_to_matrix([1.0, 0.5, -0.3])[None])
+    traj.set_via_points(0.4, np.array([[0.0, 0.1, 0.1]]), rotvec_to_matrix([-0.4, 0.9, 0.2])[None])
+    h = 1e-6
+    for t in (0.45, 0.8, 1.3):
+        twist = traj.evaluate(t).twist[0].copy()
+        p0, R0 = traj.evaluate(t - h).position[0].copy(), traj.evaluate(t - h).rotation[0].copy()
+        p1, R1 = traj.evaluate(t + h).position[0].copy(), traj.evaluate(t + h).rotation[0].copy()
+        np.testing.assert_allclose(twist[:3], (p1 - p0) / (2 * h), atol=1e-6)
+        np.testing.assert_allclose(twist[3:], matrix_to_rotvec(R1 @ R0.T) / (2 * h), atol=1e-6)
