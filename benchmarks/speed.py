@@ -75,7 +75,7 @@ def measure(controller: str, steps: int, repeats: int) -> dict[str, float]:
 
     raw_tick = _best(run_raw, repeats) / ticks
 
-    robot, ctrl, ref = u._robot, u.controller, u.trajectory.evaluate(u.data.time)
+    robot, ctrl, ref = u.robot, u.controller, u.trajectory.evaluate(u.data.time)
     n_calls = 20_000
 
     def run_controller() -> None:

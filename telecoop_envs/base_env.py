@@ -20,7 +20,7 @@ import numpy as np
 from controllers.impedance import CONTROLLERS, make_controller
 from controllers.params import PANDA_HOME, ControllerParams
 from controllers.robot_description import tool_spec
-from controllers.so3 import matrix_to_rotvec
+from controllers.so3 import orientation_error
 from controllers.state import ARM_DOF
 from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
 from telecoop_envs.mujoco_state import MujocoRobotState
@@ -109,7 +109,7 @@ class TeleCoopEnv(gym.Env):
 
         self.controller = make_controller(controller, controller_params, n_arms=self.n_arms, dt=self.model.opt.timestep)
         self.trajectory = ViaPointTrajectory(self.n_arms, trajectory_limits)
-        self._robot = MujocoRobotState(self.model, self.data, self.arms)
+        self.robot = MujocoRobotState(self.model, self.data, self.arms)  # the controllers' view of data
         self._ctrl_index = np.stack([a.actuator_index for a in self.arms])
         self._home_qpos = self._home_configuration()
         self.nominal_rotations = self._nominal_tool_rotations()
@@ -122,6 +122,7 @@ class TeleCoopEnv(gym.Env):
         self._failed = False
         self._warnings_before = [0] * len(_INSTABILITY_WARNINGS)
         self._last_observation: np.ndarray | dict[str, np.ndarray] | None = None
+        self._step_wrench = np.zeros((self.n_arms, 6))
 
     # ------------------------------------------------------------------ task hooks
     def _task_scene_config(self) -> SceneConfig:
@@ -217,7 +218,7 @@ class TeleCoopEnv(gym.Env):
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
-        state = self._robot.refresh()
+        state = self.robot.refresh()
         self.controller.reset(np.stack([self.data.qfrc_bias[a.dof_index] for a in self.arms]))
         self.trajectory.reset(
             self.data.time,
@@ -262,7 +263,7 @@ class TeleCoopEnv(gym.Env):
     def _simulate(self, n_ticks: int) -> None:
         """The 1 kHz loop: paths, both controllers and physics, ``n_ticks`` times."""
         m, d = self.model, self.data
-        robot, trajectory, controller = self._robot, self.trajectory, self.controller
+        robot, trajectory, controller = self.robot, self.trajectory, self.controller
         ctrl, ctrl_index = d.ctrl, self._ctrl_index
         self._warnings_before = [d.warning[w].number for w in _INSTABILITY_WARNINGS]
         for _ in range(n_ticks):
@@ -318,10 +319,10 @@ class TeleCoopEnv(gym.Env):
             values[f"{n}/joint_pos"] = d.qpos[arm.qpos_index]
             values[f"{n}/joint_vel"] = d.qvel[arm.dof_index]
             values[f"{n}/tcp_pos"] = position
-            values[f"{n}/tcp_rot"] = matrix_to_rotvec(rotation @ self.nominal_rotations[i].T)
+            values[f"{n}/tcp_rot"] = orientation_error(rotation, self.nominal_rotations[i])
             values[f"{n}/setpoint_pos"] = self.trajectory.goal_position[i]
-            values[f"{n}/setpoint_rot"] = matrix_to_rotvec(self.trajectory.goal_rotation[i] @ self.nominal_rotations[i].T)
-            values[f"{n}/flange_wrench"] = self.flange_wrench(i)
+            values[f"{n}/setpoint_rot"] = orientation_error(self.trajectory.goal_rotation[i], self.nominal_rotations[i])
+            values[f"{n}/flange_wrench"] = self._step_wrench[i] = self.flange_wrench(i)
             values[f"{n}/tool_command"] = self.tool_command[i : i + 1]
         return values
 
@@ -337,7 +338,7 @@ class TeleCoopEnv(gym.Env):
         for i in range(self.n_arms):
             p, R = self.tool_pose(i)
             distance[i] = np.linalg.norm(positions[i] - p)
-            angle[i] = np.linalg.norm(matrix_to_rotvec(rotations[i] @ R.T))
+            angle[i] = np.linalg.norm(orientation_error(rotations[i], R))
         return distance, angle
 
     def tracking_errors(self) -> tuple[np.ndarray, np.ndarray]:
@@ -352,7 +353,7 @@ class TeleCoopEnv(gym.Env):
             info[arm.name] = {
                 "tracking_error_pos": float(position_error[i]),
                 "tracking_error_rot": float(angle_error[i]),
-                "flange_wrench": self.flange_wrench(i),
+                "flange_wrench": self._step_wrench[i].copy(),  # read once, by the observation
                 "commanded_wrench": self.controller.wrench[i].copy(),
                 "phase": self.controller.phase[i].copy(),
                 "torque": self.controller.torque[i].copy(),

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from controllers.so3 import matrix_to_rotvec, rotvec_to_matrix
+from controllers.so3 import orientation_error, rotvec_to_matrix
 
 ARM_ACTION_SIZE = 7
 TARGET_MODES = ("absolute", "delta")
@@ -92,7 +92,7 @@ class ViaPointActionMap:
 
     def _rotation_offset(self, rotation: np.ndarray, arm: int) -> np.ndarray:
         """World-frame rotation vector of ``rotation`` relative to the nominal, rad."""
-        return matrix_to_rotvec(rotation @ self.nominal_rotations[arm].T)
+        return orientation_error(rotation, self.nominal_rotations[arm])
 
     def decode(
         self, action: np.ndarray, goal_position: np.ndarray, goal_rotation: np.ndarray
@@ -141,7 +141,7 @@ class ViaPointActionMap:
                 if goal_position is None or goal_rotation is None:
                     raise ValueError("delta-mode encoding needs the current set-points")
                 action[i, :3] = (np.asarray(position[i]) - goal_position[i]) / cfg.max_position_step
-                step = matrix_to_rotvec(rotation[i] @ goal_rotation[i].T) / cfg.max_rotation_step
+                step = orientation_error(rotation[i], goal_rotation[i]) / cfg.max_rotation_step
                 action[i, 3:6] = _clip_rotvec(step, 1.0)
             action[i, 6] = tool[i]
         return np.clip(action, -1.0, 1.0).astype(np.float32).ravel()

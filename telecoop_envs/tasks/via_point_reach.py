@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from controllers.so3 import matrix_to_rotvec, rotvec_to_matrix
+from controllers.so3 import orientation_error, rotvec_to_matrix
 from telecoop_envs.base_env import TeleCoopEnv
 from telecoop_envs.observations import ObservationField
 
@@ -85,7 +85,7 @@ class ViaPointReachEnv(TeleCoopEnv):
         values: dict[str, np.ndarray] = {}
         for i, arm in enumerate(self.arms):
             values[f"{arm.name}/target_pos"] = self.target_position[i]
-            values[f"{arm.name}/target_rot"] = matrix_to_rotvec(self.target_rotation[i] @ self.nominal_rotations[i].T)
+            values[f"{arm.name}/target_rot"] = orientation_error(self.target_rotation[i], self.nominal_rotations[i])
         values["time_to_switch"] = np.array([self._next_switch - self.data.time])
         return values
 
