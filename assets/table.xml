@@ -7,7 +7,7 @@ The table is static (welded to the world), so its mass does not enter the dynami
 <mujoco model="table">
   <worldbody>
     <body name="body" pos="0.35 0 0">
-      <geom name="top" type="box" size="0.65 0.8 0.02" pos="0 0 0.73" friction="0.5 0.005 0.0001" rgba="0.72 0.6 0.45 1"/>
+      <geom name="top" type="box" size="0.65 0.8 0.02" pos="0 0 0.73" contype="3" conaffinity="3" friction="0.5 0.005 0.0001" rgba="0.72 0.6 0.45 1"/>
       <geom name="leg_fl" type="box" size="0.03 0.03 0.355" pos="0.6 0.75 0.355" rgba="0.3 0.3 0.3 1"/>
       <geom name="leg_fr" type="box" size="0.03 0.03 0.355" pos="0.6 -0.75 0.355" rgba="0.3 0.3 0.3 1"/>
       <geom name="leg_bl" type="box" size="0.03 0.03 0.355" pos="-0.6 0.75 0.355" rgba="0.3 0.3 0.3 1"/>

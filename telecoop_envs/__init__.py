@@ -14,15 +14,19 @@ from __future__ import annotations
 import gymnasium as gym
 
 from telecoop_envs.base_env import TeleCoopEnv
+from telecoop_envs.tasks.drilling import DrillingEnv
 from telecoop_envs.tasks.via_point_reach import ViaPointReachEnv
 
-# id -> (entry point, episode length in steps)
+# id -> (entry point, episode length in steps, default kwargs)
 ENVIRONMENTS = {
-    "TeleCoop/ViaPointReach-v0": ("telecoop_envs.tasks.via_point_reach:ViaPointReachEnv", 200),
+    "TeleCoop/ViaPointReach-v0": ("telecoop_envs.tasks.via_point_reach:ViaPointReachEnv", 200, {}),
+    "TeleCoop/DrillWood-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "wood"}),
+    "TeleCoop/DrillPLA-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "pla"}),
+    "TeleCoop/DrillCarton-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "carton"}),
 }
 
-for _env_id, (_entry_point, _steps) in ENVIRONMENTS.items():
+for _env_id, (_entry_point, _steps, _kwargs) in ENVIRONMENTS.items():
     if _env_id not in gym.registry:
-        gym.register(id=_env_id, entry_point=_entry_point, max_episode_steps=_steps)
+        gym.register(id=_env_id, entry_point=_entry_point, max_episode_steps=_steps, kwargs=_kwargs)
 
-__all__ = ["ENVIRONMENTS", "TeleCoopEnv", "ViaPointReachEnv"]
+__all__ = ["ENVIRONMENTS", "DrillingEnv", "TeleCoopEnv", "ViaPointReachEnv"]

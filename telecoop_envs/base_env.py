@@ -11,7 +11,8 @@ episode reset, extra observation fields, reward, termination and info.
 
 from __future__ import annotations
 
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Protocol
 
 import gymnasium as gym
 import mujoco
@@ -25,13 +26,35 @@ from controllers.state import ARM_DOF
 from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
 from telecoop_envs.mujoco_state import MujocoRobotState
 from telecoop_envs.observations import ObservationField, ObservationLayout
-from telecoop_envs.scene import FINGER_TRAVEL, TABLE_TOP_HEIGHT, SceneConfig, build_scene
+from telecoop_envs.scene import FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
 from telecoop_envs.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
 
 ACTION_MODES = ("via_point",)
 # A joint faster than this multiple of its rated limit means the simulation diverged.
 DIVERGENCE_VELOCITY_FACTOR = 4.0
 _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+class TickModel(Protocol):
+    """A force model that runs inside the 1 kHz loop (a material, a co-worker's hand).
+
+    ``begin_step`` is called once per env step, with the env's generator for every random
+    draw; ``apply`` once per tick, after MuJoCo's position and velocity stages, and adds
+    its wrenches to ``data.xfrc_applied`` (which the env clears every tick).
+    """
+
+    def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None: ...
+
+    def apply(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class EnvState:
+    """Everything needed to put the env back where it was: joint state and task state."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    task: Any
 
 
 def default_workspace(base_position: np.ndarray) -> WorkspaceBounds:
@@ -113,7 +136,7 @@ class TeleCoopEnv(gym.Env):
         self._ctrl_index = np.stack([a.actuator_index for a in self.arms])
         self._home_qpos = self._home_configuration()
         self.nominal_rotations = self._nominal_tool_rotations()
-        self.workspaces = tuple(self._task_workspace(arm.base_position) for arm in self.arms)
+        self.workspaces = tuple(self._task_workspace(arm) for arm in self.arms)
         self.action_map = ViaPointActionMap(ViaPointActionConfig(target_mode=target_mode), self.workspaces, self.nominal_rotations)
         self.action_space = self.action_map.space
         self.observation_layout = ObservationLayout(self._robot_observation_fields() + self._task_observation_fields(), obs_mode)
@@ -123,13 +146,25 @@ class TeleCoopEnv(gym.Env):
         self._warnings_before = [0] * len(_INSTABILITY_WARNINGS)
         self._last_observation: np.ndarray | dict[str, np.ndarray] | None = None
         self._step_wrench = np.zeros((self.n_arms, 6))
+        self.tick_models: tuple[TickModel, ...] = tuple(self._task_tick_models())
 
     # ------------------------------------------------------------------ task hooks
     def _task_scene_config(self) -> SceneConfig:
         return SceneConfig()
 
-    def _task_workspace(self, base_position: np.ndarray) -> WorkspaceBounds:
-        return default_workspace(base_position)
+    def _task_workspace(self, arm: ArmHandles) -> WorkspaceBounds:
+        return default_workspace(arm.base_position)
+
+    def _task_tick_models(self) -> list[TickModel]:
+        """Force models run every tick (materials, co-workers); built after the scene."""
+        return []
+
+    def _task_get_state(self) -> Any:
+        """A copy of the task's own state (e.g. drilled holes), for :meth:`get_state`."""
+        return None
+
+    def _task_set_state(self, state: Any) -> None:
+        """Restore what :meth:`_task_get_state` returned."""
 
     def _task_reset(self) -> None:
         """Draw the episode's task state (from ``self.np_random``)."""
@@ -204,8 +239,16 @@ class TeleCoopEnv(gym.Env):
         self._failed = False
         return self._observation(), self._info()
 
-    def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
-        """Set joint positions and velocities; controllers and paths re-anchor at the new pose."""
+    def get_state(self) -> EnvState:
+        """A copy of the joint state and the task state (holes, targets...)."""
+        return EnvState(qpos=self.data.qpos.copy(), qvel=self.data.qvel.copy(), task=self._task_get_state())
+
+    def set_state(self, qpos: np.ndarray, qvel: np.ndarray, task_state: Any = None) -> None:
+        """Set joint positions and velocities; controllers and paths re-anchor at the new pose.
+
+        The task state (e.g. drilled holes) is kept, or replaced by ``task_state`` from
+        :meth:`get_state` when given.
+        """
         qpos = np.asarray(qpos, dtype=np.float64)
         qvel = np.asarray(qvel, dtype=np.float64)
         if qpos.shape != (self.model.nq,) or qvel.shape != (self.model.nv,):
@@ -213,6 +256,8 @@ class TeleCoopEnv(gym.Env):
         if not (np.all(np.isfinite(qpos)) and np.all(np.isfinite(qvel))):
             raise ValueError("set_state got non-finite qpos or qvel")
         self._set_physics_state(qpos, qvel)
+        if task_state is not None:
+            self._task_set_state(task_state)
 
     def _set_physics_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         self.data.qpos[:] = qpos
@@ -261,14 +306,21 @@ class TeleCoopEnv(gym.Env):
                 self.data.ctrl[arm.gripper_actuator] = 0.5 * (command + 1.0) * FINGER_TRAVEL
 
     def _simulate(self, n_ticks: int) -> None:
-        """The 1 kHz loop: paths, both controllers and physics, ``n_ticks`` times."""
+        """The 1 kHz loop: paths, both controllers, tick models and physics, ``n_ticks`` times."""
         m, d = self.model, self.data
         robot, trajectory, controller = self.robot, self.trajectory, self.controller
         ctrl, ctrl_index = d.ctrl, self._ctrl_index
+        tick_models, applied = self.tick_models, d.xfrc_applied
+        for tick_model in tick_models:
+            tick_model.begin_step(n_ticks, self.np_random)
         self._warnings_before = [d.warning[w].number for w in _INSTABILITY_WARNINGS]
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
             controller.compute(robot.refresh(), trajectory.evaluate(d.time), ctrl, ctrl_index)
+            if tick_models:
+                applied[:] = 0.0
+                for tick_model in tick_models:
+                    tick_model.apply()
             mujoco.mj_step2(m, d)
         mujoco.mj_forward(m, d)
 

@@ -3,7 +3,7 @@
 Both arms load the prepared example-robot-data URDF (:mod:`controllers.robot_description`)
 and are attached twice with the prefixes ``left/`` and ``right/``. They stand on the back
 edge of the table, bases not rotated, facing +x (the paper's Fig. 1b); ``left`` is at +y.
-Physics runs at 1 ms with the implicit-fast integrator. Each arm gets torque actuators
+Physics runs at 1 ms with the implicit-fast integrator and elliptic friction cones. Each arm gets torque actuators
 with the Panda's torque limits as ``ctrlrange``, a TCP site, a force/torque sensor at the
 flange, and a tool (Panda hand by default; Dremel or pad). Self-collisions the Panda SRDF
 disables are excluded, or every step would carry spurious adjacent-link contacts.
@@ -41,6 +41,8 @@ BASE_POSITIONS = {"left": (0.0, 0.4, TABLE_TOP_HEIGHT), "right": (0.0, -0.4, TAB
 FINGER_TRAVEL = 0.04  # m per finger
 GRIPPER_FORCE_LIMIT = 70.0  # N
 GRIPPER_STIFFNESS = 2000.0  # N/m: position servo, critically damped (dampratio 1)
+
+FRICTION_IMPRATIO = 10.0  # frictional-to-normal constraint impedance ratio (MuJoCo option)
 
 PropBuilder = Callable[[mujoco.MjSpec], None]
 
@@ -151,6 +153,11 @@ def build_spec(config: SceneConfig) -> mujoco.MjSpec:
     spec.modelname = "telecoop_dual_panda"
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # Elliptic friction cones with impratio 10 (MuJoCo's advice against slip): with the
+    # default pyramidal cones a pad-secured workpiece crept 0.1 mm/s under 0.3 N of
+    # lateral load (soft-contact slip); with these settings, 0.01 mm/s.
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = FRICTION_IMPRATIO
     spec.visual.global_.offwidth = 640
     spec.visual.global_.offheight = 480
     world = spec.worldbody

@@ -1,0 +1,122 @@
+"""Exp. 1 of the paper: drilling clamped wood, the same command under FIC and IC.
+
+The wood brick is clamped to the table (``fixture="clamp"``); the scripted drilling
+operator approaches a pattern point, starts the spindle and moves the set-point at 2 cm/s
+to ``command_depth`` below the face, holds it for ``hold_time`` and retracts. The target
+depth is set beyond reach (30 mm) so the hold always lasts the full time. Recorded: the
+thrust at the F/T sensor and the tip position along the drilling axis over time (the
+paper's figure), peak and mean thrust, the hole depth reached, and the final error along
+the drilling axis (set-point depth minus tip depth at the end of the hold).
+
+The headline run uses the operator's default command (6 cm, 1 cm past the FIC's x_b); a
+sweep over command depths (3-7 cm) shows where the FIC's advantage comes from.
+
+    python -m benchmarks.drilling_exp1 [--seeds 3] [--out results]
+
+Writes ``results/drilling_exp1.json`` and ``results/drilling_exp1.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+import numpy as np
+
+from benchmarks.drilling_runs import DrillingRecord, mean_contact_thrust, run_drilling_episode
+from benchmarks.results_io import write_json
+from scripted_operators.drilling import DrillingCommand
+
+ENV_ID = "TeleCoop/DrillWood-v0"
+CONTROLLERS = ("fic", "ic")
+ENV_KWARGS = {"fixture": "clamp", "targets": (2,), "target_depth": 0.03}
+SWEEP_DEPTHS = (0.03, 0.04, 0.05, 0.06, 0.07)  # m below the face
+HOLD_TIME = 6.0  # s
+
+
+def summarise(record: DrillingRecord) -> dict[str, float]:
+    a = record.arrays()
+    drilling = np.isin(a["phase"], ("descend", "hold"))
+    end_of_hold = np.flatnonzero(a["phase"] == "hold")[-1]
+    return {
+        "peak_thrust_N": float(a["thrust"][drilling].max()),
+        "mean_thrust_N": mean_contact_thrust(record, drilling),
+        "approach_peak_thrust_N": float(a["thrust"][a["phase"] == "approach"].max()),
+        "depth_reached_mm": 1e3 * float(a["hole_depth"].max()),
+        "final_axial_error_mm": 1e3 * float(a["setpoint_depth"][end_of_hold] - a["tip_depth"][end_of_hold]),
+    }
+
+
+def plot(records: dict[str, DrillingRecord], path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for controller, colour in zip(CONTROLLERS, ("tab:blue", "tab:orange"), strict=True):
+        a = records[controller].arrays()
+        axes[0].plot(a["time"], a["thrust"], color=colour, label=controller.upper())
+        axes[1].plot(a["time"], 1e3 * a["tip_depth"], color=colour, label=f"{controller.upper()} tip")
+        axes[1].plot(a["time"], 1e3 * a["setpoint_depth"], color=colour, ls="--", lw=0.8, label=f"{controller.upper()} set-point")
+    axes[0].set_ylabel("thrust at F/T sensor [N]")
+    axes[1].set_ylabel("depth below the face [mm]")
+    axes[1].set_ylim(-35, 55)
+    axes[1].set_xlabel("time [s]")
+    axes[0].legend()
+    axes[1].legend(fontsize=8, ncol=2)
+    axes[0].set_title(f"Exp. 1: clamped wood, same command ({1e2 * DrillingCommand().command_depth:.0f} cm set-point depth), seed 0")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, default=3, help="episodes per controller and command (seeds 0..N-1)")
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="output folder")
+    parser.add_argument("--no-plot", action="store_true", help="skip the PNG (no matplotlib needed)")
+    args = parser.parse_args(argv)
+    if args.seeds < 1:
+        parser.error("--seeds must be >= 1")
+    results: dict[str, dict] = {}
+    failures: list[str] = []
+    headline: dict[str, DrillingRecord] = {}
+    for depth in SWEEP_DEPTHS:
+        command = DrillingCommand(command_depth=depth, hold_time=HOLD_TIME)
+        for controller in CONTROLLERS:
+            records = [run_drilling_episode(ENV_ID, controller, s, ENV_KWARGS, command) for s in range(args.seeds)]
+            failures += [f"{controller} {depth} m: {r.failure}" for r in records if r.failure]
+            good = [summarise(r) for r in records if r.failure is None]
+            key = f"{controller}@{1e3 * depth:.0f}mm"
+            results[key] = {k: float(np.mean([g[k] for g in good])) for k in good[0]} if good else {}
+            results[key]["episodes"] = len(good)
+            if depth == DrillingCommand().command_depth:
+                headline[controller] = records[0]
+    command_line = f"python -m benchmarks.drilling_exp1 --seeds {args.seeds}"
+    default_key = f"@{1e3 * DrillingCommand().command_depth:.0f}mm"
+    payload = {
+        "env": ENV_ID,
+        "env_kwargs": {k: list(v) if isinstance(v, tuple) else v for k, v in ENV_KWARGS.items()},
+        "hold_time_s": HOLD_TIME,
+        "seeds": args.seeds,
+        "headline": {c: results[c + default_key] for c in CONTROLLERS},
+        "command_depth_sweep": results,
+        "paper": {"fic_thrust_N": 15.0, "ic_thrust_N": 3.0, "fic_deeper_by_mm": 10.0, "fic_final_axial_error_mm": 3.0},
+        "failures": failures,
+    }
+    json_path = write_json(args.out, "drilling_exp1", payload, command_line)
+    if not args.no_plot and len(headline) == len(CONTROLLERS):
+        plot(headline, args.out / "drilling_exp1.png")
+    print(f"{'run':14s}{'peak N':>9s}{'mean N':>9s}{'depth mm':>10s}{'axial err mm':>14s}")
+    for key, r in results.items():
+        if r.get("episodes"):
+            print(f"{key:14s}{r['peak_thrust_N']:9.2f}{r['mean_thrust_N']:9.2f}{r['depth_reached_mm']:10.2f}{r['final_axial_error_mm']:14.2f}")
+    for f in failures:
+        print("diverged:", f)
+    print(f"wrote {json_path}")
+    return results
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,173 @@
+"""A GUI-style drilling operator for the drilling envs (the paper's Exp. 1-4 command).
+
+For each target it reads from the observation (the same one a learned policy gets):
+
+1. *approach*: the drill set-point ``approach_height`` above the target on the drilling
+   axis, bit aligned with the axis, spindle off; the pad arm presses its pad
+   ``press_depth`` into the workpiece at the securing point (with ``fixture="clamp"`` it
+   stays where it is);
+2. *descend*: once the tip has settled within ``settle_tolerance`` of the approach point,
+   the spindle starts and the set-point moves along the axis at ``descent_speed`` down to
+   ``command_depth`` below the face, where it stays (*hold*) until the hole is as deep as
+   the target asks or ``hold_time`` has passed;
+3. *retract*: back to the approach point; the spindle stops once the bit is out; then the
+   next target.
+
+The command is the same for every controller and material: no per-controller tuning.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import gymnasium as gym
+import numpy as np
+
+from controllers.so3 import rotvec_to_matrix
+from telecoop_envs.tasks.drilling import DRILL_ARM, SECURE_ARM, SECURE_POINT, DrillingEnv
+
+PHASES = ("approach", "descend", "hold", "retract")
+PAD_SETTLE_TOLERANCE = 0.005  # m: the pad is over its point and may press
+
+
+@dataclass(frozen=True)
+class DrillingCommand:
+    """The operator's command, SI units.
+
+    Attributes:
+        approach_height: start of the descent above the face, m.
+        command_depth: set-point depth below the face at the end of the descent, m. The
+            default, 6 cm, lies 1 cm past the FIC's saturation boundary x_b = 5 cm: the
+            largest push the FIC allows (F_max) while the bit stalls at the face; the IC
+            gets the same set-point (K_zeta x 6 cm = 6 N). ``benchmarks.drilling_exp1``
+            sweeps 3-7 cm.
+        descent_speed: set-point speed along the axis during the descent, m/s.
+        hold_time: longest hold at the command depth, s.
+        press_depth: pad set-point below the face at the securing point, m.
+        settle_tolerance: tip distance to the approach point that starts the descent, m.
+        settle_time: least time spent approaching (lets the pad load the workpiece), s.
+    """
+
+    approach_height: float = 0.03
+    command_depth: float = 0.06
+    descent_speed: float = 0.02
+    hold_time: float = 6.0
+    press_depth: float = 0.03
+    settle_tolerance: float = 0.001
+    settle_time: float = 1.5
+
+    def __post_init__(self) -> None:
+        for name in ("approach_height", "command_depth", "descent_speed", "hold_time", "settle_tolerance"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0.0):
+                raise ValueError(f"DrillingCommand.{name} must be finite and > 0, got {value}")
+        for name in ("press_depth", "settle_time"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ValueError(f"DrillingCommand.{name} must be finite and >= 0, got {value}")
+
+
+class DrillingOperator:
+    """Scripted drilling operator: ``act(observation) -> action``; call ``reset()`` per episode."""
+
+    def __init__(self, env: gym.Env, command: DrillingCommand | None = None) -> None:
+        task = env.unwrapped
+        if not isinstance(task, DrillingEnv):
+            raise TypeError(f"DrillingOperator drives DrillingEnv, got {type(task).__name__}")
+        self.command = DrillingCommand() if command is None else command
+        self._layout = task.observation_layout
+        self._action_map = task.action_map
+        self._nominal = task.nominal_rotations
+        self._dt = task.dt
+        self._top_height = 0.5 * task.material.geometry.size[2]
+        self._secure = task.placement.fixture == "pad"
+        self.reset()
+
+    def reset(self) -> None:
+        self.phase = "approach"
+        self._phase_time = 0.0
+        self._descended = 0.0
+        self._targets_left = -1.0
+        self._pad_hold: tuple[np.ndarray, np.ndarray] | None = None
+        self._pad_pressing = False
+
+    def _enter(self, phase: str) -> None:
+        self.phase = phase
+        self._phase_time = 0.0
+
+    def act(self, observation) -> np.ndarray:
+        get = self._layout.get
+        c = self.command
+        target = get(observation, "target_pos")
+        axis = get(observation, "target_axis")
+        tip = get(observation, "left/tcp_pos")
+        targets_left = float(get(observation, "targets_left")[0])
+        if targets_left != self._targets_left:  # a new target: start over
+            self._targets_left = targets_left
+            self._enter("approach")
+        self._phase_time += self._dt
+        approach = target - axis * c.approach_height
+        face_height = float(-(tip - target) @ axis)  # tip height above the face along -axis, m
+        spindle = -1.0
+        if self.phase == "approach":
+            setpoint = approach
+            if self._phase_time >= c.settle_time and np.linalg.norm(tip - approach) < c.settle_tolerance:
+                self._descended = 0.0
+                self._enter("descend")
+        if self.phase == "descend":
+            spindle = 1.0
+            self._descended = min(self._descended + c.descent_speed * self._dt, c.approach_height + c.command_depth)
+            setpoint = approach + axis * self._descended
+            if self._descended >= c.approach_height + c.command_depth:
+                self._enter("hold")
+        if self.phase == "hold":
+            spindle = 1.0
+            setpoint = target + axis * c.command_depth
+            depth_reached = float(get(observation, "hole_depth")[0]) >= float(get(observation, "target_depth")[0])
+            if depth_reached or self._phase_time >= c.hold_time:
+                self._enter("retract")
+        if self.phase == "retract":
+            setpoint = approach
+            spindle = 1.0 if face_height < 0.0 else -1.0
+        pad_position, pad_rotation = self._pad_setpoint(observation)
+        positions = np.stack([setpoint, pad_position])
+        rotations = np.stack([_rotation_with_z(axis, self._nominal[DRILL_ARM]), pad_rotation])
+        tools = np.array([spindle, 0.0])
+        goal_pos = np.stack([get(observation, f"{arm}/setpoint_pos") for arm in ("left", "right")])
+        goal_rot = np.stack(
+            [rotvec_to_matrix(get(observation, f"{arm}/setpoint_rot")) @ self._nominal[i] for i, arm in enumerate(("left", "right"))]
+        )
+        return self._action_map.encode(positions, rotations, tools, goal_pos, goal_rot)
+
+    def _pad_setpoint(self, observation) -> tuple[np.ndarray, np.ndarray]:
+        """The pad first goes ``approach_height`` above the securing point, then presses
+        ``press_depth`` into it. The point is chosen once per episode, from where the
+        workpiece was first seen: a set-point that followed the workpiece would drag it
+        along with any lateral error of the pad. With a clamp the pad arm holds still."""
+        get = self._layout.get
+        if self._pad_hold is None:
+            if self._secure:
+                R = rotvec_to_matrix(get(observation, "workpiece_rot"))
+                point = get(observation, "workpiece_pos") + R @ np.array([SECURE_POINT[0], SECURE_POINT[1], self._top_height])
+                self._pad_hold = (point, -R[:, 2])
+            else:
+                rotation = rotvec_to_matrix(get(observation, "right/setpoint_rot")) @ self._nominal[SECURE_ARM]
+                return get(observation, "right/setpoint_pos").copy(), rotation
+        point, axis = self._pad_hold
+        rotation = _rotation_with_z(axis, self._nominal[SECURE_ARM])
+        above = point - axis * self.command.approach_height
+        if not self._pad_pressing and np.linalg.norm(get(observation, "right/tcp_pos") - above) < PAD_SETTLE_TOLERANCE:
+            self._pad_pressing = True
+        return (point + axis * self.command.press_depth if self._pad_pressing else above), rotation
+
+
+def _rotation_with_z(direction: np.ndarray, nominal: np.ndarray) -> np.ndarray:
+    """The nominal tool rotation turned (shortest arc) so that its z axis points along ``direction``."""
+    z = nominal[:, 2]
+    d = direction / np.linalg.norm(direction)
+    axis = np.cross(z, d)
+    s = float(np.linalg.norm(axis))
+    if s < 1e-12:
+        return nominal.copy()
+    angle = np.arctan2(s, float(z @ d))
+    return rotvec_to_matrix(axis / s * angle) @ nominal

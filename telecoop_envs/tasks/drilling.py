@@ -1,0 +1,371 @@
+"""Drilling a pattern of holes (the paper's Exp. 1-4): DrillWood, DrillPLA, DrillCarton.
+
+The left arm holds the Dremel; the right arm's rubber pad secures the workpiece, a free
+box on the table (``fixture="pad"``), or the workpiece is clamped to the table and the
+right arm stays clear (``fixture="clamp"``, the paper's Exp. 1). The operator drives both
+arms with via-points; the left arm's tool command runs the spindle (> 0).
+
+A task is a sequence of targets from a fixed pattern of hole locations on the top face
+(workpiece frame, below). Each target is to be drilled ``target_depth`` deep along the
+face normal within ``lateral_tolerance``; a target is done once its hole is that deep and
+the bit is back out of the hole, and the episode terminates when every target is done.
+
+Reward per step (SI, per the weights below): depth progress of the hole at the target
+(1 per mm, counted in full within the lateral tolerance and fading to 0 at three times
+it), minus the lateral error of the hole (or of the bit before a hole exists) to the
+target, minus thrust above ``EXCESSIVE_THRUST``, minus the tool's tilt from the drilling
+axis while the bit is in contact.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from controllers.so3 import matrix_to_rotvec
+from telecoop_envs.base_env import TeleCoopEnv, TickModel
+from telecoop_envs.drilling import DrillBit, DrillingModel, DrillingState, Hole
+from telecoop_envs.materials import DrillingMaterial
+from telecoop_envs.materials import material as material_preset
+from telecoop_envs.observations import ObservationField
+from telecoop_envs.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig
+from telecoop_envs.via_point_actions import WorkspaceBounds
+from telecoop_envs.workpiece import (
+    WORKPIECE_BODY,
+    WorkpiecePlacement,
+    add_workpiece,
+    hole_marker_sites,
+    update_hole_markers,
+)
+
+DRILL_ARM, SECURE_ARM = 0, 1  # left holds the Dremel, right the pad
+WORKPIECE_CENTRE_XY = (0.50, 0.0)  # m, world: between the arms, 0.5 m in front of them
+# Hole pattern on the top face (workpiece frame, m): a 2 x 3 grid on the drill arm's half,
+# 40 mm and 25 mm pitch; the pad secures the other half at SECURE_POINT.
+HOLE_PATTERN = ((-0.02, 0.03), (0.02, 0.03), (-0.02, 0.055), (0.02, 0.055), (-0.02, 0.08), (0.02, 0.08))
+SECURE_POINT = (0.0, -0.05)
+MAX_HOLES = 8
+# Set-points may lie this far under the table top: a set-point inside the material is how
+# an impedance-controlled arm is told to push (the thrust grows with the offset).
+SETPOINT_BELOW_TABLE = 0.05  # m
+
+EXCESSIVE_THRUST = 20.0  # N: above the FIC's 17.5 N saturation; more risks the bit and the part
+DEPTH_REWARD = 1000.0  # per m of depth: 1 per mm
+LATERAL_PENALTY = 100.0  # per m of lateral error per step: 0.1 at 1 mm
+FORCE_PENALTY = 0.05  # per N above EXCESSIVE_THRUST per step
+TILT_PENALTY = 1.0  # per rad of tilt per step, while in contact
+CAPTURE_FACTOR = 3.0  # a hole within this many tolerances of the target counts (fading)
+RETRACT_CLEARANCE = 0.005  # m above the face: the bit is out
+
+
+@dataclass(frozen=True)
+class DrillingTaskState:
+    """The task's state beyond the joints: the holes, the workpiece start, the targets."""
+
+    drilling: DrillingState
+    targets: tuple[int, ...]
+    target_index: int
+    done: tuple[tuple[float, float, float], ...]  # (depth, error x, error y) of each finished target, m
+    workpiece_start: np.ndarray
+
+
+class DrillingEnv(TeleCoopEnv):
+    """Drill holes at pattern points of a workpiece.
+
+    Args:
+        material: "wood", "pla", "carton" or a :class:`DrillingMaterial`.
+        fixture: "pad" (free workpiece secured by the right arm) or "clamp".
+        targets: number of pattern points per episode (drawn without repetition from
+            ``np_random``), or an explicit sequence of pattern indices.
+        target_depth: hole depth to reach, m.
+        lateral_tolerance: largest hole position error for success, m.
+        spindle_speed_rpm: Dremel speed, rpm.
+        **kwargs: :class:`TeleCoopEnv` arguments.
+    """
+
+    def __init__(
+        self,
+        material: str | DrillingMaterial = "wood",
+        fixture: str = "pad",
+        targets: int | Sequence[int] = 1,
+        target_depth: float = 0.010,
+        lateral_tolerance: float = 0.002,
+        spindle_speed_rpm: float = 10_000.0,
+        **kwargs: Any,
+    ) -> None:
+        self.material = material if isinstance(material, DrillingMaterial) else material_preset(material)
+        self.placement = WorkpiecePlacement(WORKPIECE_CENTRE_XY, fixture, HOLE_PATTERN, MAX_HOLES)
+        self._target_spec = _validated_targets(targets)
+        if not (np.isfinite(target_depth) and 0.0 < target_depth):
+            raise ValueError(f"target_depth must be > 0 m, got {target_depth}")
+        if not (np.isfinite(lateral_tolerance) and lateral_tolerance > 0.0):
+            raise ValueError(f"lateral_tolerance must be > 0 m, got {lateral_tolerance}")
+        self.target_depth = float(target_depth)
+        self.lateral_tolerance = float(lateral_tolerance)
+        self._spindle_speed_rpm = float(spindle_speed_rpm)
+        super().__init__(**kwargs)
+        limit = min(self.bit.length, self.material.geometry.drillable_thickness)
+        if self.target_depth > limit and self.material.geometry.wall_thickness is None:
+            raise ValueError(f"target_depth {self.target_depth} m exceeds what the bit can drill here ({limit} m)")
+        self.workpiece_body = self.model.body(WORKPIECE_BODY).id
+        self._hole_markers = hole_marker_sites(self.model, MAX_HOLES)
+        self._workpiece_start = np.zeros(7)
+        self.targets: tuple[int, ...] = ()
+        self.target_index = 0
+        self._done: list[tuple[float, float, float]] = []
+        self._last_target_depth = 0.0
+
+    # ------------------------------------------------------------------ scene
+    def _task_scene_config(self) -> SceneConfig:
+        def workpiece(spec: mujoco.MjSpec) -> None:
+            add_workpiece(spec, self.material, self.placement, TABLE_TOP_HEIGHT)
+
+        return SceneConfig(tools={"left": "dremel", "right": "pad"}, props=(workpiece,))
+
+    def _task_workspace(self, arm: ArmHandles) -> WorkspaceBounds:
+        """A box over the workpiece: the drill arm's half (+y) or the pad arm's half (-y),
+        from ``SETPOINT_BELOW_TABLE`` under the table top (pushing set-points) to 30 cm above."""
+        x, y = WORKPIECE_CENTRE_XY
+        if arm.name == "left":
+            y_range = (y - 0.02, y + 0.16)
+        else:
+            y_range = (y - 0.16, y + 0.02)
+        return WorkspaceBounds(
+            low=(x - 0.12, y_range[0], TABLE_TOP_HEIGHT - SETPOINT_BELOW_TABLE),
+            high=(x + 0.12, y_range[1], TABLE_TOP_HEIGHT + 0.30),
+        )
+
+    def _task_tick_models(self) -> list[TickModel]:
+        bit_geom = self.model.geom("left/tool/bit")
+        self.bit = DrillBit(
+            radius=float(bit_geom.size[0]), length=2.0 * float(bit_geom.size[1]), spindle_speed_rpm=self._spindle_speed_rpm
+        )
+        drill = self.arms[DRILL_ARM]
+        self.drilling = DrillingModel(
+            self.model,
+            self.data,
+            self.material,
+            self.bit,
+            tool_body=drill.tool_body,
+            workpiece_body=self.model.body(WORKPIECE_BODY).id,
+            tip_site=drill.tcp_site,
+            max_holes=MAX_HOLES,
+        )
+        return [self.drilling]
+
+    # ------------------------------------------------------------------ episode
+    def _task_reset(self) -> None:
+        self.drilling.reset()
+        if isinstance(self._target_spec, int):
+            picks = self.np_random.choice(len(HOLE_PATTERN), size=self._target_spec, replace=False)
+            self.targets = tuple(int(i) for i in picks)
+        else:
+            self.targets = self._target_spec
+        self.target_index = 0
+        self._done = []
+        self._workpiece_start = self._workpiece_pose()
+        self._last_target_depth = 0.0
+        self._sync_markers()
+
+    def _task_get_state(self) -> DrillingTaskState:
+        return DrillingTaskState(
+            drilling=self.drilling.snapshot(),
+            targets=self.targets,
+            target_index=self.target_index,
+            done=tuple(self._done),
+            workpiece_start=self._workpiece_start.copy(),
+        )
+
+    def _task_set_state(self, state: DrillingTaskState) -> None:
+        self.drilling.restore(state.drilling)
+        self.targets = tuple(state.targets)
+        self.target_index = int(state.target_index)
+        self._done = list(state.done)
+        self._workpiece_start = state.workpiece_start.copy()
+        self._last_target_depth = self._target_hole_depth()
+        self._sync_markers()
+
+    def _sync_markers(self) -> None:
+        update_hole_markers(self.model, self._hole_markers, self.drilling.holes, self.bit.radius)
+
+    def _apply_tool_commands(self) -> None:
+        super()._apply_tool_commands()
+        self.drilling.spindle_on = bool(self.tool_command[DRILL_ARM] > 0.0)
+
+    def _task_advance(self) -> None:
+        self._sync_markers()
+        if self.target_index < len(self.targets) and self._target_hole_depth() >= self.target_depth and self._bit_out():
+            self._done.append((self._target_hole_depth(), *(float(e) for e in self.hole_position_error())))
+            self.target_index += 1
+            self._last_target_depth = self._target_hole_depth()
+
+    # ------------------------------------------------------------------ geometry readouts
+    def _workpiece_pose(self) -> np.ndarray:
+        d = self.data
+        return np.concatenate([d.xpos[self.workpiece_body], d.xquat[self.workpiece_body]])
+
+    def _workpiece_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        d = self.data
+        return d.xpos[self.workpiece_body].copy(), d.xmat[self.workpiece_body].reshape(3, 3).copy()
+
+    def _current_target(self) -> int:
+        """Pattern index of the current target (the last one once all are done)."""
+        return self.targets[min(self.target_index, len(self.targets) - 1)]
+
+    def target_point(self) -> np.ndarray:
+        """Current target on the top face, workpiece frame (m)."""
+        x, y = HOLE_PATTERN[self._current_target()]
+        return np.array([x, y, self.drilling.top_height])
+
+    def target_hole(self) -> Hole | None:
+        """The hole nearest the current target within the capture radius, or None."""
+        target = self.target_point()
+        best, best_distance = None, CAPTURE_FACTOR * self.lateral_tolerance
+        for hole in self.drilling.holes:
+            distance = float(np.linalg.norm(hole.entry[:2] - target[:2]))
+            if distance <= best_distance:
+                best, best_distance = hole, distance
+        return best
+
+    def _target_hole_depth(self) -> float:
+        hole = self.target_hole()
+        return 0.0 if hole is None else hole.depth
+
+    def _tip_local(self) -> np.ndarray:
+        origin, R = self._workpiece_frame()
+        position, _ = self.tool_pose(DRILL_ARM)
+        return R.T @ (position - origin)
+
+    def _bit_out(self) -> bool:
+        return bool(self._tip_local()[2] > self.drilling.top_height + RETRACT_CLEARANCE)
+
+    def hole_position_error(self) -> np.ndarray:
+        """(x, y) error in the workpiece plane of the target hole's entry (or, before it
+        exists, of the bit tip) to the target, m."""
+        hole = self.target_hole()
+        point = self._tip_local() if hole is None else hole.entry
+        return point[:2] - self.target_point()[:2]
+
+    def tool_inclination(self) -> float:
+        """Angle between the bit axis and the face's inward normal, rad."""
+        _, R = self._workpiece_frame()
+        _, tool = self.tool_pose(DRILL_ARM)
+        cosine = float(np.clip(-(R[:, 2] @ tool[:, 2]), -1.0, 1.0))
+        return float(np.arccos(cosine))
+
+    def thrust_and_lateral_force(self) -> tuple[float, float]:
+        """From the drill arm's F/T sensor (tool weight removed), N: the force along the bit
+        axis pushing the tool back (thrust), and the magnitude of the rest."""
+        _, tool = self.tool_pose(DRILL_ARM)
+        axis = tool[:, 2]
+        force = self._step_wrench[DRILL_ARM, :3]
+        thrust = float(-force @ axis)
+        return thrust, float(np.linalg.norm(force + thrust * axis))
+
+    def workpiece_displacement(self) -> tuple[float, float]:
+        """Distance (m) and rotation (rad) of the workpiece from where the episode started."""
+        pose = self._workpiece_pose()
+        start = self._workpiece_start
+        q = np.empty(4)
+        mujoco.mju_negQuat(q, start[3:])
+        relative = np.empty(4)
+        mujoco.mju_mulQuat(relative, pose[3:], q)
+        angle = 2.0 * np.arctan2(np.linalg.norm(relative[1:]), abs(relative[0]))
+        return float(np.linalg.norm(pose[:3] - start[:3])), float(angle)
+
+    # ------------------------------------------------------------------ observation
+    def _task_observation_fields(self) -> list[ObservationField]:
+        return [
+            ObservationField("target_pos", 3, "current target on the top face, world frame, m"),
+            ObservationField("target_axis", 3, "drilling direction at the target (inward face normal), world frame"),
+            ObservationField("target_depth", 1, "hole depth to reach, m"),
+            ObservationField("hole_entry", 3, "entry of the hole at the target, workpiece frame, m (0 if none)"),
+            ObservationField("hole_axis", 3, "axis of that hole into the material, workpiece frame (0 if none)"),
+            ObservationField("hole_depth", 1, "depth of that hole along its axis, m"),
+            ObservationField("bit_in_hole", 1, "1 while the bit is in a hole, else 0"),
+            ObservationField("workpiece_pos", 3, "workpiece centre, world frame, m"),
+            ObservationField("workpiece_rot", 3, "workpiece rotation vector from its pose at reset, world frame, rad"),
+            ObservationField("targets_left", 1, "targets not yet done"),
+        ]
+
+    def _task_observation(self) -> dict[str, np.ndarray]:
+        origin, R = self._workpiece_frame()
+        hole = self.target_hole()
+        start = np.empty(9)
+        mujoco.mju_quat2Mat(start, self._workpiece_start[3:])
+        return {
+            "target_pos": origin + R @ self.target_point(),
+            "target_axis": -R[:, 2],
+            "target_depth": np.array([self.target_depth]),
+            "hole_entry": np.zeros(3) if hole is None else hole.entry,
+            "hole_axis": np.zeros(3) if hole is None else hole.axis,
+            "hole_depth": np.array([0.0 if hole is None else hole.depth]),
+            "bit_in_hole": np.array([float(self.drilling.engaged_hole >= 0)]),
+            "workpiece_pos": origin,
+            "workpiece_rot": matrix_to_rotvec(R @ start.reshape(3, 3).T),
+            "targets_left": np.array([float(len(self.targets) - self.target_index)]),
+        }
+
+    # ------------------------------------------------------------------ reward, end, info
+    def _task_reward(self) -> float:
+        depth = self._target_hole_depth()
+        error = float(np.linalg.norm(self.hole_position_error()))
+        weight = float(np.clip((CAPTURE_FACTOR - error / self.lateral_tolerance) / (CAPTURE_FACTOR - 1.0), 0.0, 1.0))
+        progress = DEPTH_REWARD * max(0.0, depth - self._last_target_depth) * weight
+        self._last_target_depth = depth
+        stats = self.drilling.step_statistics
+        reward = progress - LATERAL_PENALTY * error - FORCE_PENALTY * max(0.0, stats["peak_thrust"] - EXCESSIVE_THRUST)
+        if stats["contact_fraction"] > 0.0:
+            reward -= TILT_PENALTY * self.tool_inclination()
+        return reward
+
+    def _task_terminated(self) -> bool:
+        return self.target_index >= len(self.targets)
+
+    def _is_success(self) -> bool:
+        """Every target done, each hole within the lateral tolerance."""
+        if self.target_index < len(self.targets):
+            return False
+        return all(np.hypot(ex, ey) <= self.lateral_tolerance for _, ex, ey in self._done)
+
+    @property
+    def finished_holes(self) -> tuple[tuple[float, float, float], ...]:
+        """(depth, error x, error y) in m of each finished target, in order; errors in the
+        workpiece plane from the target to the hole entry."""
+        return tuple(self._done)
+
+    def _task_info(self) -> dict[str, Any]:
+        error = self.hole_position_error()
+        thrust, lateral = self.thrust_and_lateral_force()
+        distance, rotation = self.workpiece_displacement()
+        hole = self.target_hole()
+        return {
+            "hole_error_x_mm": float(1e3 * error[0]),
+            "hole_error_y_mm": float(1e3 * error[1]),
+            "hole_depth": 0.0 if hole is None else hole.depth,
+            "thrust": thrust,
+            "lateral_force": lateral,
+            "tool_inclination": self.tool_inclination(),
+            "workpiece_displacement": distance,
+            "workpiece_rotation": rotation,
+            "drilling": self.drilling.step_statistics,
+            "target_index": self.target_index,
+            "hole_count": self.drilling.hole_count,
+            "is_success": self._is_success(),
+        }
+
+
+def _validated_targets(targets: int | Sequence[int]) -> int | tuple[int, ...]:
+    n = len(HOLE_PATTERN)
+    if isinstance(targets, int | np.integer):
+        if not 1 <= targets <= n:
+            raise ValueError(f"targets must be between 1 and {n} pattern points, got {targets}")
+        return int(targets)
+    picks = tuple(int(i) for i in targets)
+    if not picks or any(not 0 <= i < n for i in picks):
+        raise ValueError(f"targets must index the {n}-point hole pattern, got {targets}")
+    return picks

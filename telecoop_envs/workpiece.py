@@ -1,0 +1,131 @@
+"""The drilling workpiece as a scene prop, and its visible hole markers.
+
+The workpiece is a box on the table (solid block, or a hollow box of thin walls for
+carton) with its frame at the box centre and the drilled face on top (+z). It is either a
+free body (held by the second arm's pad) or clamped: welded to the world, as in the
+paper's Exp. 1. Its mass and inertia follow from the material density.
+
+Sites ``workpiece/target<i>`` mark the hole pattern on the top face; sites
+``workpiece/hole<i>`` show the drilled holes (dark cylinders, hidden until drilled),
+updated by :func:`update_hole_markers`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from telecoop_envs.drilling import Hole
+from telecoop_envs.materials import DrillingMaterial
+
+FIXTURES = ("pad", "clamp")
+WORKPIECE_BODY = "workpiece/body"
+_COLOURS = {"wood": (0.78, 0.6, 0.4, 1.0), "pla": (0.2, 0.45, 0.8, 1.0), "carton": (0.68, 0.52, 0.36, 1.0)}
+_HOLE_RGBA = (0.08, 0.05, 0.03, 1.0)
+_TARGET_RGBA = (0.1, 0.8, 0.2, 0.6)
+_MARKER_LIFT = 2.0e-4  # m: target discs sit just above the face so they render
+
+
+@dataclass(frozen=True)
+class WorkpiecePlacement:
+    """Where and how the workpiece stands on the table.
+
+    Attributes:
+        centre_xy: world (x, y) of the box centre, m; it rests on the table top.
+        fixture: "pad" (free body, secured by the second arm) or "clamp" (welded).
+        pattern: hole locations on the top face, workpiece frame (x, y), m.
+        max_holes: number of hole markers (and of holes the drilling model tracks).
+    """
+
+    centre_xy: tuple[float, float]
+    fixture: str
+    pattern: tuple[tuple[float, float], ...]
+    max_holes: int
+
+    def __post_init__(self) -> None:
+        if self.fixture not in FIXTURES:
+            raise ValueError(f"unknown fixture {self.fixture!r}; choose one of {FIXTURES}")
+        if not self.pattern:
+            raise ValueError("the hole pattern needs at least one point")
+
+
+def add_workpiece(
+    spec: mujoco.MjSpec, material: DrillingMaterial, placement: WorkpiecePlacement, table_height: float
+) -> None:
+    """Add the workpiece body, its geoms and marker sites to ``spec``."""
+    geometry = material.geometry
+    hx, hy, hz = (0.5 * s for s in geometry.size)
+    for x, y in placement.pattern:
+        if abs(x) > hx or abs(y) > hy:
+            raise ValueError(f"pattern point ({x}, {y}) m lies outside the {geometry.size[:2]} m top face")
+    x, y = placement.centre_xy
+    body = spec.worldbody.add_body(name=WORKPIECE_BODY, pos=[x, y, table_height + hz])
+    if placement.fixture == "pad":
+        body.add_freejoint(name="workpiece/free")
+    rgba = list(_COLOURS.get(material.name, (0.6, 0.6, 0.6, 1.0)))
+    common = {"type": mujoco.mjtGeom.mjGEOM_BOX, "density": geometry.density, "rgba": rgba}
+    common["friction"] = [geometry.friction, 0.005, 0.0001]
+    if geometry.wall_thickness is None:
+        body.add_geom(name="workpiece/solid", size=[hx, hy, hz], **common)
+    else:
+        t = 0.5 * geometry.wall_thickness
+        walls = {
+            "top": ([0, 0, hz - t], [hx, hy, t]),
+            "bottom": ([0, 0, -hz + t], [hx, hy, t]),
+            "front": ([hx - t, 0, 0], [t, hy, hz - 2 * t]),
+            "back": ([-hx + t, 0, 0], [t, hy, hz - 2 * t]),
+            "side_left": ([0, hy - t, 0], [hx - 2 * t, t, hz - 2 * t]),
+            "side_right": ([0, -hy + t, 0], [hx - 2 * t, t, hz - 2 * t]),
+        }
+        for name, (pos, size) in walls.items():
+            body.add_geom(name=f"workpiece/{name}", pos=pos, size=size, **common)
+    for i, (px, py) in enumerate(placement.pattern):
+        body.add_site(
+            name=f"workpiece/target{i}",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=[px, py, hz + _MARKER_LIFT],
+            size=[0.004, _MARKER_LIFT, 0.0],
+            rgba=list(_TARGET_RGBA),
+        )
+    for i in range(placement.max_holes):
+        body.add_site(
+            name=f"workpiece/hole{i}",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=[0.0, 0.0, hz],
+            size=[0.001, 0.001, 0.0],
+            rgba=[0.0, 0.0, 0.0, 0.0],
+        )
+
+
+def hole_marker_sites(model: mujoco.MjModel, max_holes: int) -> np.ndarray:
+    return np.array([model.site(f"workpiece/hole{i}").id for i in range(max_holes)], dtype=np.int64)
+
+
+def update_hole_markers(model: mujoco.MjModel, sites: np.ndarray, holes: Sequence[Hole], bit_radius: float) -> None:
+    """Show each drilled hole as a dark cylinder from its entry along its axis; hide the rest.
+
+    The markers are visual sites (no collision); a hole of depth d shows as a cylinder of
+    the bit's radius and length max(d, 0.5 mm) so a fresh hole is already visible.
+    """
+    for i, site in enumerate(sites):
+        if i >= len(holes):
+            model.site_rgba[site] = 0.0
+            continue
+        hole = holes[i]
+        half_length = 0.5 * max(hole.depth, 5.0e-4)
+        model.site_pos[site] = hole.entry + hole.axis * (half_length - _MARKER_LIFT)
+        mujoco.mju_mat2Quat(model.site_quat[site], _frame_with_z(hole.axis).ravel())
+        model.site_size[site] = (bit_radius, half_length, 0.0)
+        model.site_rgba[site] = _HOLE_RGBA
+
+
+def _frame_with_z(z_axis: np.ndarray) -> np.ndarray:
+    """A rotation matrix whose third column is ``z_axis``."""
+    z = z_axis / np.linalg.norm(z_axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])

@@ -1,0 +1,97 @@
+"""The drilling envs: scripted drilling in each material, hole state, Exp. 1 ordering."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from benchmarks.drilling_exp1 import ENV_KWARGS as EXP1_KWARGS
+from benchmarks.drilling_exp1 import summarise as summarise_exp1
+from benchmarks.drilling_runs import run_drilling_episode
+from scripted_operators.drilling import DrillingCommand, DrillingOperator
+
+
+@pytest.mark.parametrize(("env_id", "depth"), [("TeleCoop/DrillWood-v0", 0.01), ("TeleCoop/DrillPLA-v0", 0.01), ("TeleCoop/DrillCarton-v0", 0.003)])
+def test_scripted_operator_drills_a_hole_under_fic(env_id: str, depth: float) -> None:
+    record = run_drilling_episode(env_id, "fic", seed=0, env_kwargs={"targets": (3,), "target_depth": depth})
+    assert record.failure is None
+    assert record.success, f"holes {record.holes}"
+    (hole_depth, error_x, error_y) = record.holes[0]
+    assert hole_depth >= depth
+    assert np.hypot(error_x, error_y) <= 0.002
+
+
+def _drill_until_hole(env, steps: int = 200):
+    operator = DrillingOperator(env)
+    obs, _ = env.reset(seed=1)
+    for _ in range(steps):
+        obs, *_ = env.step(operator.act(obs))
+        if env.unwrapped.drilling.hole_count and env.unwrapped.drilling.holes[0].depth > 0.002:
+            return obs
+    raise AssertionError("no hole drilled")
+
+
+def test_hole_state_survives_set_state_and_is_restored_from_a_snapshot() -> None:
+    env = gym.make("TeleCoop/DrillWood-v0")
+    task = env.unwrapped
+    obs = _drill_until_hole(env)
+    snapshot = task.get_state()
+    holes = task.drilling.holes
+    layout = task.observation_layout
+    # set_state without a task state keeps the holes
+    task.set_state(snapshot.qpos, snapshot.qvel)
+    assert task.drilling.holes[0].depth == holes[0].depth
+    # a reset wipes them, the snapshot brings them back
+    env.reset(seed=2)
+    assert task.drilling.hole_count == 0
+    task.set_state(snapshot.qpos, snapshot.qvel, snapshot.task)
+    restored = task.drilling.holes
+    assert len(restored) == len(holes)
+    np.testing.assert_array_equal(restored[0].entry, holes[0].entry)
+    assert restored[0].depth == holes[0].depth
+    observation = task._observation()
+    assert layout.get(observation, "hole_depth")[0] == pytest.approx(layout.get(obs, "hole_depth")[0])
+    # the hole is rendered: its marker is visible and as long as the hole is deep
+    marker = task.model.site("workpiece/hole0").id
+    assert task.model.site_rgba[marker][3] == 1.0
+    assert task.model.site_size[marker][1] == pytest.approx(0.5 * holes[0].depth)
+    env.close()
+
+
+def test_exp1_fic_drills_deeper_and_pushes_harder_than_ic() -> None:
+    command = DrillingCommand(hold_time=3.0)
+    fic = summarise_exp1(run_drilling_episode("TeleCoop/DrillWood-v0", "fic", 0, EXP1_KWARGS, command))
+    ic = summarise_exp1(run_drilling_episode("TeleCoop/DrillWood-v0", "ic", 0, EXP1_KWARGS, command))
+    assert fic["depth_reached_mm"] > ic["depth_reached_mm"] + 3.0
+    assert fic["peak_thrust_N"] > 2.0 * ic["peak_thrust_N"]
+
+
+def test_the_drilled_workpiece_feels_the_drill() -> None:
+    """Secured by the pad, the free workpiece takes the thrust: the table's normal force
+    under it grows by about the drill's thrust (momentum goes through the part)."""
+    env = gym.make("TeleCoop/DrillWood-v0")
+    _drill_until_hole(env)
+    task = env.unwrapped
+    thrust = task.drilling.step_statistics["mean_thrust"]
+    assert thrust > 1.0
+    wrench = task.data.xfrc_applied[task.workpiece_body, :3]
+    assert wrench[2] == pytest.approx(-thrust, rel=0.3)
+    env.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"material": "steel"}, "unknown material 'steel'"),
+        ({"fixture": "vice"}, "unknown fixture 'vice'"),
+        ({"targets": 0}, "targets must be between 1 and 6"),
+        ({"targets": (9,)}, "targets must index the 6-point hole pattern"),
+        ({"target_depth": 0.1}, "exceeds what the bit can drill"),
+        ({"lateral_tolerance": -1.0}, "lateral_tolerance must be > 0"),
+        ({"spindle_speed_rpm": 40_000}, "spindle_speed_rpm must be in"),
+    ],
+)
+def test_bad_drilling_kwargs_raise(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        gym.make("TeleCoop/DrillWood-v0", **kwargs)
