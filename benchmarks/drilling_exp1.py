@@ -18,13 +18,12 @@ Writes ``results/drilling_exp1.json`` and ``results/drilling_exp1.png``.
 
 from __future__ import annotations
 
-import argparse
 import pathlib
 
 import numpy as np
 
 from benchmarks.drilling_runs import DrillingRecord, mean_contact_thrust, run_drilling_episode
-from benchmarks.results_io import write_json
+from benchmarks.results_io import benchmark_parser, parse_benchmark_args, print_failures_and_path, save_figure, write_json
 from scripted_operators.drilling import DrillingCommand
 
 ENV_ID = "TeleCoop/DrillWood-v0"
@@ -56,29 +55,24 @@ def plot(records: dict[str, DrillingRecord], path: pathlib.Path) -> None:
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for controller, colour in zip(CONTROLLERS, ("tab:blue", "tab:orange"), strict=True):
         a = records[controller].arrays()
-        axes[0].plot(a["time"], a["thrust"], color=colour, label=controller.upper())
-        axes[1].plot(a["time"], 1e3 * a["tip_depth"], color=colour, label=f"{controller.upper()} tip")
-        axes[1].plot(a["time"], 1e3 * a["setpoint_depth"], color=colour, ls="--", lw=0.8, label=f"{controller.upper()} set-point")
+        t = a["time"] - a["time"][np.flatnonzero(a["phase"] == "descend")[0]]  # 0 at the start of the descent
+        shown = t >= -1.0
+        axes[0].plot(t[shown], a["thrust"][shown], color=colour, label=controller.upper())
+        axes[1].plot(t[shown], 1e3 * a["tip_depth"][shown], color=colour, label=f"{controller.upper()} tip")
+        axes[1].plot(t[shown], 1e3 * a["setpoint_depth"][shown], color=colour, ls="--", lw=0.8, label=f"{controller.upper()} set-point")
     axes[0].set_ylabel("thrust at F/T sensor [N]")
     axes[1].set_ylabel("depth below the face [mm]")
-    axes[1].set_ylim(-35, 55)
-    axes[1].set_xlabel("time [s]")
+    axes[1].set_ylim(-35, 65)
+    axes[1].set_xlabel("time from the start of the descent [s]")
     axes[0].legend()
     axes[1].legend(fontsize=8, ncol=2)
     axes[0].set_title(f"Exp. 1: clamped wood, same command ({1e2 * DrillingCommand().command_depth:.0f} cm set-point depth), seed 0")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=3, help="episodes per controller and command (seeds 0..N-1)")
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="output folder")
-    parser.add_argument("--no-plot", action="store_true", help="skip the PNG (no matplotlib needed)")
-    args = parser.parse_args(argv)
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
+    parser = benchmark_parser(__doc__, 3, "episodes per controller and command (seeds 0..N-1)")
+    args = parse_benchmark_args(parser, argv)
     results: dict[str, dict] = {}
     failures: list[str] = []
     headline: dict[str, DrillingRecord] = {}
@@ -112,9 +106,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     for key, r in results.items():
         if r.get("episodes"):
             print(f"{key:14s}{r['peak_thrust_N']:9.2f}{r['mean_thrust_N']:9.2f}{r['depth_reached_mm']:10.2f}{r['final_axial_error_mm']:14.2f}")
-    for f in failures:
-        print("diverged:", f)
-    print(f"wrote {json_path}")
+    print_failures_and_path(failures, json_path)
     return results
 
 

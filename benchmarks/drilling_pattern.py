@@ -4,7 +4,8 @@ the second arm.
 For every material, pattern point and seed, the scripted drilling operator drills one
 hole (target depth 10 mm; carton: through its 3 mm wall) with the right arm's pad
 pressing the free workpiece onto the table. Reported per material and controller:
-accuracy (mean hole position error) and precision (standard deviation) along the
+success rate (deep enough, within 2 mm), and over every hole drilled at a target (deep
+enough or not) the accuracy (mean hole position error) and precision (standard deviation) along the
 workpiece's x and y, the mean thrust while the bit touches the part, success rate, and
 workpiece displacement. The paper's Exp. 2-4 were teleoperated by a human; here the
 scripted via-point operator gives the command (the haptic operator is a later issue).
@@ -16,13 +17,12 @@ Writes ``results/drilling_pattern.json`` and ``results/drilling_pattern.png`` (b
 
 from __future__ import annotations
 
-import argparse
 import pathlib
 
 import numpy as np
 
 from benchmarks.drilling_runs import DrillingRecord, mean_contact_thrust, run_drilling_episode
-from benchmarks.results_io import write_json
+from benchmarks.results_io import benchmark_parser, parse_benchmark_args, print_failures_and_path, save_figure, write_json
 from telecoop_envs.tasks.drilling import HOLE_PATTERN
 
 MATERIAL_ENVS = {"wood": "TeleCoop/DrillWood-v0", "pla": "TeleCoop/DrillPLA-v0", "carton": "TeleCoop/DrillCarton-v0"}
@@ -41,10 +41,10 @@ def run_material(material: str, controller: str, seeds: int) -> list[DrillingRec
 
 
 def summarise(records: list[DrillingRecord]) -> dict[str, float]:
-    finished = [r for r in records if r.failure is None and r.holes]
-    errors = 1e3 * np.array([h[1:] for r in finished for h in r.holes]).reshape(-1, 2)
+    errors = hole_errors_mm(records)
     return {
-        "holes_finished": len(errors),
+        "holes_finished": sum(len(r.holes) for r in records if r.failure is None),
+        "holes_drilled": len(errors),
         "episodes": len(records),
         "success_rate": float(np.mean([r.success for r in records])),
         "accuracy_x_mm": float(np.mean(errors[:, 0])) if len(errors) else float("nan"),
@@ -59,7 +59,10 @@ def summarise(records: list[DrillingRecord]) -> dict[str, float]:
 
 
 def hole_errors_mm(records: list[DrillingRecord]) -> np.ndarray:
-    return 1e3 * np.array([h[1:] for r in records if r.failure is None for h in r.holes]).reshape(-1, 2)
+    """(x, y) position errors of every hole drilled at a target, finished (deep enough) or
+    not, mm."""
+    holes = [h for r in records if r.failure is None for h in r.holes + ([r.unfinished_hole] if r.unfinished_hole else [])]
+    return 1e3 * np.array([h[1:] for h in holes]).reshape(-1, 2)
 
 
 def plot(runs: dict[str, dict[str, list[DrillingRecord]]], path: pathlib.Path) -> None:
@@ -81,19 +84,12 @@ def plot(runs: dict[str, dict[str, list[DrillingRecord]]], path: pathlib.Path) -
         ax.axhline(0.0, color="grey", lw=0.6)
         ax.set_title(f"{controller.upper()}: hole position error")
     axes[0].set_ylabel("error in the workpiece plane [mm]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]]:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=2, help="episodes per pattern point (seeds 0..N-1)")
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="output folder")
-    parser.add_argument("--no-plot", action="store_true", help="skip the PNG (no matplotlib needed)")
-    args = parser.parse_args(argv)
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
+    parser = benchmark_parser(__doc__, 2, "episodes per pattern point (seeds 0..N-1)")
+    args = parse_benchmark_args(parser, argv)
     runs = {m: {c: run_material(m, c, args.seeds) for c in CONTROLLERS} for m in MATERIAL_ENVS}
     summary = {m: {c: summarise(runs[m][c]) for c in CONTROLLERS} for m in MATERIAL_ENVS}
     failures = [r.failure for m in runs for c in CONTROLLERS for r in runs[m][c] if r.failure]
@@ -114,9 +110,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]
     for m in MATERIAL_ENVS:
         for c in CONTROLLERS:
             print(f"{m + '/' + c:14s}" + "".join(f"{summary[m][c][k]:16.2f}" for k in keys))
-    for f in failures:
-        print("diverged:", f)
-    print(f"wrote {json_path}")
+    print_failures_and_path(failures, json_path)
     return summary
 
 

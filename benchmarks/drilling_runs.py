@@ -25,6 +25,7 @@ class DrillingRecord:
     contact_thrust: list[float] = field(default_factory=list)  # drilling model's mean thrust in contact, N
     contact_fraction: list[float] = field(default_factory=list)
     holes: list[tuple[float, float, float]] = field(default_factory=list)  # finished targets: depth, error x, y (m)
+    unfinished_hole: tuple[float, float, float] | None = None  # the last target's hole if not deep enough
     failure: str | None = None
     success: bool = False
 
@@ -63,6 +64,8 @@ def run_drilling_episode(
             record.success = bool(info["is_success"])
             break
     record.holes = list(task.finished_holes)
+    if task.target_index < len(task.targets) and task.target_hole() is not None:
+        record.unfinished_hole = (task.target_hole().depth, *(float(e) for e in task.hole_position_error()))
     env.close()
     return record
 

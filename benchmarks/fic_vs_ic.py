@@ -1,14 +1,15 @@
 """Main job: FIC vs IC on the same commands, same seeds, same gains.
 
-Part 1 (this file, ``TeleCoop/ViaPointReach-v0``): both arms track random synchronous
-via-points in free space, driven by the scripted GUI-style operator. For each controller
-and seed it records, every 100 ms step, the TCP's distance to the cubic path's desired
-pose (tracking error) and to the task target (reach error), and the reach error just
-before each target switch (settled accuracy).
+1. Free-space tracking (this file, ``TeleCoop/ViaPointReach-v0``): both arms track random
+   synchronous via-points, driven by the scripted GUI-style operator. For each controller
+   and seed it records, every 100 ms step, the TCP's distance to the cubic path's desired
+   pose (tracking error) and to the task target (reach error), and the reach error just
+   before each target switch (settled accuracy). Writes ``results/fic_vs_ic_tracking.*``.
+2. Exp. 1, drilling clamped wood (:mod:`benchmarks.drilling_exp1`): ``results/drilling_exp1.*``.
+3. Exp. 2-4, hole patterns in wood, PLA and carton (:mod:`benchmarks.drilling_pattern`):
+   ``results/drilling_pattern.*``.
 
-    python -m benchmarks.fic_vs_ic [--seeds 10] [--out results]
-
-Writes ``results/fic_vs_ic_tracking.json`` and ``results/fic_vs_ic_tracking.png``.
+    python -m benchmarks.fic_vs_ic [--seeds 10] [--out results] [--tracking-only]
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from benchmarks.results_io import write_json
+from benchmarks import drilling_exp1, drilling_pattern
+from benchmarks.results_io import benchmark_parser, parse_benchmark_args, save_figure, write_json
 from scripted_operators import ViaPointReachOperator
 
 ENV_ID = "TeleCoop/ViaPointReach-v0"
@@ -98,22 +100,28 @@ def plot(episodes: dict[str, dict[str, np.ndarray]], path: pathlib.Path) -> None
     axes[1].set_xlabel("time [s]")
     axes[0].legend()
     axes[0].set_title(f"{ENV_ID}, left arm, seed 0: same operator, same gains")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, default=10, help="episodes per controller (seeds 0..N-1)")
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"), help="output folder")
-    parser.add_argument("--no-plot", action="store_true", help="skip the PNG (no matplotlib needed)")
-    args = parser.parse_args(argv)
-    if args.seeds < 1:
-        parser.error("--seeds must be >= 1")
+    parser = benchmark_parser(__doc__, 10, "episodes per controller (seeds 0..N-1)")
+    parser.add_argument("--tracking-only", action="store_true", help="run part 1 only (skip the drilling experiments)")
+    args = parse_benchmark_args(parser, argv)
+    summary = tracking(args)
+    if not args.tracking_only:
+        shared = ["--out", str(args.out)] + (["--no-plot"] if args.no_plot else [])
+        print("\n# Exp. 1: drilling clamped wood")
+        drilling_exp1.main(shared)
+        print("\n# Exp. 2-4: hole patterns")
+        drilling_pattern.main(shared)
+    return summary
+
+
+def tracking(args: argparse.Namespace) -> dict[str, dict[str, float]]:
+    """Part 1: free-space tracking."""
     runs = {c: [run_episode(c, seed) for seed in range(args.seeds)] for c in CONTROLLERS}
     summary = {c: summarise(runs[c]) for c in CONTROLLERS}
-    command = f"python -m benchmarks.fic_vs_ic --seeds {args.seeds}"
+    command = f"python -m benchmarks.fic_vs_ic --seeds {args.seeds} --tracking-only"
     failures = {c: [e["failure"] for e in runs[c] if e["failure"] is not None] for c in CONTROLLERS}
     payload = {"env": ENV_ID, "seeds": args.seeds, "results": summary, "failures": failures}
     json_path = write_json(args.out, "fic_vs_ic_tracking", payload, command)

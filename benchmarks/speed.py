@@ -4,11 +4,14 @@ controller's time per arm per tick, measured side by side in one run.
     python -m benchmarks.speed [--steps 200] [--out results]
 
 - env tick: ``env.step`` wall time / ``frame_skip`` (paths, both controllers, physics,
-  plus the per-step observation and info), with random via-point actions;
+  tick models, plus the per-step observation and info), with random via-point actions on
+  ``TeleCoop/ViaPointReach-v0`` and the scripted drilling operator's actions (approach,
+  drill, retract) on ``TeleCoop/DrillWood-v0``;
 - raw ``mj_step``: the same compiled model over the same states (each env step's start
   state restored, the controllers' torques of that moment held for the step's ticks);
 - controller per arm: ``MujocoRobotState.refresh`` (two ``mj_jacSite``) plus the compiled
-  torque kernel for both arms, divided by two; and the kernel alone.
+  torque kernel for both arms, divided by two; and the kernel alone;
+- drilling model: one ``DrillingModel.apply`` with the bit in its hole (DrillWood only).
 
 Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out.
 """
@@ -25,8 +28,9 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401
 from benchmarks.results_io import write_json
+from scripted_operators.drilling import DrillingOperator
 
-ENV_ID = "TeleCoop/ViaPointReach-v0"
+ENV_IDS = ("TeleCoop/ViaPointReach-v0", "TeleCoop/DrillWood-v0")
 
 
 def _best(fn, repeats: int) -> float:
@@ -38,12 +42,24 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
-def measure(controller: str, steps: int, repeats: int) -> dict[str, float]:
-    env = gym.make(ENV_ID, controller=controller)
+def _actions(env: gym.Env, steps: int) -> list[np.ndarray]:
+    """Random via-points for the reach task; the scripted drilling operator's commands for
+    a drilling task (recorded once, replayed: the env is deterministic)."""
+    obs, _ = env.reset(seed=0)
+    if not hasattr(env.unwrapped, "drilling"):
+        env.action_space.seed(0)
+        return [env.action_space.sample() for _ in range(steps)]
+    operator, actions = DrillingOperator(env), []
+    for _ in range(steps):
+        actions.append(operator.act(obs))
+        obs, *_ = env.step(actions[-1])
+    return actions
+
+
+def measure(env_id: str, controller: str, steps: int, repeats: int) -> dict[str, float]:
+    env = gym.make(env_id, controller=controller, max_episode_steps=None)
     u = env.unwrapped
-    env.reset(seed=0)
-    env.action_space.seed(0)
-    actions = [env.action_space.sample() for _ in range(steps)]
+    actions = _actions(env, steps)
     for a in actions[:5]:  # warm-up: numba kernels are compiled or loaded from cache
         env.step(a)
 
@@ -89,8 +105,24 @@ def measure(controller: str, steps: int, repeats: int) -> dict[str, float]:
 
     controller_per_arm = _best(run_controller, repeats) / n_calls / u.n_arms
     kernel_per_arm = _best(run_kernel, repeats) / n_calls / u.n_arms
+    extra = {}
+    if hasattr(u, "drilling"):
+        env.reset(seed=0)
+        for a in actions:  # stop where the bit is in its hole
+            env.step(a)
+            if u.drilling.engaged_hole >= 0 and u.drilling.holes[0].depth > 0.005:
+                break
+        u.drilling.begin_step(n_calls, u.np_random)
+
+        def run_drilling() -> None:
+            u.drilling._tick = 0
+            for _ in range(n_calls):
+                u.drilling.apply()
+
+        extra["drilling_model_tick_us"] = 1e6 * _best(run_drilling, repeats) / n_calls
     env.close()
     return {
+        **extra,
         "env_tick_us": 1e6 * env_tick,
         "raw_mj_step_us": 1e6 * raw_tick,
         "env_over_raw": env_tick / raw_tick,
@@ -107,15 +139,17 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     parser.add_argument("--repeats", type=int, default=3, help="timing runs; the best is kept")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
     args = parser.parse_args(argv)
-    results = {c: measure(c, args.steps, args.repeats) for c in ("fic", "ic")}
+    results = {env_id: {c: measure(env_id, c, args.steps, args.repeats) for c in ("fic", "ic")} for env_id in ENV_IDS}
     command = f"python -m benchmarks.speed --steps {args.steps} --repeats {args.repeats}"
-    path = write_json(args.out, "speed", {"env": ENV_ID, "results": results}, command)
-    for controller, r in results.items():
-        print(
-            f"{controller.upper()}: env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw mj_step "
-            f"({r['raw_mj_step_us']:.1f} us), {r['real_time_factor']:.0f}x real time; controller "
-            f"{r['controller_per_arm_tick_us']:.1f} us/arm/tick (kernel alone {r['kernel_per_arm_tick_us']:.1f})"
-        )
+    path = write_json(args.out, "speed", {"results": results}, command)
+    for env_id, per_controller in results.items():
+        for controller, r in per_controller.items():
+            drilling = f"; drilling model {r['drilling_model_tick_us']:.1f} us/tick" if "drilling_model_tick_us" in r else ""
+            print(
+                f"{env_id} {controller.upper()}: env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw "
+                f"mj_step ({r['raw_mj_step_us']:.1f} us), {r['real_time_factor']:.0f}x real time; controller "
+                f"{r['controller_per_arm_tick_us']:.1f} us/arm/tick (kernel alone {r['kernel_per_arm_tick_us']:.1f}){drilling}"
+            )
     print(f"wrote {path}")
     return results
 

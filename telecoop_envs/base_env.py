@@ -72,6 +72,12 @@ def default_workspace(base_position: np.ndarray) -> WorkspaceBounds:
     )
 
 
+def _copy_observation(observation: np.ndarray | dict[str, np.ndarray]) -> np.ndarray | dict[str, np.ndarray]:
+    if isinstance(observation, dict):
+        return {k: v.copy() for k, v in observation.items()}
+    return observation.copy()
+
+
 class TeleCoopEnv(gym.Env):
     """Dual-arm tele-cooperation environment (see the README for every kwarg).
 
@@ -284,7 +290,7 @@ class TeleCoopEnv(gym.Env):
         if failure is not None:
             self._failed = True
             info = {"failure": failure}
-            return self._last_observation, 0.0, False, True, info
+            return _copy_observation(self._last_observation), 0.0, False, True, info
         self._task_advance()
         observation = self._observation()
         return observation, float(self._task_reward()), bool(self._task_terminated()), False, self._info()
