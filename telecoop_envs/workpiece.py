@@ -108,15 +108,17 @@ def update_hole_markers(model: mujoco.MjModel, sites: np.ndarray, holes: Sequenc
     """Show each drilled hole as a dark cylinder from its entry along its axis; hide the rest.
 
     The markers are visual sites (no collision); a hole of depth d shows as a cylinder of
-    the bit's radius and length max(d, 0.5 mm) so a fresh hole is already visible.
+    the bit's radius from just above the face to max(d, 0.5 mm) below it, so a fresh hole
+    is already visible.
     """
     for i, site in enumerate(sites):
         if i >= len(holes):
             model.site_rgba[site] = 0.0
             continue
         hole = holes[i]
-        half_length = 0.5 * max(hole.depth, 5.0e-4)
-        model.site_pos[site] = hole.entry + hole.axis * (half_length - _MARKER_LIFT)
+        # from just above the face (over the target disc, so the opening shows) to the bottom
+        half_length = 0.5 * (max(hole.depth, 5.0e-4) + 2.0 * _MARKER_LIFT)
+        model.site_pos[site] = hole.entry + hole.axis * (half_length - 2.0 * _MARKER_LIFT)
         mujoco.mju_mat2Quat(model.site_quat[site], _frame_with_z(hole.axis).ravel())
         model.site_size[site] = (bit_radius, half_length, 0.0)
         model.site_rgba[site] = _HOLE_RGBA

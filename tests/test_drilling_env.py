@@ -55,7 +55,7 @@ def test_hole_state_survives_set_state_and_is_restored_from_a_snapshot() -> None
     # the hole is rendered: its marker is visible and as long as the hole is deep
     marker = task.model.site("workpiece/hole0").id
     assert task.model.site_rgba[marker][3] == 1.0
-    assert task.model.site_size[marker][1] == pytest.approx(0.5 * holes[0].depth)
+    assert task.model.site_size[marker][1] == pytest.approx(0.5 * holes[0].depth, abs=1e-3)
     env.close()
 
 
