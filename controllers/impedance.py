@@ -2,12 +2,13 @@
 
 Both share one structure and one compiled kernel::
 
-    tau = J^T (F(e) - D xdot) + F_ND + (I - J^T (J J^T)^-1 J) tau_null
+    tau = J^T (F(e) - D xdot + F_ff) + F_ND + (I - J^T (J J^T)^-1 J) tau_null
     tau_null = kp (q0 - q) - kd qdot
 
 with ``e = (x_d - x, log(R_d R^T))`` in the world frame, ``F_ND`` the nonlinear effects
 (gravity + Coriolis), then a torque-rate clamp (N m/s, applied per tick) and a joint
-torque clamp. They differ only in the per-axis wrench law ``F(e)``: constant stiffness
+torque clamp. ``F_ff`` is the reference's feed-forward wrench (zero unless a task sets
+it, e.g. the seed's eq. 7 virtual force from the haptic master). They differ only in the per-axis wrench law ``F(e)``: constant stiffness
 ``K_zeta e`` for IC, the stateful fractal law of :mod:`controllers.fic` for FIC.
 
 The kernel loops over arms; each arm has its own state and reads only its own rows, so
@@ -22,7 +23,7 @@ import numpy as np
 from controllers.fic import DIVERGENCE, fic_axis_update
 from controllers.params import ControllerParams
 from controllers.so3 import orientation_error_into
-from controllers.state import ARM_DOF, RobotState, TaskReference
+from controllers.state import ARM_DOF, REFERENCE_SIZE, RobotState, TaskReference
 
 LAW_CONSTANT = 0
 LAW_FIC = 1
@@ -88,7 +89,8 @@ def task_space_torque_kernel(
     Args:
         qpos, qvel, bias, site_pos, site_mat, jacobian: see :class:`RobotState`.
         index: (n, 15) qpos indices (7), dof indices (7), TCP site row (1) per arm.
-        reference: (n, 18) x_d (3), R_d row-major (9), desired twist (6) per arm.
+        reference: (n, 24) x_d (3), R_d row-major (9), desired twist (6), feed-forward
+            wrench (6) per arm.
         axis: (7, 6) per-axis K_zeta, x_b, F_max, beta, D, error and rate dead-bands.
         scalars: law, continuous (0/1), null-space kp, kd, torque step per tick.
         joint: (n, 2, 7) posture q0 and torque limit per arm.
@@ -133,7 +135,7 @@ def task_space_torque_kernel(
             for c in range(ARM_DOF):
                 acc += J[r, c] * qvel[index[a, ARM_DOF + c]]
             v[r] = acc
-        # Per-axis wrench law, then damping on the tool velocity (seed eq. 4: -D xdot).
+        # Per-axis wrench law, damping on the tool velocity (seed eq. 4: -D xdot), feed-forward.
         for i in range(6):
             e = axis_state[a, STATE_ERROR, i]
             if law == LAW_CONSTANT:
@@ -155,7 +157,7 @@ def task_space_torque_kernel(
                 )
                 axis_state[a, STATE_E_MAX, i] = e_max
                 axis_state[a, STATE_PHASE, i] = phase
-            w[i] = f - axis[AXIS_DAMPING, i] * v[i]
+            w[i] = f - axis[AXIS_DAMPING, i] * v[i] + reference[a, 18 + i]
             axis_state[a, STATE_WRENCH, i] = w[i]
         # Null-space posture torque, projected with I - J^T (J J^T)^-1 J.
         for c in range(ARM_DOF):
@@ -248,7 +250,7 @@ class TaskSpaceImpedanceController:
 
     @property
     def wrench(self) -> np.ndarray:
-        """(n_arms, 6) commanded task wrench ``F(e) - D xdot`` of the last tick (N, N m)."""
+        """(n_arms, 6) commanded task wrench ``F(e) - D xdot + F_ff`` of the last tick (N, N m)."""
         return self._axis_state[:, STATE_WRENCH]
 
     def reset(self, initial_torque: np.ndarray) -> None:
@@ -295,7 +297,7 @@ class TaskSpaceImpedanceController:
 
     def _check_inputs(self, state: RobotState, reference: TaskReference, ctrl: np.ndarray, ctrl_index: np.ndarray) -> None:
         n = self.n_arms
-        if state.n_arms != n or reference.packed.shape != (n, 18):
+        if state.n_arms != n or reference.packed.shape != (n, REFERENCE_SIZE):
             raise ValueError(f"controller for {n} arm(s) got a state of {state.n_arms} and a reference of {reference.packed.shape[0]}")
         if ctrl_index.shape[0] != n or ctrl_index.shape[1] not in (0, ARM_DOF):
             raise ValueError(f"ctrl_index must have shape ({n}, {ARM_DOF}), got {ctrl_index.shape}")

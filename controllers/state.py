@@ -70,23 +70,30 @@ class RobotState:
         return int(self.site_index.shape[0])
 
 
-class TaskReference:
-    """Desired tool poses and twists of ``n_arms`` arms, world frame.
+REFERENCE_SIZE = 24  # packed entries per arm: position 3, rotation 9, twist 6, wrench 6
 
-    All three are views of one (n_arms, 18) buffer, ``packed``, that the compiled kernel
-    reads: position (3), rotation matrix row-major (9), twist (6).
+
+class TaskReference:
+    """Desired tool poses and twists of ``n_arms`` arms, and a feed-forward wrench; world frame.
+
+    All four are views of one (n_arms, 24) buffer, ``packed``, that the compiled kernel
+    reads: position (3), rotation matrix row-major (9), twist (6), wrench (6).
 
     Attributes:
         position: (n_arms, 3) desired tool position x_d, m.
         rotation: (n_arms, 3, 3) desired tool orientation R_d.
         twist: (n_arms, 6) desired linear (m/s) and angular (rad/s) velocity.
+        wrench: (n_arms, 6) feed-forward force (N) and torque (N m) added to the impedance
+            wrench before ``J^T`` (e.g. the seed's eq. 7 virtual force ``K_c x_M``); zero
+            unless a task sets it.
     """
 
     def __init__(self, n_arms: int) -> None:
-        self.packed = np.zeros((n_arms, 18))
+        self.packed = np.zeros((n_arms, REFERENCE_SIZE))
         self.position = self.packed[:, 0:3]
         self.rotation = self.packed[:, 3:12].reshape(n_arms, 3, 3)
         self.twist = self.packed[:, 12:18]
+        self.wrench = self.packed[:, 18:24]
         self.rotation[:] = np.eye(3)
 
     @classmethod

@@ -79,8 +79,7 @@ class DrillingOperator:
         self._action_map = task.action_map
         self._nominal = task.nominal_rotations
         self._dt = task.dt
-        self._top_height = 0.5 * task.material.geometry.size[2]
-        self._secure = task.placement.fixture == "pad"
+        self.pad = PadSecuring(task, self.command)
         self.reset()
 
     def reset(self) -> None:
@@ -88,8 +87,7 @@ class DrillingOperator:
         self._phase_time = 0.0
         self._descended = 0.0
         self._targets_left = -1.0
-        self._pad_hold: tuple[np.ndarray, np.ndarray] | None = None
-        self._pad_pressing = False
+        self.pad.reset()
 
     def _enter(self, phase: str) -> None:
         self.phase = phase
@@ -129,7 +127,7 @@ class DrillingOperator:
         if self.phase == "retract":
             setpoint = approach
             spindle = 1.0 if face_height < 0.0 else -1.0
-        pad_position, pad_rotation = self._pad_setpoint(observation)
+        pad_position, pad_rotation = self.pad.setpoint(observation)
         positions = np.stack([setpoint, pad_position])
         rotations = np.stack([_rotation_with_z(axis, self._nominal[DRILL_ARM]), pad_rotation])
         tools = np.array([spindle, 0.0])
@@ -139,26 +137,42 @@ class DrillingOperator:
         )
         return self._action_map.encode(positions, rotations, tools, goal_pos, goal_rot)
 
-    def _pad_setpoint(self, observation) -> tuple[np.ndarray, np.ndarray]:
-        """The pad first goes ``approach_height`` above the securing point, then presses
-        ``press_depth`` into it. The point is chosen once per episode, from where the
-        workpiece was first seen: a set-point that followed the workpiece would drag it
-        along with any lateral error of the pad. With a clamp the pad arm holds still."""
+
+
+class PadSecuring:
+    """The pad arm's part of a drilling command: the pad first goes ``approach_height``
+    above the securing point, then presses ``press_depth`` into it. The point is chosen
+    once per episode, from where the workpiece was first seen: a set-point that followed
+    the workpiece would drag it along with any lateral error of the pad. With a clamp the
+    pad arm holds still."""
+
+    def __init__(self, task: DrillingEnv, command: DrillingCommand) -> None:
+        self._layout = task.observation_layout
+        self._nominal = task.nominal_rotations[SECURE_ARM]
+        self._top_height = 0.5 * task.material.geometry.size[2]
+        self._secure = task.placement.fixture == "pad"
+        self._command = command
+        self.reset()
+
+    def reset(self) -> None:
+        self._point: tuple[np.ndarray, np.ndarray] | None = None
+        self._pressing = False
+
+    def setpoint(self, observation) -> tuple[np.ndarray, np.ndarray]:
+        """The pad arm's set-point (position m, rotation matrix), world frame."""
         get = self._layout.get
-        if self._pad_hold is None:
-            if self._secure:
-                R = rotvec_to_matrix(get(observation, "workpiece_rot"))
-                point = get(observation, "workpiece_pos") + R @ np.array([SECURE_POINT[0], SECURE_POINT[1], self._top_height])
-                self._pad_hold = (point, -R[:, 2])
-            else:
-                rotation = rotvec_to_matrix(get(observation, "right/setpoint_rot")) @ self._nominal[SECURE_ARM]
-                return get(observation, "right/setpoint_pos").copy(), rotation
-        point, axis = self._pad_hold
-        rotation = _rotation_with_z(axis, self._nominal[SECURE_ARM])
-        above = point - axis * self.command.approach_height
-        if not self._pad_pressing and np.linalg.norm(get(observation, "right/tcp_pos") - above) < PAD_SETTLE_TOLERANCE:
-            self._pad_pressing = True
-        return (point + axis * self.command.press_depth if self._pad_pressing else above), rotation
+        if not self._secure:
+            return get(observation, "right/setpoint_pos").copy(), rotvec_to_matrix(get(observation, "right/setpoint_rot")) @ self._nominal
+        if self._point is None:
+            R = rotvec_to_matrix(get(observation, "workpiece_rot"))
+            point = get(observation, "workpiece_pos") + R @ np.array([SECURE_POINT[0], SECURE_POINT[1], self._top_height])
+            self._point = (point, -R[:, 2])
+        point, axis = self._point
+        rotation = _rotation_with_z(axis, self._nominal)
+        above = point - axis * self._command.approach_height
+        if not self._pressing and np.linalg.norm(get(observation, "right/tcp_pos") - above) < PAD_SETTLE_TOLERANCE:
+            self._pressing = True
+        return (point + axis * self._command.press_depth if self._pressing else above), rotation
 
 
 def _rotation_with_z(direction: np.ndarray, nominal: np.ndarray) -> np.ndarray:

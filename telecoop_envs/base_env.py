@@ -24,12 +24,16 @@ from controllers.robot_description import tool_spec
 from controllers.so3 import orientation_error
 from controllers.state import ARM_DOF
 from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
+from telecoop_envs.channel import ChannelConfig
+from telecoop_envs.energy import EnergyMonitor
+from telecoop_envs.ft_sensor import FlangeWrenchSensors
+from telecoop_envs.haptic_teleop import HapticConfig
 from telecoop_envs.mujoco_state import MujocoRobotState
 from telecoop_envs.observations import ObservationField, ObservationLayout
-from telecoop_envs.scene import FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
-from telecoop_envs.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
+from telecoop_envs.operator_link import OperatorLink
+from telecoop_envs.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
+from telecoop_envs.via_point_actions import ViaPointActionConfig, WorkspaceBounds
 
-ACTION_MODES = ("via_point",)
 # A joint faster than this multiple of its rated limit means the simulation diverged.
 DIVERGENCE_VELOCITY_FACTOR = 4.0
 _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
@@ -84,7 +88,8 @@ class TeleCoopEnv(gym.Env):
     Args:
         controller: "fic" (Fractal Impedance Control) or "ic" (classic impedance control).
         controller_params: gains shared by both arms; defaults are the authors' Panda values.
-        action_mode: "via_point" (Cartesian set-points for both arms).
+        action_mode: "via_point" (Cartesian set-points for both arms) or "haptic" (a
+            simulated haptic master drives ``haptic_arm``; the other arm takes via-points).
         target_mode: "absolute" or "delta" via-points.
         obs_mode: "flat" (Box) or "dict".
         frame_skip: 1 ms physics ticks per step (100: a 10 Hz operator).
@@ -92,6 +97,11 @@ class TeleCoopEnv(gym.Env):
         reset_noise_scale: half-width of the uniform joint noise added to the home posture at
             reset, rad (drawn from ``np_random``).
         render_mode: None or "rgb_array".
+        delay, jitter, bandwidth, loss: the teleoperation channel between operator and
+            replica, both directions (:class:`telecoop_envs.channel.ChannelConfig`): one-way
+            delay (s), extra uniform delay per packet (s), packet rate (Hz), loss probability.
+        haptic_arm: the arm the haptic master drives ("left" or "right").
+        haptic_config: master device, hand, master controller and mapping (haptic mode).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -109,11 +119,15 @@ class TeleCoopEnv(gym.Env):
         render_mode: str | None = None,
         render_width: int = 640,
         render_height: int = 480,
+        delay: float = 0.0,
+        jitter: float = 0.0,
+        bandwidth: float = 1000.0,
+        loss: float = 0.0,
+        haptic_arm: str = "left",
+        haptic_config: HapticConfig | None = None,
     ) -> None:
         if controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {controller!r}; choose one of {sorted(CONTROLLERS)}")
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {ACTION_MODES}")
         if not (isinstance(frame_skip, int | np.integer) and frame_skip >= 1):
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
         if not (np.isfinite(reset_noise_scale) and reset_noise_scale >= 0.0):
@@ -143,10 +157,40 @@ class TeleCoopEnv(gym.Env):
         self._home_qpos = self._home_configuration()
         self.nominal_rotations = self._nominal_tool_rotations()
         self.workspaces = tuple(self._task_workspace(arm) for arm in self.arms)
-        self.action_map = ViaPointActionMap(ViaPointActionConfig(target_mode=target_mode), self.workspaces, self.nominal_rotations)
-        self.action_space = self.action_map.space
-        self.observation_layout = ObservationLayout(self._robot_observation_fields() + self._task_observation_fields(), obs_mode)
+        replica_fields = self._robot_observation_fields() + self._task_observation_fields()
+        self._replica_layout = ObservationLayout(replica_fields, "flat")
+        self.link = OperatorLink(
+            action_mode,
+            ChannelConfig(delay=delay, jitter=jitter, bandwidth=bandwidth, loss=loss),
+            ViaPointActionConfig(target_mode=target_mode),
+            self.workspaces,
+            self.nominal_rotations,
+            self.trajectory,
+            self._set_tool_command,
+            ARM_NAMES,
+            haptic_arm,
+            haptic_config,
+            self._replica_layout.size,
+            self.model.opt.timestep,
+        )
+        self.action_map = self.link.action_map
+        self.action_space = self.link.action_space
+        self.observation_layout = ObservationLayout(replica_fields + self.link.observation_fields(), obs_mode)
         self.observation_space = self.observation_layout.space()
+        self.flange_sensors = FlangeWrenchSensors(self.model, self.data, self.arms)
+        self.energy = EnergyMonitor(self._energy_ports(), self.model.opt.timestep)
+        self._port_power = np.zeros(len(self.energy.ports))
+        port_sites = np.array([[a.tcp_site, a.ft_site] for a in self.arms], dtype=np.int64)
+        self._energy_arguments = (
+            self.robot.state.jacobian,
+            self.data.qvel,
+            self.robot.state.dof_index,
+            self.data.site_xpos,
+            port_sites,
+            self.controller.wrench,
+        )
+        self._tick = 0
+        self._step_count = 0
         self.tool_command = np.zeros(self.n_arms)
         self._failed = False
         self._warnings_before = [0] * len(_INSTABILITY_WARNINGS)
@@ -240,8 +284,12 @@ class TeleCoopEnv(gym.Env):
             if arm.gripper_actuator >= 0:
                 finger = self.model.actuator_trnid[arm.gripper_actuator, 0]
                 qpos[self.model.jnt_qposadr[finger]] = self.data.ctrl[arm.gripper_actuator]
+        self._tick = 0
+        self._step_count = 0
         self._set_physics_state(qpos, np.zeros(self.model.nv))
         self._task_reset()
+        self._reset_link()
+        self.energy.reset()
         self._failed = False
         return self._observation(), self._info()
 
@@ -253,7 +301,8 @@ class TeleCoopEnv(gym.Env):
         """Set joint positions and velocities; controllers and paths re-anchor at the new pose.
 
         The task state (e.g. drilled holes) is kept, or replaced by ``task_state`` from
-        :meth:`get_state` when given.
+        :meth:`get_state` when given. The channel is emptied (it carries the new state from
+        now on) and a haptic master returns to rest, its replica holding the new pose.
         """
         qpos = np.asarray(qpos, dtype=np.float64)
         qvel = np.asarray(qvel, dtype=np.float64)
@@ -264,6 +313,7 @@ class TeleCoopEnv(gym.Env):
         self._set_physics_state(qpos, qvel)
         if task_state is not None:
             self._task_set_state(task_state)
+        self._reset_link()
 
     def _set_physics_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         self.data.qpos[:] = qpos
@@ -277,14 +327,18 @@ class TeleCoopEnv(gym.Env):
             np.stack([state.site_mat[a.tcp_site].reshape(3, 3) for a in self.arms]),
         )
 
+    def _reset_link(self) -> None:
+        state = self.robot.refresh()
+        tcp = [a.tcp_site for a in self.arms]
+        self.link.reset(self._tick, state.site_pos[tcp].copy(), state.site_mat[tcp].reshape(-1, 3, 3).copy())
+        self.link.reset_feedback(self._tick, self._replica_flat_observation())
+
     def step(self, action: np.ndarray):
         if self._failed:
             raise RuntimeError("the simulation diverged in an earlier step; call reset() before step()")
         action = self._validated_action(action)
-        position, rotation, tool = self.action_map.decode(action, self.trajectory.goal_position, self.trajectory.goal_rotation)
-        self.trajectory.set_via_points(self.data.time, position, rotation)
-        self.tool_command[:] = tool
-        self._apply_tool_commands()
+        self._step_count += 1
+        self.link.begin_step(action, self._step_count, self.data.time, self._tick, self.frame_skip, self.np_random)
         self._simulate(self.frame_skip)
         failure = self._divergence_reason()
         if failure is not None:
@@ -306,29 +360,64 @@ class TeleCoopEnv(gym.Env):
             raise ValueError(f"action contains NaN or inf: {a}")
         return a
 
+    def _set_tool_command(self, arm: int, command: float) -> None:
+        """Apply one arm's tool command on the replica (called when a command arrives)."""
+        self.tool_command[arm] = command
+        self._apply_tool_commands()
+
     def _apply_tool_commands(self) -> None:
         for arm, command in zip(self.arms, self.tool_command, strict=True):
             if arm.gripper_actuator >= 0:
                 self.data.ctrl[arm.gripper_actuator] = 0.5 * (command + 1.0) * FINGER_TRAVEL
 
     def _simulate(self, n_ticks: int) -> None:
-        """The 1 kHz loop: paths, both controllers, tick models and physics, ``n_ticks`` times."""
+        """The 1 kHz loop, ``n_ticks`` times: what the channel delivers, paths, both
+        controllers, tick models, energy monitor, physics; the operator's delayed view of
+        the replica is sampled at the channel's rate."""
         m, d = self.model, self.data
-        robot, trajectory, controller = self.robot, self.trajectory, self.controller
+        robot, trajectory, controller, link = self.robot, self.trajectory, self.controller, self.link
         ctrl, ctrl_index = d.ctrl, self._ctrl_index
         tick_models, applied = self.tick_models, d.xfrc_applied
         for tick_model in tick_models:
             tick_model.begin_step(n_ticks, self.np_random)
         self._warnings_before = [d.warning[w].number for w in _INSTABILITY_WARNINGS]
+        direct, feedback, haptic = link.passes_through, link.has_feedback, link.haptic is not None
+        read_wrench = self.flange_sensors.read
+        integrate_energy, energy_arguments, power = self.energy.integrate_with_arms, self._energy_arguments, self._port_power
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
-            controller.compute(robot.refresh(), trajectory.evaluate(d.time), ctrl, ctrl_index)
+            tick = self._tick
+            wrench = read_wrench()  # F/T sensors as the last physics step left them
+            if feedback and link.feedback_due(tick):  # the replica's state now, for the operator
+                link.send_feedback(tick, self._replica_flat_observation())
+            reference = trajectory.evaluate(d.time) if direct else link.reference(tick, d.time, wrench)
+            controller.compute(robot.refresh(), reference, ctrl, ctrl_index)
             if tick_models:
                 applied[:] = 0.0
                 for tick_model in tick_models:
                     tick_model.apply()
+            if haptic:
+                self._master_port_powers()
+            integrate_energy(energy_arguments, wrench, power)
             mujoco.mj_step2(m, d)
+            self._tick += 1
         mujoco.mj_forward(m, d)
+        if link.feedback_due(self._tick):
+            link.send_feedback(self._tick, self._replica_flat_observation())
+
+    def _energy_ports(self) -> list[str]:
+        ports = [f"{kind}_{arm.name}" for arm in self.arms for kind in ("controller", "environment")]
+        if self.link.haptic is not None:
+            ports += ["hand", "master_she", "channel_master"]
+        return ports
+
+    def _master_port_powers(self) -> None:
+        """This tick's power at the haptic master's ports (the arm ports come from the
+        energy monitor's kernel)."""
+        master, power, row = self.link.haptic.master, self._port_power, 2 * self.n_arms
+        power[row] = master.hand_wrench @ master.velocity
+        power[row + 1] = master.she_wrench @ master.velocity
+        power[row + 2] = master.feedback_wrench @ master.velocity
 
     def _divergence_reason(self) -> str | None:
         d = self.data
@@ -358,16 +447,10 @@ class TeleCoopEnv(gym.Env):
         """Wrench the environment applies to the tool, at the F/T sensor, world axes (N, N m).
 
         The sensor reads the wrench the flange applies to the tool subtree; the tool's own
-        weight is removed (as a tared real sensor would), inertial loads are not.
+        weight is removed (as a tared real sensor would), inertial loads are not
+        (:class:`telecoop_envs.ft_sensor.FlangeWrenchSensors`).
         """
-        handles = self.arms[arm]
-        d, m = self.data, self.model
-        R = d.site_xmat[handles.ft_site].reshape(3, 3)
-        force = R @ d.sensordata[handles.force_sensor_adr : handles.force_sensor_adr + 3]
-        torque = R @ d.sensordata[handles.torque_sensor_adr : handles.torque_sensor_adr + 3]
-        weight = m.body_subtreemass[handles.tool_body] * m.opt.gravity
-        lever = d.subtree_com[handles.tool_body] - d.site_xpos[handles.ft_site]
-        return np.concatenate([-force - weight, -torque - np.cross(lever, weight)])
+        return self.flange_sensors.read()[arm].copy()
 
     def _robot_observation(self) -> dict[str, np.ndarray]:
         d, values = self.data, {}
@@ -378,14 +461,23 @@ class TeleCoopEnv(gym.Env):
             values[f"{n}/joint_vel"] = d.qvel[arm.dof_index]
             values[f"{n}/tcp_pos"] = position
             values[f"{n}/tcp_rot"] = orientation_error(rotation, self.nominal_rotations[i])
-            values[f"{n}/setpoint_pos"] = self.trajectory.goal_position[i]
-            values[f"{n}/setpoint_rot"] = orientation_error(self.trajectory.goal_rotation[i], self.nominal_rotations[i])
+            setpoint_position, setpoint_rotation = self.link.setpoint(i)
+            values[f"{n}/setpoint_pos"] = setpoint_position
+            values[f"{n}/setpoint_rot"] = orientation_error(setpoint_rotation, self.nominal_rotations[i])
             values[f"{n}/flange_wrench"] = self._step_wrench[i] = self.flange_wrench(i)
             values[f"{n}/tool_command"] = self.tool_command[i : i + 1]
         return values
 
+    def _replica_flat_observation(self) -> np.ndarray:
+        """The replica side's observation fields, flat (what crosses the feedback channel)."""
+        return self._replica_layout.build({**self._robot_observation(), **self._task_observation()})
+
     def _observation(self):
-        observation = self.observation_layout.build({**self._robot_observation(), **self._task_observation()})
+        """The operator's observation: the replica's fields as the channel delivers them
+        (also refreshing the true values that reward and info use), plus local fields."""
+        replica = self.link.operator_view(self._tick, self._replica_flat_observation())
+        values = {**self._replica_layout.unpack(replica), **self.link.local_observation()}
+        observation = self.observation_layout.build(values)
         self._last_observation = observation
         return observation
 
@@ -400,8 +492,10 @@ class TeleCoopEnv(gym.Env):
         return distance, angle
 
     def tracking_errors(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per-arm distance (m) and angle (rad) between the TCP and the path's desired pose."""
+        """Per-arm distance (m) and angle (rad) between the TCP and its controller's desired
+        pose (the via-point path, or the haptic master's mapped pose)."""
         ref = self.trajectory.evaluate(self.data.time)
+        self.link.override_reference(ref)
         return self.pose_errors(ref.position, ref.rotation)
 
     def _info(self) -> dict[str, Any]:
@@ -415,6 +509,17 @@ class TeleCoopEnv(gym.Env):
                 "commanded_wrench": self.controller.wrench[i].copy(),
                 "phase": self.controller.phase[i].copy(),
                 "torque": self.controller.torque[i].copy(),
+            }
+        info["energy"] = self.energy.report()
+        haptic = self.link.haptic
+        if haptic is not None:
+            info["master"] = {
+                "pose": haptic.master.pose.copy(),
+                "motor_wrench": haptic.master.motor_wrench.copy(),
+                "hand_wrench": haptic.master.hand_wrench.copy(),
+                "grasp_pressed": haptic.master.grasp_pressed,
+                "replica_following": haptic.pressed,
+                "received_wrench": haptic.received_wrench.copy(),
             }
         info.update(self._task_info())
         return info

@@ -63,6 +63,10 @@ class ObservationLayout:
             f"{self.slices[f.name].start:3d}-{self.slices[f.name].stop - 1:3d}  {f.name}: {f.doc}" for f in self.fields
         )
 
+    def unpack(self, flat: np.ndarray) -> dict[str, np.ndarray]:
+        """Per-field views of a flat observation vector."""
+        return {name: flat[sl] for name, sl in self.slices.items()}
+
     def get(self, observation: np.ndarray | dict[str, np.ndarray], name: str) -> np.ndarray:
         """Read one field back out of an observation of either mode."""
         if isinstance(observation, dict):

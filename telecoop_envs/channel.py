@@ -1,0 +1,147 @@
+"""The teleoperation channel between the operator side and the replica side.
+
+One :class:`DelayChannel` carries one direction (commands forward, measured wrench and
+state back) of fixed-size float vectors, in 1 ms ticks like the rest of the loop:
+
+- **bandwidth** (Hz): the sender samples its signal at this rate and sends one packet per
+  sample (sample-and-hold: nothing is sent in between);
+- **delay** (s): every packet arrives this long after it was sent;
+- **jitter** (s): each packet is late by a further uniform draw in ``[0, jitter]``, so
+  packets may arrive out of order; the receiver keeps only the newest (by send time);
+- **loss**: each packet is lost with this probability; the receiver holds the last
+  value it got.
+
+Times are rounded to whole ticks, so a 0.25 s delay is exactly 250 ticks. Every random
+draw (jitter, loss) comes from the generator handed to :meth:`DelayChannel.begin_step`,
+the env's ``np_random``. Before the first packet arrives the receiver holds the value
+given to :meth:`DelayChannel.reset` (the channel was carrying it before the episode).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+MAX_DELAY = 5.0  # s: well past the 1 s the paper tests; a guard against unit mistakes (ms for s)
+
+
+@dataclass(frozen=True)
+class ChannelConfig:
+    """Channel quality, the same in both directions.
+
+    Attributes:
+        delay: one-way delay, s.
+        jitter: largest extra one-way delay per packet (uniform), s.
+        bandwidth: packets per second, Hz (at most the 1 kHz tick rate).
+        loss: probability that a packet is lost, in [0, 1).
+    """
+
+    delay: float = 0.0
+    jitter: float = 0.0
+    bandwidth: float = 1000.0
+    loss: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("delay", "jitter"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0.0 <= value <= MAX_DELAY):
+                raise ValueError(f"channel {name} must be in [0, {MAX_DELAY}] s, got {value}")
+        if not (math.isfinite(self.bandwidth) and 0.0 < self.bandwidth <= 1000.0):
+            raise ValueError(f"channel bandwidth must be in (0, 1000] Hz (the tick rate), got {self.bandwidth}")
+        if not (math.isfinite(self.loss) and 0.0 <= self.loss < 1.0):
+            raise ValueError(f"channel loss must be a probability in [0, 1), got {self.loss}")
+
+    @property
+    def ideal(self) -> bool:
+        """True when the channel changes nothing: no delay, no jitter, full rate, no loss."""
+        return self.delay == 0.0 and self.jitter == 0.0 and self.bandwidth >= 1000.0 and self.loss == 0.0
+
+
+class DelayChannel:
+    """One direction of the channel for vectors of ``size`` floats, ticks of ``dt`` seconds."""
+
+    def __init__(self, config: ChannelConfig, size: int, dt: float) -> None:
+        if size < 1:
+            raise ValueError(f"channel payload size must be >= 1, got {size}")
+        self.config = config
+        self.size = int(size)
+        self.dt = float(dt)
+        self._delay_ticks = int(round(config.delay / dt))
+        self._jitter_ticks = config.jitter / dt
+        self._period = 1.0 / (config.bandwidth * dt)  # ticks between samples (may be fractional)
+        self._held = np.zeros(self.size)
+        self._held_sent = -1
+        self._in_flight: list[tuple[int, int, np.ndarray]] = []  # (arrival tick, send tick, value)
+        self._next_sample = 0.0
+        self._loss_draws = np.zeros(0)
+        self._jitter_draws = np.zeros(0)
+        self._draw = 0
+        self.sent = 0
+        self.lost = 0
+
+    def reset(self, initial: np.ndarray, tick: int = 0) -> None:
+        """Empty the channel; the receiver holds ``initial``; the first sample is at ``tick``."""
+        self._held[:] = self._checked(initial)
+        self._held_sent = tick - 1
+        self._in_flight.clear()
+        self._next_sample = float(tick)
+        self.sent = 0
+        self.lost = 0
+
+    def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None:
+        """Draw the loss and jitter of every packet this step can send (at most one per tick)."""
+        n = int(math.ceil(n_ticks / self._period)) + 1
+        self._loss_draws = np_random.random(n) if self.config.loss > 0.0 else np.ones(n)
+        self._jitter_draws = np_random.random(n) if self._jitter_ticks > 0.0 else np.zeros(n)
+        self._draw = 0
+
+    @property
+    def held_since(self) -> int:
+        """Send tick of the value the receiver holds (it changes when a newer packet arrives)."""
+        return self._held_sent
+
+    def due(self, tick: int) -> bool:
+        """Whether the sender samples at ``tick`` (sample-and-hold at the bandwidth)."""
+        return tick >= self._next_sample - 1e-9
+
+    def send_if_due(self, tick: int, value: np.ndarray) -> None:
+        """Sample ``value`` and send it if ``tick`` is a sample tick."""
+        if self.due(tick):
+            self.send(tick, value)
+
+    def send(self, tick: int, value: np.ndarray) -> None:
+        """Send a packet sampled at ``tick`` (call at sample ticks, see :meth:`due`)."""
+        missed = max(0.0, math.floor((tick - self._next_sample) / self._period))
+        self._next_sample += self._period * (missed + 1.0)
+        self._send(tick, value)
+
+    def receive(self, tick: int) -> np.ndarray:
+        """What the receiver holds at ``tick``: the newest packet that has arrived by then.
+
+        The returned array is the channel's own buffer: read it, do not keep or modify it.
+        """
+        while self._in_flight and self._in_flight[0][0] <= tick:
+            _, sent_at, payload = heapq.heappop(self._in_flight)
+            if sent_at > self._held_sent:  # a late, older packet never overwrites a newer one
+                self._held[:] = payload
+                self._held_sent = sent_at
+        return self._held
+
+    def _send(self, tick: int, value: np.ndarray) -> None:
+        i = min(self._draw, len(self._loss_draws) - 1)
+        self._draw += 1
+        self.sent += 1
+        if len(self._loss_draws) and self._loss_draws[i] < self.config.loss:
+            self.lost += 1
+            return
+        jitter = int(round(self._jitter_draws[i] * self._jitter_ticks)) if len(self._jitter_draws) else 0
+        heapq.heappush(self._in_flight, (tick + self._delay_ticks + jitter, tick, np.array(value, dtype=np.float64)))
+
+    def _checked(self, value: np.ndarray) -> np.ndarray:
+        v = np.asarray(value, dtype=np.float64)
+        if v.shape != (self.size,):
+            raise ValueError(f"channel payload must have shape ({self.size},), got {v.shape}")
+        return v

@@ -1,0 +1,110 @@
+"""Energy monitor (passivity observer) on the loop's ports.
+
+Every port has a power ``P`` (W), the power that element delivers to what it drives, and
+the monitor integrates it every tick into energy *in* (``P > 0``: the element injected
+energy) and *out* (``P < 0``: it absorbed energy), in J since reset. Ports:
+
+- ``controller_<arm>``: the arm's task-space controller wrench on the tool's twist (the
+  impedance law's power; the FIC stores and returns energy, its damping dissipates);
+- ``environment_<arm>``: the environment's wrench on the tool (F/T sensor, tool weight
+  removed) on the tool's twist;
+- in haptic mode, ``hand`` (the operator's hand on the handle), ``master_she`` (FIC_SHE
+  on the handle) and ``channel_master`` (the fed-back wrench ``K_A F_FB`` rendered on the
+  handle: the channel's master port). The channel's replica port is the teleoperated
+  arm's ``controller_<arm>``: the master's delayed pose (or virtual force) acts on the
+  replica through that controller.
+
+A loop that stays passive shows the controllers and the channel returning no more energy
+than was put in (``out`` >= ``in`` over time, up to what is stored in springs and moving
+masses); ``info["energy"]`` reports every port.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+class EnergyMonitor:
+    """Energy in and out (J) per named port."""
+
+    def __init__(self, ports: list[str], dt: float) -> None:
+        self.dt = float(dt)
+        self.ports = tuple(ports)
+        self._index = {p: i for i, p in enumerate(self.ports)}
+        self.energy = np.zeros((len(self.ports), 2))  # columns: in, out
+
+    def reset(self) -> None:
+        self.energy[:] = 0.0
+
+    def index(self, port: str) -> int:
+        return self._index[port]
+
+    def integrate(self, power: np.ndarray, dt: float) -> None:
+        """Integrate one tick of every port's power (W, in port order)."""
+        _integrate(self.energy, power, dt)
+
+    def integrate_with_arms(self, arm_state: tuple[np.ndarray, ...], environment: np.ndarray, power: np.ndarray) -> None:
+        """The arm ports' powers (the first ``2 n_arms`` ports: controller and environment
+        per arm) into ``power``, then one tick of every port.
+
+        Args:
+            arm_state: (jacobian, qvel, dof_index, site_xpos, sites, commanded wrench), see
+                :func:`arm_port_powers`.
+            environment: (n_arms, 6) environment wrench at each F/T sensor.
+            power: (n_ports,) W; entries past the arm ports are set by the caller.
+        """
+        integrate_arm_ports(*arm_state, environment, power, self.energy, self.dt)
+
+    def report(self) -> dict[str, dict[str, float]]:
+        """Energy in, out and net (in - out) per port, J."""
+        return {
+            p: {"in": float(self.energy[i, 0]), "out": float(self.energy[i, 1]), "net": float(self.energy[i, 0] - self.energy[i, 1])}
+            for i, p in enumerate(self.ports)
+        }
+
+
+@numba.njit(cache=True)
+def _integrate(energy, power, dt):  # type: ignore[no-untyped-def]
+    for i in range(power.shape[0]):
+        if power[i] >= 0.0:
+            energy[i, 0] += power[i] * dt
+        else:
+            energy[i, 1] -= power[i] * dt
+
+
+@numba.njit(cache=True)
+def integrate_arm_ports(jacobian, qvel, dof_index, site_xpos, sites, commanded, environment, out, energy, dt):  # type: ignore[no-untyped-def]
+    """:func:`arm_port_powers` into the first ``2 n_arms`` entries of ``out``, then one tick
+    of every entry of ``out`` (W) into ``energy`` (one compiled call per tick)."""
+    arm_port_powers(jacobian, qvel, dof_index, site_xpos, sites, commanded, environment, out)
+    _integrate(energy, out, dt)
+
+
+@numba.njit(cache=True)
+def arm_port_powers(jacobian, qvel, dof_index, site_xpos, sites, commanded, environment, out):  # type: ignore[no-untyped-def]
+    """Per arm (W): the controller's wrench on the TCP twist ``J qdot``, and the
+    environment's wrench (at the F/T site) on the F/T site's twist. ``sites`` rows:
+    (TCP site, F/T site); ``out`` is flat: (controller, environment) per arm, in arm order."""
+    twist = np.empty(6)
+    for a in range(dof_index.shape[0]):
+        for r in range(6):
+            v = 0.0
+            for c in range(dof_index.shape[1]):
+                v += jacobian[a, r, dof_index[a, c]] * qvel[dof_index[a, c]]
+            twist[r] = v
+        p_ctrl = 0.0
+        for r in range(6):
+            p_ctrl += commanded[a, r] * twist[r]
+        # F/T site velocity: v_ft = v_tcp + w x (p_ft - p_tcp)
+        dx = site_xpos[sites[a, 1], 0] - site_xpos[sites[a, 0], 0]
+        dy = site_xpos[sites[a, 1], 1] - site_xpos[sites[a, 0], 1]
+        dz = site_xpos[sites[a, 1], 2] - site_xpos[sites[a, 0], 2]
+        wx, wy, wz = twist[3], twist[4], twist[5]
+        vx = twist[0] + wy * dz - wz * dy
+        vy = twist[1] + wz * dx - wx * dz
+        vz = twist[2] + wx * dy - wy * dx
+        p_env = environment[a, 0] * vx + environment[a, 1] * vy + environment[a, 2] * vz
+        p_env += environment[a, 3] * wx + environment[a, 4] * wy + environment[a, 5] * wz
+        out[2 * a] = p_ctrl
+        out[2 * a + 1] = p_env

@@ -1,0 +1,59 @@
+"""The flange force/torque sensors, read as a tared real sensor would be read.
+
+MuJoCo's force and torque sensors at each arm's ``ft`` site report the wrench the flange
+applies to the tool subtree, in the site frame. :class:`FlangeWrenchSensors` turns them
+into the wrench the *environment* applies to the tool, in world axes at the sensor, with
+the tool's own weight removed; inertial loads of the tool are not removed (a real tared
+sensor sees them too). One compiled call serves all arms, so it can run every tick.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numba
+import numpy as np
+
+from telecoop_envs.scene import ArmHandles
+
+
+@numba.njit(cache=True)
+def _flange_wrench_kernel(sensordata, site_xmat, site_xpos, subtree_com, index, tool_weight, out):  # type: ignore[no-untyped-def]
+    """index rows: force adr, torque adr, F/T site, tool body; tool_weight (n, 3) N."""
+    for a in range(index.shape[0]):
+        f_adr, t_adr, site, body = index[a, 0], index[a, 1], index[a, 2], index[a, 3]
+        for r in range(3):
+            f = 0.0
+            t = 0.0
+            for c in range(3):
+                R = site_xmat[site, 3 * r + c]
+                f += R * sensordata[f_adr + c]
+                t += R * sensordata[t_adr + c]
+            out[a, r] = -f - tool_weight[a, r]
+            out[a, 3 + r] = -t
+        lx = subtree_com[body, 0] - site_xpos[site, 0]
+        ly = subtree_com[body, 1] - site_xpos[site, 1]
+        lz = subtree_com[body, 2] - site_xpos[site, 2]
+        w = tool_weight[a]
+        out[a, 3] -= ly * w[2] - lz * w[1]
+        out[a, 4] -= lz * w[0] - lx * w[2]
+        out[a, 5] -= lx * w[1] - ly * w[0]
+
+
+class FlangeWrenchSensors:
+    """Environment wrench on each arm's tool at its F/T sensor, world axes (N, N m)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, arms: Sequence[ArmHandles]) -> None:
+        self.data = data
+        self._index = np.array(
+            [[a.force_sensor_adr, a.torque_sensor_adr, a.ft_site, a.tool_body] for a in arms], dtype=np.int64
+        )
+        self._weight = np.stack([model.body_subtreemass[a.tool_body] * model.opt.gravity for a in arms])
+        self.wrench = np.zeros((len(arms), 6))
+
+    def read(self) -> np.ndarray:
+        """Update and return ``wrench`` (n_arms, 6) from the current sensor data."""
+        d = self.data
+        _flange_wrench_kernel(d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, self.wrench)
+        return self.wrench

@@ -1,0 +1,233 @@
+"""Haptic teleoperation of one arm: hand -> master -> channel -> replica -> channel -> master.
+
+Each 1 ms tick (inside the env's loop, after MuJoCo's position stage):
+
+1. the replica's measured wrench (F/T sensor) enters the feedback channel;
+2. the master receives the (delayed, held) wrench, the hand pulls the handle toward the
+   hand's target, and the master integrates one tick under ``F_M = FIC_SHE + K_A F_FB``
+   (:mod:`telecoop_envs.haptic_master`); its pose, velocity, grasp state and the tool
+   button enter the command channel;
+3. the replica receives the (delayed, held) master state and sets the arm's reference
+   (seed eqs. 6 and 7):
+
+   - grasp pressed: the FIC tracks the mapped master pose, ``x_d = x_anchor + s (x_M -
+     x_M,anchor)`` (position scale ``s``; orientation by the master's relative rotation),
+     ``xdot_d = s xdot_M``. The anchors are taken when the grasp closes (a clutch), so
+     pressing never makes the set-point jump;
+   - grasp released: ``x_d`` holds where it was and the master displacement from its rest
+     pose acts as a virtual force, ``F_ff = K_c x_M``, added before ``J^T``.
+
+   Switching changes the reference continuously in pose; the feed-forward force appears or
+   vanishes in one tick, and the Panda's torque-rate clamp (1000 N m/s) bounds the torque
+   change it causes.
+
+The hand's target comes from the operator's action once per env step and is interpolated
+linearly over the step's ticks (the hand moves, it does not jump).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controllers.so3 import orientation_error, rotvec_to_matrix
+from controllers.state import TaskReference
+from controllers.trajectory import TrajectoryLimits
+from telecoop_envs.channel import ChannelConfig, DelayChannel
+from telecoop_envs.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
+from telecoop_envs.via_point_actions import WorkspaceBounds
+
+HAPTIC_ARM_ACTION_SIZE = 8  # hand position (3), hand rotation (3), grasp, tool
+# command payload: master pose (6), velocity (6), grasp pressed (1), tool (1)
+_COMMAND_SIZE = 14
+# The hand's target may lie this many device half-extents (translation) from centre, pushing
+# against the handle's stops or the FIC_SHE's rising stiffness (up to ~30 N of hand force),
+# and within the wrist's range in rotation.
+HAND_REACH = 2.0
+HAND_ROTATION_REACH = 1.0
+
+
+@dataclass(frozen=True)
+class HapticMapping:
+    """How the master drives the replica.
+
+    Attributes:
+        position_scale: replica displacement per master displacement (s), while pressed;
+            3 maps the Sigma.7's +-9.5 cm onto +-28 cm of the replica's workspace.
+        virtual_force_stiffness: ``K_c`` per axis, N/m and N m/rad: the force (torque) the
+            master's displacement from rest commands while the grasp is released.
+        speed_limits: the replica's set-point follows the master at most this fast (the
+            via-point paths' limits, 0.25 m/s and 1 rad/s): a flick of the handle cannot
+            whip the arm (the FIC bounds force, not speed, and the wrist is light).
+    """
+
+    position_scale: float = 3.0
+    virtual_force_stiffness: tuple[float, ...] = (100.0, 100.0, 100.0, 2.0, 2.0, 2.0)
+    speed_limits: TrajectoryLimits = field(default_factory=TrajectoryLimits)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.position_scale) and self.position_scale > 0.0):
+            raise ValueError(f"HapticMapping.position_scale must be > 0, got {self.position_scale}")
+        k = np.asarray(self.virtual_force_stiffness, dtype=np.float64)
+        if k.shape != (6,) or not np.all(np.isfinite(k)) or np.any(k < 0.0):
+            raise ValueError(f"HapticMapping.virtual_force_stiffness needs six finite values >= 0, got {self.virtual_force_stiffness}")
+
+
+@dataclass(frozen=True)
+class HapticConfig:
+    """The haptic mode's setup: the device, the operator's hand, the master controller and
+    the master-to-replica mapping (which arm the master drives is the env's ``haptic_arm``)."""
+
+    device: HapticDeviceParams = field(default_factory=HapticDeviceParams)
+    hand: HumanHandParams = field(default_factory=HumanHandParams)
+    control: MasterControlParams = field(default_factory=MasterControlParams)
+    mapping: HapticMapping = field(default_factory=HapticMapping)
+
+
+class HapticTeleoperation:
+    """Master, hand, both channel directions and the replica coupling for one arm."""
+
+    def __init__(self, config: HapticConfig, channel: ChannelConfig, arm_index: int, workspace: WorkspaceBounds, dt: float) -> None:
+        self.config = config
+        self.arm_index = arm_index
+        self.workspace = workspace
+        self.dt = dt
+        self.master = HapticDevice(config.device, config.hand, config.control, dt)
+        self.command_channel = DelayChannel(channel, _COMMAND_SIZE, dt)
+        self.feedback_channel = DelayChannel(channel, 6, dt)
+        self._scale = config.mapping.position_scale
+        self._virtual_k = np.asarray(config.mapping.virtual_force_stiffness, dtype=np.float64)
+        self._reach = np.concatenate(
+            [HAND_REACH * config.device.workspace_box, HAND_ROTATION_REACH * np.asarray(config.device.rotation_half_range)]
+        )
+        self._limits = config.mapping.speed_limits
+        self._hand_from = np.zeros(6)
+        self._hand_to = np.zeros(6)
+        self._squeeze = False
+        self.tool_button = -1.0
+        self._step_start = 0
+        self._step_ticks = 1
+        self._command = np.zeros(_COMMAND_SIZE)
+        # replica side
+        self.pressed = False
+        self.received_tool = -1.0
+        self.held_position = np.zeros(3)
+        self.held_rotation = np.eye(3)
+        self._anchor_master = np.zeros(6)
+        self._anchor_position = np.zeros(3)
+        self._anchor_rotation = np.eye(3)
+        self.received_wrench = np.zeros(6)
+        self._twist = np.zeros(6)
+        self._feedforward = np.zeros(6)
+        self._driven_by = -(10**9)
+        self._hand_pose = np.zeros(6)
+        self._hand_rate = np.zeros(6)
+
+    # ------------------------------------------------------------------ episode / step
+    def reset(self, tick: int, replica_position: np.ndarray, replica_rotation: np.ndarray) -> None:
+        self.master.reset()
+        self._hand_from[:] = 0.0
+        self._hand_to[:] = 0.0
+        self._squeeze = False
+        self.tool_button = -1.0
+        self.pressed = False
+        self.received_tool = -1.0
+        self.held_position[:] = replica_position
+        self.held_rotation[:] = replica_rotation
+        self._twist[:] = 0.0
+        self._feedforward[:] = 0.0
+        self._driven_by = tick - 1
+        self._fill_command()
+        self.command_channel.reset(self._command, tick)
+        self.feedback_channel.reset(np.zeros(6), tick)
+        self.received_wrench[:] = 0.0
+
+    def begin_step(self, action: np.ndarray, tick: int, n_ticks: int, np_random: np.random.Generator) -> None:
+        """Take the operator's action for this step: ``[hand position (3), hand rotation
+        (3), grasp, tool]`` in [-1, 1]; the hand target is reached at the step's end."""
+        a = np.clip(action, -1.0, 1.0)
+        self._hand_from[:] = self._hand_to
+        self._hand_to[:] = a[:6] * self._reach
+        self._squeeze = bool(a[6] > 0.0)
+        self.tool_button = float(a[7])
+        self._step_start = tick
+        self._step_ticks = n_ticks
+        self._hand_rate[:] = (self._hand_to - self._hand_from) / (n_ticks * self.dt)
+        self.command_channel.begin_step(n_ticks, np_random)
+        self.feedback_channel.begin_step(n_ticks, np_random)
+
+    # ------------------------------------------------------------------ tick
+    def tick(self, tick: int, replica_wrench: np.ndarray, reference: TaskReference) -> None:
+        """One tick: feedback channel, master dynamics, command channel, replica reference."""
+        self.feedback_channel.send_if_due(tick, replica_wrench)
+        self.received_wrench = self.feedback_channel.receive(tick)
+        alpha = min(1.0, (tick - self._step_start + 1) / self._step_ticks)
+        np.multiply(alpha, self._hand_to - self._hand_from, out=self._hand_pose)
+        self._hand_pose += self._hand_from
+        self.master.tick(self._hand_pose, self._hand_rate, self._squeeze, self.received_wrench)
+        self._fill_command()
+        self.command_channel.send_if_due(tick, self._command)
+        command = self.command_channel.receive(tick)
+        if self.command_channel.held_since != self._driven_by:  # a newer master state arrived
+            elapsed = (self.command_channel.held_since - self._driven_by) * self.dt
+            self._driven_by = self.command_channel.held_since
+            self._update_setpoint(command, elapsed)
+        i = self.arm_index
+        reference.position[i] = self.held_position
+        reference.rotation[i] = self.held_rotation
+        reference.twist[i] = self._twist
+        reference.wrench[i] = self._feedforward
+
+    def _fill_command(self) -> None:
+        m = self.master
+        self._command[0:6] = m.pose
+        self._command[6:12] = m.velocity
+        self._command[12] = 1.0 if m.grasp_pressed else 0.0
+        self._command[13] = self.tool_button
+
+    def _update_setpoint(self, command: np.ndarray, elapsed: float) -> None:
+        """The replica's set-point from a received master state (seed eqs. 6 and 7);
+        ``elapsed`` (s) since the previous one bounds the set-point's move."""
+        pose, velocity = command[0:6], command[6:12]
+        pressed = command[12] > 0.5
+        self.received_tool = float(command[13])
+        if pressed and not self.pressed:  # clutch in: anchor master and replica here
+            self._anchor_master[:] = pose
+            self._anchor_position[:] = self.held_position
+            self._anchor_rotation[:] = self.held_rotation
+        self.pressed = pressed
+        if pressed:
+            # stay in the arm's workspace box, widened to the anchor (an arm that starts
+            # outside the box is not yanked into it; it only cannot move further out)
+            candidate = self._anchor_position + self._scale * (pose[:3] - self._anchor_master[:3])
+            low = np.minimum(self.workspace.low, self._anchor_position)
+            high = np.maximum(self.workspace.high, self._anchor_position)
+            move = np.clip(candidate, low, high) - self.held_position
+            reach = self._limits.max_speed * elapsed
+            distance = float(np.linalg.norm(move))
+            self.held_position += move if distance <= reach else move * (reach / distance)
+            relative = rotvec_to_matrix(pose[3:]) @ rotvec_to_matrix(self._anchor_master[3:]).T
+            turn = orientation_error(relative @ self._anchor_rotation, self.held_rotation)
+            reach = self._limits.max_angular_speed * elapsed
+            angle = float(np.linalg.norm(turn))
+            if angle > reach:
+                turn *= reach / angle
+            self.held_rotation[:] = rotvec_to_matrix(turn) @ self.held_rotation
+            self._twist[:3] = self._scale * velocity[:3]
+            self._twist[3:] = velocity[3:]
+            self._feedforward[:] = 0.0
+        else:
+            self._twist[:] = 0.0
+            np.multiply(self._virtual_k, pose, out=self._feedforward)
+
+    # ------------------------------------------------------------------ readouts
+    def observation(self) -> dict[str, np.ndarray]:
+        """The operator's local view of the master (not delayed)."""
+        m = self.master
+        return {
+            "master/pose": m.pose,
+            "master/velocity": m.velocity,
+            "master/grasp": np.array([m.grasp, 1.0 if m.grasp_pressed else 0.0]),
+            "master/motor_wrench": m.motor_wrench,
+        }

@@ -1,0 +1,209 @@
+"""The operator's side of the loop: action space, the channel, and what reaches the replica.
+
+:class:`OperatorLink` turns one operator action per env step into what the replica's
+controllers follow, tick by tick, across the channel (:mod:`telecoop_envs.channel`):
+
+- ``action_mode="via_point"``: 7 numbers per arm (:mod:`telecoop_envs.via_point_actions`).
+  The action crosses the command channel tagged with its step number; the replica decodes
+  it into synchronous via-points at the tick it arrives (once per action, however many
+  samples of it arrive).
+- ``action_mode="haptic"``: ``[hand position (3), hand rotation (3), grasp, tool]`` for the
+  arm the master drives (:mod:`telecoop_envs.haptic_teleop`), then the other arm's 7
+  via-point numbers. The master, the hand and both channel directions run every tick.
+
+The operator's observation of the replica crosses the feedback channel: the replica
+samples it at the channel's rate and the operator sees the newest sample that has
+arrived. The master's own state is local and reaches the operator undelayed. With an
+ideal channel (no delay, jitter or loss, full rate) commands apply at the step's start
+and nothing is delayed, at no cost.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import gymnasium as gym
+import numpy as np
+
+from controllers.state import TaskReference
+from controllers.trajectory import ViaPointTrajectory
+from telecoop_envs.channel import ChannelConfig, DelayChannel
+from telecoop_envs.haptic_teleop import HAPTIC_ARM_ACTION_SIZE, HapticConfig, HapticTeleoperation
+from telecoop_envs.observations import ObservationField
+from telecoop_envs.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
+
+ACTION_MODES = ("via_point", "haptic")
+
+
+class OperatorLink:
+    """Operator action -> channel -> replica references and tool commands, and back.
+
+    Args:
+        action_mode: "via_point" or "haptic".
+        channel: the channel's quality (both directions).
+        action_config: via-point scaling and target mode.
+        workspaces, nominal_rotations: per arm, for the via-point map and the master mapping.
+        trajectory: the via-point path generator of all arms.
+        set_tool: callback ``(arm, command)`` applying a tool command on the replica.
+        arm_names: the arms, in order.
+        haptic_arm: the arm the master drives (haptic mode).
+        haptic_config: the master, hand and mapping (haptic mode).
+        observation_size: length of the replica-side flat observation that is fed back.
+        dt: tick, s.
+    """
+
+    def __init__(
+        self,
+        action_mode: str,
+        channel: ChannelConfig,
+        action_config: ViaPointActionConfig,
+        workspaces: tuple[WorkspaceBounds, ...],
+        nominal_rotations: np.ndarray,
+        trajectory: ViaPointTrajectory,
+        set_tool: Callable[[int, float], None],
+        arm_names: tuple[str, ...],
+        haptic_arm: str,
+        haptic_config: HapticConfig | None,
+        observation_size: int,
+        dt: float,
+    ) -> None:
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {ACTION_MODES}")
+        if haptic_arm not in arm_names:
+            raise ValueError(f"unknown haptic_arm {haptic_arm!r}; choose one of {arm_names}")
+        self.action_mode = action_mode
+        self.channel = channel
+        self.trajectory = trajectory
+        self._set_tool = set_tool
+        self.haptic: HapticTeleoperation | None = None
+        if action_mode == "haptic":
+            h = arm_names.index(haptic_arm)
+            self.haptic = HapticTeleoperation(haptic_config or HapticConfig(), channel, h, workspaces[h], dt)
+            self.via_point_arms = tuple(i for i in range(len(arm_names)) if i != h)
+        else:
+            self.via_point_arms = tuple(range(len(arm_names)))
+        arms = list(self.via_point_arms)
+        self.action_map = ViaPointActionMap(action_config, tuple(workspaces[i] for i in arms), nominal_rotations[arms])
+        n_via = self.action_map.space.shape[0]
+        n_haptic = HAPTIC_ARM_ACTION_SIZE if self.haptic is not None else 0
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n_haptic + n_via,), dtype=np.float32)
+        self._n_haptic = n_haptic
+        ideal = channel.ideal
+        self._commands = None if ideal else DelayChannel(channel, 1 + n_via, dt)
+        self._feedback = None if ideal else DelayChannel(channel, observation_size, dt)
+        self._payload = np.zeros(1 + n_via)
+        self._applied_step = 0.0
+
+    # ------------------------------------------------------------------ fields
+    def observation_fields(self) -> list[ObservationField]:
+        """Local (undelayed) fields the operator sees besides the replica's."""
+        if self.haptic is None:
+            return []
+        return [
+            ObservationField("master/pose", 6, "master handle position (m) and wrist rotation vector (rad), device frame"),
+            ObservationField("master/velocity", 6, "master handle velocity, m/s and rad/s"),
+            ObservationField("master/grasp", 2, "grasp opening (m) and pressed (1) or released (0)"),
+            ObservationField("master/motor_wrench", 6, "wrench the master's motors apply to the hand (F_M), N and N m"),
+        ]
+
+    def local_observation(self) -> dict[str, np.ndarray]:
+        return {} if self.haptic is None else self.haptic.observation()
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, tick: int, position: np.ndarray, rotation: np.ndarray) -> None:
+        """Empty the command path; the master rests, its replica holding ``position``,
+        ``rotation`` (per arm, world). Then call :meth:`reset_feedback`."""
+        self._applied_step = 0.0
+        self._payload[:] = 0.0
+        if self._commands is not None:
+            self._commands.reset(self._payload, tick)
+        if self.haptic is not None:
+            h = self.haptic.arm_index
+            self.haptic.reset(tick, position[h], rotation[h])
+
+    def reset_feedback(self, tick: int, replica_observation: np.ndarray) -> None:
+        """Empty the feedback path: it carried ``replica_observation`` before now."""
+        if self._feedback is not None:
+            self._feedback.reset(replica_observation, tick)
+
+    def begin_step(
+        self, action: np.ndarray, step: int, time: float, tick: int, n_ticks: int, np_random: np.random.Generator
+    ) -> None:
+        """Take the step's (validated) action at ``time`` (s), ``tick``; with an ideal
+        channel the via-points apply now."""
+        if self.haptic is not None:
+            self.haptic.begin_step(action[: self._n_haptic], tick, n_ticks, np_random)
+        via = action[self._n_haptic :]
+        if self._commands is None:
+            self._apply_via_points(via, time)
+        else:
+            self._payload[0] = float(step)
+            self._payload[1:] = via
+            self._commands.begin_step(n_ticks, np_random)
+        if self._feedback is not None:
+            self._feedback.begin_step(n_ticks, np_random)
+
+    # ------------------------------------------------------------------ tick
+    @property
+    def passes_through(self) -> bool:
+        """True when the replica only follows its via-point paths (ideal channel, no master):
+        the env may evaluate the paths itself."""
+        return self._commands is None and self.haptic is None
+
+    def reference(self, tick: int, time: float, replica_wrench: np.ndarray) -> TaskReference:
+        """Deliver what has arrived by ``tick`` to the replica and return the references its
+        controllers follow at ``time`` (call after ``mj_step1``); ``replica_wrench`` (n_arms,
+        6) is the F/T reading fed back to a haptic master."""
+        if self._commands is not None:
+            self._commands.send_if_due(tick, self._payload)
+            received = self._commands.receive(tick)
+            if received[0] != self._applied_step:
+                self._applied_step = float(received[0])
+                self._apply_via_points(received[1:], time)
+        reference = self.trajectory.evaluate(time)
+        if self.haptic is not None:
+            tool = self.haptic.received_tool
+            self.haptic.tick(tick, replica_wrench[self.haptic.arm_index], reference)
+            if self.haptic.received_tool != tool:
+                self._set_tool(self.haptic.arm_index, self.haptic.received_tool)
+        return reference
+
+    @property
+    def has_feedback(self) -> bool:
+        """Whether the operator's view of the replica crosses a (non-ideal) channel."""
+        return self._feedback is not None
+
+    def feedback_due(self, tick: int) -> bool:
+        return self._feedback is not None and self._feedback.due(tick)
+
+    def send_feedback(self, tick: int, replica_observation: np.ndarray) -> None:
+        self._feedback.send(tick, replica_observation)
+
+    def operator_view(self, tick: int, replica_observation: np.ndarray) -> np.ndarray:
+        """The replica observation as the operator sees it at ``tick`` (delayed and held)."""
+        return replica_observation if self._feedback is None else self._feedback.receive(tick)
+
+    # ------------------------------------------------------------------ via-points
+    def _apply_via_points(self, via: np.ndarray, time: float) -> None:
+        t = self.trajectory
+        arms = list(self.via_point_arms)
+        position, rotation, tool = self.action_map.decode(via, t.goal_position[arms], t.goal_rotation[arms])
+        goal_position, goal_rotation = t.goal_position.copy(), t.goal_rotation.copy()
+        goal_position[arms] = position
+        goal_rotation[arms] = rotation
+        t.set_via_points(time, goal_position, goal_rotation)
+        for i, command in zip(arms, tool, strict=True):
+            self._set_tool(i, float(command))
+
+    def setpoint(self, arm: int) -> tuple[np.ndarray, np.ndarray]:
+        """The set-point the replica's controller of ``arm`` is holding or heading to."""
+        if self.haptic is not None and arm == self.haptic.arm_index:
+            return self.haptic.held_position, self.haptic.held_rotation
+        return self.trajectory.goal_position[arm], self.trajectory.goal_rotation[arm]
+
+    def override_reference(self, reference: TaskReference) -> None:
+        """Write the haptic arm's current set-point into ``reference`` (pose only)."""
+        if self.haptic is not None:
+            i = self.haptic.arm_index
+            reference.position[i] = self.haptic.held_position
+            reference.rotation[i] = self.haptic.held_rotation
