@@ -29,8 +29,15 @@ import numpy as np
 import telecoop_envs  # noqa: F401
 from benchmarks.results_io import write_json
 from scripted_operators.drilling import DrillingOperator
+from scripted_operators.haptic_human import HapticDrillingOperator
 
-ENV_IDS = ("TeleCoop/ViaPointReach-v0", "TeleCoop/DrillWood-v0")
+# (label, env id, kwargs): random via-points; the scripted drilling operator; haptic
+# teleoperation through a 0.1 s / 100 Hz channel driven by the scripted human (100 Hz steps)
+CONFIGS = (
+    ("ViaPointReach", "TeleCoop/ViaPointReach-v0", {}),
+    ("DrillWood", "TeleCoop/DrillWood-v0", {}),
+    ("DrillWood haptic", "TeleCoop/DrillWood-v0", {"action_mode": "haptic", "delay": 0.1, "bandwidth": 100.0, "frame_skip": 10}),
+)
 
 
 def _best(fn, repeats: int) -> float:
@@ -43,21 +50,24 @@ def _best(fn, repeats: int) -> float:
 
 
 def _actions(env: gym.Env, steps: int) -> list[np.ndarray]:
-    """Random via-points for the reach task; the scripted drilling operator's commands for
-    a drilling task (recorded once, replayed: the env is deterministic)."""
+    """Random via-points for the reach task; the scripted drilling (or haptic human)
+    operator's commands for a drilling task (recorded once, replayed: the env is
+    deterministic)."""
     obs, _ = env.reset(seed=0)
-    if not hasattr(env.unwrapped, "drilling"):
+    task = env.unwrapped
+    if not hasattr(task, "drilling"):
         env.action_space.seed(0)
         return [env.action_space.sample() for _ in range(steps)]
-    operator, actions = DrillingOperator(env), []
+    operator = HapticDrillingOperator(env) if task.link.haptic is not None else DrillingOperator(env)
+    actions = []
     for _ in range(steps):
         actions.append(operator.act(obs))
         obs, *_ = env.step(actions[-1])
     return actions
 
 
-def measure(env_id: str, controller: str, steps: int, repeats: int) -> dict[str, float]:
-    env = gym.make(env_id, controller=controller, max_episode_steps=None)
+def measure(env_id: str, kwargs: dict, controller: str, steps: int, repeats: int) -> dict[str, float]:
+    env = gym.make(env_id, controller=controller, max_episode_steps=None, **kwargs)
     u = env.unwrapped
     actions = _actions(env, steps)
     for a in actions[:5]:  # warm-up: numba kernels are compiled or loaded from cache
@@ -68,7 +78,7 @@ def measure(env_id: str, controller: str, steps: int, repeats: int) -> dict[str,
         for a in actions:
             env.step(a)
 
-    ticks = steps * u.frame_skip
+    ticks = len(actions) * u.frame_skip
     env_tick = _best(run_env, repeats) / ticks
 
     # Raw physics over the same states: at the start of each env step, restore the state
@@ -106,7 +116,7 @@ def measure(env_id: str, controller: str, steps: int, repeats: int) -> dict[str,
     controller_per_arm = _best(run_controller, repeats) / n_calls / u.n_arms
     kernel_per_arm = _best(run_kernel, repeats) / n_calls / u.n_arms
     extra = {}
-    if hasattr(u, "drilling"):
+    if hasattr(u, "drilling") and u.link.haptic is None:
         env.reset(seed=0)
         for a in actions:  # stop where the bit is in its hole
             env.step(a)
@@ -139,14 +149,14 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     parser.add_argument("--repeats", type=int, default=3, help="timing runs; the best is kept")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
     args = parser.parse_args(argv)
-    results = {env_id: {c: measure(env_id, c, args.steps, args.repeats) for c in ("fic", "ic")} for env_id in ENV_IDS}
+    results = {label: {c: measure(env_id, kwargs, c, args.steps, args.repeats) for c in ("fic", "ic")} for label, env_id, kwargs in CONFIGS}
     command = f"python -m benchmarks.speed --steps {args.steps} --repeats {args.repeats}"
     path = write_json(args.out, "speed", {"results": results}, command)
-    for env_id, per_controller in results.items():
+    for label, per_controller in results.items():
         for controller, r in per_controller.items():
             drilling = f"; drilling model {r['drilling_model_tick_us']:.1f} us/tick" if "drilling_model_tick_us" in r else ""
             print(
-                f"{env_id} {controller.upper()}: env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw "
+                f"{label} {controller.upper()}: env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw "
                 f"mj_step ({r['raw_mj_step_us']:.1f} us), {r['real_time_factor']:.0f}x real time; controller "
                 f"{r['controller_per_arm_tick_us']:.1f} us/arm/tick (kernel alone {r['kernel_per_arm_tick_us']:.1f}){drilling}"
             )

@@ -49,6 +49,7 @@ CLUTCH_RESET_TIME = 0.4  # s spent re-centring with the grasp released
 RECENTRE_FRACTION = 0.25  # the stroke starts with the hand within this fraction of the workspace
 PUSH_INCREMENT = 0.005  # m of extra hand push when the hole stops deepening
 SETTLE_TOLERANCE = 0.002  # m: the tool is where it should be
+HOLD_LATENCY_FACTOR = 10.0  # the hold lasts hold_time plus this many round trips
 CORRECTION_GAIN = 0.8  # fraction of a perceived error a corrective submovement removes
 STILL_SPEED = 0.005  # m/s: the operator waits for the tool to look still before correcting
 
@@ -163,7 +164,8 @@ class HapticDrillingOperator:
             self._enter("hold")
             self._last_depth = depth
         if self.phase == "hold":
-            if depth >= float(self._layout.get(seen, "target_depth")[0]) or self._time - self._phase_start > c.hold_time:
+            patience = c.hold_time + HOLD_LATENCY_FACTOR * self._latency  # under delay each push takes a round trip
+            if depth >= float(self._layout.get(seen, "target_depth")[0]) or self._time - self._phase_start > patience:
                 self._enter("retract")
             elif self._move is None and depth <= self._last_depth + 1e-4:  # not deepening: push on
                 self._push = min(self._push + PUSH_INCREMENT, c.command_depth)
@@ -200,8 +202,8 @@ class HapticDrillingOperator:
         wanted = self._hand + CORRECTION_GAIN * error / self._scale
         goal = np.clip(wanted, -limit, limit)
         distance = float(np.linalg.norm(goal - self._hand))
-        blocked = float(np.linalg.norm(wanted - goal))
-        if not drilling and blocked > 1e-4 and blocked > 0.5 * np.linalg.norm(wanted - self._hand):
+        blocked = np.abs(wanted - goal)  # per axis: the part of the move past the edge
+        if not drilling and np.any((blocked > 1e-4) & (blocked > 0.5 * np.abs(wanted - self._hand))):
             self._clutch(t)  # most of the move lies past the workspace edge
             return
         if distance < 1e-4:
