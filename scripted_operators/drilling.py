@@ -24,6 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 from controllers.so3 import rotvec_to_matrix
+from controllers.validation import require_positive
 from telecoop_envs.tasks.drilling import DRILL_ARM, SECURE_ARM, SECURE_POINT, DrillingEnv
 
 PHASES = ("approach", "descend", "hold", "retract")
@@ -57,14 +58,8 @@ class DrillingCommand:
     settle_time: float = 1.5
 
     def __post_init__(self) -> None:
-        for name in ("approach_height", "command_depth", "descent_speed", "hold_time", "settle_tolerance"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0.0):
-                raise ValueError(f"DrillingCommand.{name} must be finite and > 0, got {value}")
-        for name in ("press_depth", "settle_time"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0.0):
-                raise ValueError(f"DrillingCommand.{name} must be finite and >= 0, got {value}")
+        require_positive(self, ("approach_height", "command_depth", "descent_speed", "hold_time", "settle_tolerance"))
+        require_positive(self, ("press_depth", "settle_time"), allow_zero=True)
 
 
 class DrillingOperator:

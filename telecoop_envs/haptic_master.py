@@ -29,6 +29,7 @@ import numpy as np
 from controllers.cartesian_fic import CartesianFIC, cartesian_fic_kernel
 from controllers.fic import FICAxisParams
 from controllers.params import TaskSpaceGains
+from controllers.validation import require_positive
 
 
 @dataclass(frozen=True)
@@ -71,10 +72,7 @@ class HapticDeviceParams:
     def __post_init__(self) -> None:
         scalars = ("workspace_radius", "workspace_half_height", "grasp_travel", "force_limit", "torque_limit",
                    "grasp_force_limit", "mass", "inertia", "grasp_mass", "grasp_spring")  # fmt: skip
-        for name in scalars:
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0.0):
-                raise ValueError(f"HapticDeviceParams.{name} must be finite and > 0, got {value}")
+        require_positive(self, scalars)
         for name in ("rotation_half_range", "viscous_friction", "coulomb_friction"):
             values = np.asarray(getattr(self, name), dtype=np.float64)
             if values.shape != (3,) or not np.all(np.isfinite(values)) or np.any(values < 0.0):
@@ -110,10 +108,7 @@ class HumanHandParams:
     finger_damping: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("stiffness", "damping", "rotational_stiffness", "rotational_damping", "finger_stiffness", "finger_damping"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0.0):
-                raise ValueError(f"HumanHandParams.{name} must be finite and > 0, got {value}")
+        require_positive(self, ("stiffness", "damping", "rotational_stiffness", "rotational_damping", "finger_stiffness", "finger_damping"))
 
 
 def _master_gains() -> TaskSpaceGains:

@@ -138,3 +138,17 @@ def test_fic_teleoperation_stays_bounded_under_1s_delay_at_20hz() -> None:
     assert energy["controller_left"]["in"] < 5.0  # J: the controller returns only what it stored
     assert energy["channel_master"]["in"] < energy["hand"]["in"]  # the channel adds less than the hand put in
     env.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"action_mode": "haptic", "haptic_arm": "middle"}, "unknown haptic_arm 'middle'"),
+        ({"delay": -1.0}, "delay must be in"),
+        ({"bandwidth": 5000.0}, "bandwidth must be in"),
+        ({"loss": 1.5}, "loss must be a probability"),
+    ],
+)
+def test_bad_teleoperation_kwargs_raise(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        gym.make("TeleCoop/ViaPointReach-v0", **kwargs)
