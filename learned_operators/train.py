@@ -17,9 +17,14 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
 from learned_operators.policy_operator import ALGORITHMS, PolicyOperator, algorithm_class
-from scripted_operators import ViaPointReachOperator
+from scripted_operators import DrillingOperator, ViaPointReachOperator
 
-SCRIPTED = {"TeleCoop/ViaPointReach-v0": ViaPointReachOperator}
+SCRIPTED = {
+    "TeleCoop/ViaPointReach-v0": ViaPointReachOperator,
+    "TeleCoop/DrillWood-v0": DrillingOperator,
+    "TeleCoop/DrillPLA-v0": DrillingOperator,
+    "TeleCoop/DrillCarton-v0": DrillingOperator,
+}
 
 
 def evaluate(env_id: str, env_kwargs: dict, make_operator, episodes: int) -> float:
