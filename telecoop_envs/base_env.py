@@ -1,12 +1,15 @@
 """Base environment: two Pandas under FIC or IC, one operator action per step.
 
 The env owns the inner loop (Gymnasium's ``MujocoEnv.do_simulation`` would hold ``ctrl``
-constant): each ``step()`` decodes one operator action into synchronous via-points, then
-runs ``frame_skip`` physics ticks of 1 ms, each with the trajectory evaluated and both
-arms' controllers recomputed (``mj_step1`` -> controller -> ``mj_step2``).
+constant): each ``step()`` hands one operator action to the operator link
+(:mod:`telecoop_envs.operator_link`: via-points or a haptic master, across the channel),
+then runs ``frame_skip`` physics ticks of 1 ms, each ``mj_step1`` -> what the channel
+delivers and the references -> both arms' controllers -> tick models (materials) ->
+energy monitor -> ``mj_step2``.
 
 Tasks subclass :class:`TeleCoopEnv` and override the ``_task_*`` hooks: scene props,
-episode reset, extra observation fields, reward, termination and info.
+workspace, tick models, episode reset, task state, extra observation fields, reward,
+termination and info.
 """
 
 from __future__ import annotations
