@@ -457,6 +457,7 @@ class TeleCoopEnv(gym.Env):
 
     def _robot_observation(self) -> dict[str, np.ndarray]:
         d, values = self.data, {}
+        wrench = self.flange_sensors.read()
         for i, arm in enumerate(self.arms):
             position, rotation = self.tool_pose(i)
             n = arm.name
@@ -467,7 +468,7 @@ class TeleCoopEnv(gym.Env):
             setpoint_position, setpoint_rotation = self.link.setpoint(i)
             values[f"{n}/setpoint_pos"] = setpoint_position
             values[f"{n}/setpoint_rot"] = orientation_error(setpoint_rotation, self.nominal_rotations[i])
-            values[f"{n}/flange_wrench"] = self._step_wrench[i] = self.flange_wrench(i)
+            values[f"{n}/flange_wrench"] = self._step_wrench[i] = wrench[i]
             values[f"{n}/tool_command"] = self.tool_command[i : i + 1]
         return values
 
