@@ -31,18 +31,10 @@ class EnergyMonitor:
     def __init__(self, ports: list[str], dt: float) -> None:
         self.dt = float(dt)
         self.ports = tuple(ports)
-        self._index = {p: i for i, p in enumerate(self.ports)}
         self.energy = np.zeros((len(self.ports), 2))  # columns: in, out
 
     def reset(self) -> None:
         self.energy[:] = 0.0
-
-    def index(self, port: str) -> int:
-        return self._index[port]
-
-    def integrate(self, power: np.ndarray, dt: float) -> None:
-        """Integrate one tick of every port's power (W, in port order)."""
-        _integrate(self.energy, power, dt)
 
     def integrate_with_arms(self, arm_state: tuple[np.ndarray, ...], environment: np.ndarray, power: np.ndarray) -> None:
         """The arm ports' powers (the first ``2 n_arms`` ports: controller and environment

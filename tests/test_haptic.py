@@ -152,3 +152,22 @@ def test_fic_teleoperation_stays_bounded_under_1s_delay_at_20hz() -> None:
 def test_bad_teleoperation_kwargs_raise(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         gym.make("TeleCoop/ViaPointReach-v0", **kwargs)
+
+
+def test_energy_monitor_reports_every_port() -> None:
+    """Free-space reaching: the controllers inject and absorb energy; the environment ports
+    (F/T wrench on the tool, hands touching nothing) carry only the hand's inertial load, a
+    net of the order of its kinetic energy (0.7 kg at ~0.2 m/s: ~0.01 J)."""
+    env = gym.make("TeleCoop/ViaPointReach-v0")
+    env.action_space.seed(0)
+    env.reset(seed=0)
+    for _ in range(30):
+        _, _, _, _, info = env.step(env.action_space.sample())
+    energy = info["energy"]
+    assert set(energy) == {"controller_left", "environment_left", "controller_right", "environment_right"}
+    for arm in ("left", "right"):
+        ctrl = energy[f"controller_{arm}"]
+        assert 0.0 < ctrl["in"] < 50.0 and 0.0 < ctrl["out"] < 50.0
+        assert ctrl["net"] == pytest.approx(ctrl["in"] - ctrl["out"])
+        assert abs(energy[f"environment_{arm}"]["net"]) < 0.03
+    env.close()
