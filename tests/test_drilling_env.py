@@ -68,8 +68,8 @@ def test_exp1_fic_drills_deeper_and_pushes_harder_than_ic() -> None:
 
 
 def test_the_drilled_workpiece_feels_the_drill() -> None:
-    """Secured by the pad, the free workpiece takes the thrust: the table's normal force
-    under it grows by about the drill's thrust (momentum goes through the part)."""
+    """Secured by the pad, the free workpiece takes the reaction: the drilling model pushes it
+    down with the thrust it pushes the bit back with (equal and opposite wrenches)."""
     env = gym.make("TeleCoop/DrillWood-v0")
     _drill_until_hole(env)
     task = env.unwrapped
