@@ -404,9 +404,7 @@ class TeleCoopEnv(gym.Env):
             integrate_energy(energy_arguments, wrench, power)
             mujoco.mj_step2(m, d)
             self._tick += 1
-        mujoco.mj_forward(m, d)
-        if link.feedback_due(self._tick):
-            link.send_feedback(self._tick, self._replica_flat_observation())
+        mujoco.mj_forward(m, d)  # the step-end sample for the channel is taken by _observation
 
     def _energy_ports(self) -> list[str]:
         ports = [f"{kind}_{arm.name}" for arm in self.arms for kind in ("controller", "environment")]
@@ -479,7 +477,10 @@ class TeleCoopEnv(gym.Env):
     def _observation(self):
         """The operator's observation: the replica's fields as the channel delivers them
         (also refreshing the true values that reward and info use), plus local fields."""
-        replica = self.link.operator_view(self._tick, self._replica_flat_observation())
+        truth = self._replica_flat_observation()
+        if self.link.feedback_due(self._tick):  # this tick's sample, built once for both uses
+            self.link.send_feedback(self._tick, truth)
+        replica = self.link.operator_view(self._tick, truth)
         values = {**self._replica_layout.unpack(replica), **self.link.local_observation()}
         observation = self.observation_layout.build(values)
         self._last_observation = observation
