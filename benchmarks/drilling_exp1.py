@@ -24,7 +24,7 @@ import numpy as np
 
 from benchmarks.drilling_runs import DrillingRecord, mean_contact_thrust, run_drilling_episode
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, print_failures_and_path, save_figure, write_json
-from scripted_operators.drilling import DrillingCommand
+from scripted_operators.drilling_operator import DrillingCommand
 
 ENV_ID = "TeleCoop/DrillWood-v0"
 CONTROLLERS = ("fic", "ic")

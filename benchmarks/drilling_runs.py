@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from scripted_operators.drilling import DrillingCommand, DrillingOperator
+from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
 
 
 @dataclass

@@ -1,13 +1,13 @@
 """Haptic teleoperation of drilling wood across a delayed, band-limited channel.
 
-The scripted human operator (:class:`scripted_operators.haptic_human.HapticDrillingOperator`)
+The scripted human operator (:class:`scripted_operators.haptic_drilling_operator.HapticDrillingOperator`)
 drills one hole in the pad-secured pine brick through the simulated Sigma.7 master, for
 every one-way delay x bandwidth x controller of the grid (the same delay and rate in both
 directions; 100 Hz hand commands, ``frame_skip=10``; at most ``--time`` seconds per
 episode). Reported per cell: stability (no divergence; peak joint speed; the
 controller's injected energy), whether the hole was finished (10 mm deep within 2 mm) and
 how long it took, the hole's position error and depth, and the mean thrust while the bit
-touched the wood. The seed claims FIC stays stable up to 1 s and 20 Hz.
+touched the wood. The paper claims FIC stays stable up to 1 s and 20 Hz.
 
     python -m benchmarks.haptic_delay [--time 60] [--out results]
 
@@ -24,7 +24,7 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
 from benchmarks.results_io import save_figure, write_json
-from scripted_operators.haptic_human import HapticDrillingOperator
+from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 
 ENV_ID = "TeleCoop/DrillWood-v0"
 DELAYS = (0.0, 0.1, 0.25, 0.5, 1.0)  # s, one way
@@ -119,7 +119,7 @@ def main(argv: list[str] | None = None) -> dict:
     payload = {
         "env": ENV_ID, "operator": "HapticDrillingOperator (scripted human)", "frame_skip": FRAME_SKIP, "target": TARGET,
         "episode_limit_s": args.time, "delays_s": DELAYS, "bandwidths_hz": BANDWIDTHS, "results": results,
-        "paper": "FIC stays stable with delays up to 1 s and bandwidth down to 20 Hz (seed, citing Babarahmati 2020)",
+        "paper": "FIC stays stable with delays up to 1 s and bandwidth down to 20 Hz (paper, citing Babarahmati 2020)",
     }  # fmt: skip
     path = write_json(args.out, "haptic_delay", payload, f"python -m benchmarks.haptic_delay --time {args.time:g}")
     if not args.no_plot:

@@ -28,8 +28,8 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401
 from benchmarks.results_io import write_json
-from scripted_operators.drilling import DrillingOperator
-from scripted_operators.haptic_human import HapticDrillingOperator
+from scripted_operators.drilling_operator import DrillingOperator
+from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 
 # (label, env id, kwargs): random via-points; the scripted drilling operator; haptic
 # teleoperation through a 0.1 s / 100 Hz channel driven by the scripted human (100 Hz steps)

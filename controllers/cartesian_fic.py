@@ -1,6 +1,6 @@
 """FIC on a Cartesian device: the haptic master's safety and haptic-enhancement law.
 
-The seed's eq. 5 drives the Sigma.7 with ``F_M = K_M(e) e - D_M xdot + K_A F_FB``; this
+The paper's eq. 5 drives the Sigma.7 with ``F_M = K_M(e) e - D_M xdot + K_A F_FB``; this
 module is its first two terms, ``FIC_SHE``: the same per-axis fractal law as the arms'
 (:func:`controllers.fic.fic_axis_update`), applied directly to a device whose pose is
 measured in its own frame, so no Jacobian is involved. Errors are ``e = x_0 - x`` from the
@@ -9,34 +9,64 @@ device's rest pose (translation m, rotation vector rad).
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
 from controllers.fic import DIVERGENCE, fic_axis_update
-from controllers.params import TaskSpaceGains
+from controllers.params import (
+    AXIS_BETA,
+    AXIS_DAMPING,
+    AXIS_ERROR_DB,
+    AXIS_F_MAX,
+    AXIS_K_ZETA,
+    AXIS_RATE_DB,
+    AXIS_X_B,
+    TaskSpaceGains,
+)
+
+# Rows of the per-axis state (N_STATE_ROWS, 6).
+STATE_E_MAX, STATE_PHASE, N_STATE_ROWS = range(3)
+
+
+class CartesianFICArrays(NamedTuple):
+    """What compiled callers of :func:`cartesian_fic_kernel` pass for one device.
+
+    Attributes:
+        axis: (N_AXIS_ROWS, 6) per-axis parameters, rows ``controllers.params.AXIS_*``.
+        continuous: the continuous-at-switch convergence variant.
+        state: (N_STATE_ROWS, 6) e_max and phase per axis, updated in place.
+    """
+
+    axis: np.ndarray
+    continuous: bool
+    state: np.ndarray
 
 
 @numba.njit(cache=True)
-def cartesian_fic_kernel(error, velocity, axis, continuous, state, wrench):  # type: ignore[no-untyped-def]
-    """Wrench for one tick into ``wrench`` (6). axis rows: k_zeta, x_b, f_max, beta,
-    damping, error and rate dead-bands; state rows: e_max, phase (updated)."""
+def cartesian_fic_kernel(
+    error: np.ndarray, velocity: np.ndarray, axis: np.ndarray, continuous: bool, state: np.ndarray, wrench: np.ndarray
+) -> None:
+    """Wrench for one tick into ``wrench`` (6), N and N m, from the pose ``error`` (6)
+    and the device ``velocity`` (6); see :class:`CartesianFICArrays` for the rest."""
     for i in range(6):
         f, e_max, phase = fic_axis_update(
             error[i],
             -velocity[i],
-            state[0, i],
-            int(state[1, i]),
-            axis[0, i],
-            axis[1, i],
-            axis[2, i],
-            axis[3, i],
-            axis[5, i],
-            axis[6, i],
+            state[STATE_E_MAX, i],
+            int(state[STATE_PHASE, i]),
+            axis[AXIS_K_ZETA, i],
+            axis[AXIS_X_B, i],
+            axis[AXIS_F_MAX, i],
+            axis[AXIS_BETA, i],
+            axis[AXIS_ERROR_DB, i],
+            axis[AXIS_RATE_DB, i],
             continuous,
         )
-        state[0, i] = e_max
-        state[1, i] = phase
-        wrench[i] = f - axis[4, i] * velocity[i]
+        state[STATE_E_MAX, i] = e_max
+        state[STATE_PHASE, i] = phase
+        wrench[i] = f - axis[AXIS_DAMPING, i] * velocity[i]
 
 
 class CartesianFIC:
@@ -48,31 +78,21 @@ class CartesianFIC:
 
     def __init__(self, gains: TaskSpaceGains) -> None:
         self.gains = gains
-        a = gains.axis_arrays()
-        self._axis = np.stack(
-            [a["k_zeta"], a["x_b"], a["f_max"], a["beta"], a["damping"], a["error_deadband"], a["rate_deadband"]]
-        )
-        self._continuous = gains.convergence == "continuous"
-        self._state = np.zeros((2, 6))
+        self.arrays = CartesianFICArrays(axis=gains.packed_axes(), continuous=gains.continuous, state=np.zeros((N_STATE_ROWS, 6)))
         self.wrench = np.zeros(6)
         self.reset()
 
     def reset(self) -> None:
-        self._state[0] = 0.0
-        self._state[1] = DIVERGENCE
+        self.arrays.state[STATE_E_MAX] = 0.0
+        self.arrays.state[STATE_PHASE] = DIVERGENCE
         self.wrench[:] = 0.0
 
     @property
     def phase(self) -> np.ndarray:
-        return self._state[1].copy()
-
-    def kernel_arguments(self) -> tuple[np.ndarray, bool, np.ndarray]:
-        """(axis parameters, continuous variant, state) for compiled callers of
-        :func:`cartesian_fic_kernel`; the state is updated in place."""
-        return self._axis, self._continuous, self._state
+        return self.arrays.state[STATE_PHASE].copy()
 
     def compute(self, error: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """Wrench (N, N m) for the pose error ``x_0 - x`` and the device velocity (6 each);
         returns the controller's own buffer."""
-        cartesian_fic_kernel(error, velocity, self._axis, self._continuous, self._state, self.wrench)
+        cartesian_fic_kernel(error, velocity, *self.arrays, self.wrench)
         return self.wrench

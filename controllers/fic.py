@@ -1,22 +1,22 @@
-"""Fractal Impedance Control (FIC): the per-axis stiffness law of the seed paper.
+"""Fractal Impedance Control (FIC): the per-axis stiffness law of the source paper.
 
 Every function here acts on one task-space axis. The error ``e = x_d - x`` is in metres
 for a translational axis and in radians (one component of a rotation vector) for a
 rotational one; forces are then in N or N m, stiffnesses in N/m or N m/rad.
 
-Divergence (|e| growing), seed eq. 1-2::
+Divergence (|e| growing), paper eq. 1-2::
 
     K_nu(e) = exp(beta e^2)            for |e| <= x_b
     K_nu(e) = F_max/|e| - K_zeta       for |e| >  x_b    (the force saturates at F_max)
     K_d(e)  = K_zeta + K_nu(e),        F = K_d(e) e
 
-The seed prints ``beta = sqrt(ln(F_max/x_b - K_zeta)) / x_b^2``, which is dimensionally
+The paper prints ``beta = sqrt(ln(F_max/x_b - K_zeta)) / x_b^2``, which is dimensionally
 inconsistent and makes the force jump at ``x_b``. Continuity at ``x_b`` requires
 ``exp(beta x_b^2) = F_max/x_b - K_zeta``, i.e. ``beta = ln(F_max/x_b - K_zeta) / x_b^2``;
 that is the form used here, and parameters with ``F_max/x_b - K_zeta <= 1`` (beta <= 0)
 are rejected.
 
-Convergence (|e| shrinking), seed eq. 1: the stiffness becomes the constant
+Convergence (|e| shrinking), paper eq. 1: the stiffness becomes the constant
 ``K_conv = 4/e_max^2 * integral_0^e_max K_d(s) s ds`` and the attractor moves to half the
 largest error, ``F = K_conv (e - e_max/2)`` (the authors' implementation). A mass released
 at rest from ``e_max`` then stops exactly at the target: the work done by the field over
@@ -214,7 +214,7 @@ def stored_energy(e_max: np.ndarray | float, params: FICAxisParams) -> np.ndarra
 
 
 def convergence_stiffness(e_max: np.ndarray | float, params: FICAxisParams) -> np.ndarray:
-    """Convergence stiffness ``K_conv = 4/e_max^2 integral_0^e_max K_d(s) s ds`` (seed eq. 1)."""
+    """Convergence stiffness ``K_conv = 4/e_max^2 integral_0^e_max K_d(s) s ds`` (paper eq. 1)."""
     return _convergence_stiffness_ufunc(np.asarray(e_max, dtype=np.float64), *_args(params))
 
 
@@ -223,7 +223,7 @@ def convergence_force(
 ) -> np.ndarray:
     """Convergence-phase force (N or N m) at error ``e`` after an excursion to ``e_max``.
 
-    ``variant="energy"`` is the seed's ``K_conv (e - e_max/2)``; ``"continuous"`` is the
+    ``variant="energy"`` is the paper's ``K_conv (e - e_max/2)``; ``"continuous"`` is the
     later published ``F_d(e_max)/e_max (2e - e_max)``.
     """
     continuous = convergence_variant_is_continuous(variant)

@@ -1,4 +1,4 @@
-"""Task-space interaction controllers: FIC (seed eq. 4) and classic IC (seed eq. 10).
+"""Task-space interaction controllers: FIC (paper eq. 4) and classic IC (paper eq. 10).
 
 Both share one structure and one compiled kernel::
 
@@ -8,7 +8,7 @@ Both share one structure and one compiled kernel::
 with ``e = (x_d - x, log(R_d R^T))`` in the world frame, ``F_ND`` the nonlinear effects
 (gravity + Coriolis), then a torque-rate clamp (N m/s, applied per tick) and a joint
 torque clamp. ``F_ff`` is the reference's feed-forward wrench (zero unless a task sets
-it, e.g. the seed's eq. 7 virtual force from the haptic master). They differ only in the per-axis wrench law ``F(e)``: constant stiffness
+it, e.g. the paper's eq. 7 virtual force from the haptic master). They differ only in the per-axis wrench law ``F(e)``: constant stiffness
 ``K_zeta e`` for IC, the stateful fractal law of :mod:`controllers.fic` for FIC.
 
 The kernel loops over arms; each arm has its own state and reads only its own rows, so
@@ -21,9 +21,30 @@ import numba
 import numpy as np
 
 from controllers.fic import DIVERGENCE, fic_axis_update
-from controllers.params import ControllerParams
+from controllers.params import (
+    AXIS_BETA,
+    AXIS_DAMPING,
+    AXIS_ERROR_DB,
+    AXIS_F_MAX,
+    AXIS_K_ZETA,
+    AXIS_RATE_DB,
+    AXIS_X_B,
+    ControllerParams,
+)
 from controllers.so3 import orientation_error_into
-from controllers.state import ARM_DOF, REFERENCE_SIZE, RobotState, TaskReference
+from controllers.state import (
+    ARM_DOF,
+    INDEX_DOF,
+    INDEX_QPOS,
+    INDEX_SITE,
+    REF_POSITION,
+    REF_ROTATION,
+    REF_TWIST,
+    REF_WRENCH,
+    REFERENCE_SIZE,
+    RobotState,
+    TaskReference,
+)
 
 LAW_CONSTANT = 0
 LAW_FIC = 1
@@ -58,11 +79,12 @@ def _solve_spd_6(A: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
         out[i] = s / A[i, i]
 
 
-# Rows of the packed per-axis parameter array (7, 6) and of the per-axis state (n, 4, 6).
-AXIS_K_ZETA, AXIS_X_B, AXIS_F_MAX, AXIS_BETA, AXIS_DAMPING, AXIS_ERROR_DB, AXIS_RATE_DB = range(7)
-STATE_E_MAX, STATE_PHASE, STATE_ERROR, STATE_WRENCH = range(4)
+# Rows of the per-axis state (n_arms, N_STATE_ROWS, 6).
+STATE_E_MAX, STATE_PHASE, STATE_ERROR, STATE_WRENCH, N_STATE_ROWS = range(5)
 # Entries of the packed scalar array.
-SCALAR_LAW, SCALAR_CONTINUOUS, SCALAR_NULL_KP, SCALAR_NULL_KD, SCALAR_MAX_TORQUE_STEP = range(5)
+SCALAR_LAW, SCALAR_CONTINUOUS, SCALAR_NULL_KP, SCALAR_NULL_KD, SCALAR_MAX_TORQUE_STEP, N_SCALARS = range(6)
+# Rows of the per-arm joint array (n_arms, N_JOINT_ROWS, 7).
+JOINT_POSTURE, JOINT_TORQUE_LIMIT, N_JOINT_ROWS = range(3)
 
 
 @numba.njit(cache=True)
@@ -88,13 +110,17 @@ def task_space_torque_kernel(
 
     Args:
         qpos, qvel, bias, site_pos, site_mat, jacobian: see :class:`RobotState`.
-        index: (n, 15) qpos indices (7), dof indices (7), TCP site row (1) per arm.
-        reference: (n, 24) x_d (3), R_d row-major (9), desired twist (6), feed-forward
-            wrench (6) per arm.
-        axis: (7, 6) per-axis K_zeta, x_b, F_max, beta, D, error and rate dead-bands.
-        scalars: law, continuous (0/1), null-space kp, kd, torque step per tick.
-        joint: (n, 2, 7) posture q0 and torque limit per arm.
-        axis_state: (n, 4, 6) e_max, phase, error, wrench per arm; updated.
+        index: (n, 15) per arm, columns ``INDEX_*``: qpos indices (7), dof indices (7),
+            TCP site row (1).
+        reference: (n, 24) per arm, columns ``REF_*``: x_d (3), R_d row-major (9), desired
+            twist (6), feed-forward wrench (6).
+        axis: (N_AXIS_ROWS, 6) per-axis parameters, rows ``AXIS_*``
+            (:meth:`controllers.params.TaskSpaceGains.packed_axes`).
+        scalars: (N_SCALARS,) entries ``SCALAR_*``: law, continuous (0/1), null-space kp,
+            kd, torque step per tick.
+        joint: (n, N_JOINT_ROWS, 7) rows ``JOINT_*``: posture q0 and torque limit per arm.
+        axis_state: (n, N_STATE_ROWS, 6) rows ``STATE_*``: e_max, phase, error, wrench per
+            arm; updated.
         tau: (n, 7) previous torque on entry (for the rate clamp), new torque on exit.
         ctrl, ctrl_index: the torques are also written to ``ctrl[ctrl_index[a]]``
             (``ctrl_index`` with 0 columns skips this).
@@ -116,16 +142,16 @@ def task_space_torque_kernel(
     R_d = np.empty((3, 3))
     rot_err = np.empty(3)
     for a in range(n_arms):
-        s = index[a, 2 * ARM_DOF]
+        s = index[a, INDEX_SITE]
         for r in range(6):
             for c in range(ARM_DOF):
-                J[r, c] = jacobian[a, r, index[a, ARM_DOF + c]]
+                J[r, c] = jacobian[a, r, index[a, INDEX_DOF + c]]
         for r in range(3):
             for c in range(3):
                 R[r, c] = site_mat[s, 3 * r + c]
-                R_d[r, c] = reference[a, 3 + 3 * r + c]
+                R_d[r, c] = reference[a, REF_ROTATION + 3 * r + c]
         for i in range(3):
-            axis_state[a, STATE_ERROR, i] = reference[a, i] - site_pos[s, i]
+            axis_state[a, STATE_ERROR, i] = reference[a, REF_POSITION + i] - site_pos[s, i]
         orientation_error_into(R_d, R, rot_err)
         for i in range(3):
             axis_state[a, STATE_ERROR, 3 + i] = rot_err[i]
@@ -133,9 +159,9 @@ def task_space_torque_kernel(
         for r in range(6):
             acc = 0.0
             for c in range(ARM_DOF):
-                acc += J[r, c] * qvel[index[a, ARM_DOF + c]]
+                acc += J[r, c] * qvel[index[a, INDEX_DOF + c]]
             v[r] = acc
-        # Per-axis wrench law, damping on the tool velocity (seed eq. 4: -D xdot), feed-forward.
+        # Per-axis wrench law, damping on the tool velocity (paper eq. 4: -D xdot), feed-forward.
         for i in range(6):
             e = axis_state[a, STATE_ERROR, i]
             if law == LAW_CONSTANT:
@@ -144,7 +170,7 @@ def task_space_torque_kernel(
             else:
                 f, e_max, phase = fic_axis_update(
                     e,
-                    reference[a, 12 + i] - v[i],
+                    reference[a, REF_TWIST + i] - v[i],
                     axis_state[a, STATE_E_MAX, i],
                     int(axis_state[a, STATE_PHASE, i]),
                     axis[AXIS_K_ZETA, i],
@@ -157,11 +183,11 @@ def task_space_torque_kernel(
                 )
                 axis_state[a, STATE_E_MAX, i] = e_max
                 axis_state[a, STATE_PHASE, i] = phase
-            w[i] = f - axis[AXIS_DAMPING, i] * v[i] + reference[a, 18 + i]
+            w[i] = f - axis[AXIS_DAMPING, i] * v[i] + reference[a, REF_WRENCH + i]
             axis_state[a, STATE_WRENCH, i] = w[i]
         # Null-space posture torque, projected with I - J^T (J J^T)^-1 J.
         for c in range(ARM_DOF):
-            tn[c] = null_kp * (joint[a, 0, c] - qpos[index[a, c]]) - null_kd * qvel[index[a, ARM_DOF + c]]
+            tn[c] = null_kp * (joint[a, JOINT_POSTURE, c] - qpos[index[a, INDEX_QPOS + c]]) - null_kd * qvel[index[a, INDEX_DOF + c]]
         for r in range(6):
             acc = 0.0
             for c in range(ARM_DOF):
@@ -175,13 +201,13 @@ def task_space_torque_kernel(
             JJt[r, r] += JJT_REGULARISATION
         _solve_spd_6(JJt, Jtn, y)
         for c in range(ARM_DOF):
-            acc = bias[index[a, ARM_DOF + c]] + tn[c]
+            acc = bias[index[a, INDEX_DOF + c]] + tn[c]
             for r in range(6):
                 acc += J[r, c] * (w[r] - y[r])
             # Torque-rate clamp against the previous command, then the joint torque clamp.
             prev = tau[a, c]
             acc = min(max(acc, prev - max_step), prev + max_step)
-            limit = joint[a, 1, c]
+            limit = joint[a, JOINT_TORQUE_LIMIT, c]
             tau[a, c] = min(max(acc, -limit), limit)
         for c in range(ctrl_index.shape[1]):
             ctrl[ctrl_index[a, c]] = tau[a, c]
@@ -210,23 +236,17 @@ class TaskSpaceImpedanceController:
         self.params = params
         self.n_arms = n_arms
         self.dt = dt
-        arrays = params.gains.axis_arrays()
-        self._axis = np.ascontiguousarray(
-            np.stack([arrays[k] for k in ("k_zeta", "x_b", "f_max", "beta", "damping", "error_deadband", "rate_deadband")])
-        )
-        self._scalars = np.array(
-            [
-                float(self._law),
-                1.0 if params.gains.convergence == "continuous" else 0.0,
-                params.null_space.kp,
-                params.null_space.kd,
-                params.limits.rate * dt,
-            ]
-        )
-        self._joint = np.empty((n_arms, 2, ARM_DOF))
-        self._joint[:, 0] = params.null_space.posture
-        self._joint[:, 1] = params.limits.torque
-        self._axis_state = np.zeros((n_arms, 4, 6))
+        self._axis = params.gains.packed_axes()
+        self._scalars = np.zeros(N_SCALARS)
+        self._scalars[SCALAR_LAW] = float(self._law)
+        self._scalars[SCALAR_CONTINUOUS] = 1.0 if params.gains.continuous else 0.0
+        self._scalars[SCALAR_NULL_KP] = params.null_space.kp
+        self._scalars[SCALAR_NULL_KD] = params.null_space.kd
+        self._scalars[SCALAR_MAX_TORQUE_STEP] = params.limits.rate * dt
+        self._joint = np.empty((n_arms, N_JOINT_ROWS, ARM_DOF))
+        self._joint[:, JOINT_POSTURE] = params.null_space.posture
+        self._joint[:, JOINT_TORQUE_LIMIT] = params.limits.torque
+        self._axis_state = np.zeros((n_arms, N_STATE_ROWS, 6))
         self.torque = np.zeros((n_arms, ARM_DOF))
         self._no_ctrl = np.zeros(1)
         self._no_ctrl_index = np.zeros((n_arms, 0), dtype=np.int64)
@@ -306,14 +326,14 @@ class TaskSpaceImpedanceController:
 
 
 class FractalImpedanceController(TaskSpaceImpedanceController):
-    """Fractal Impedance Control: per-axis divergence/convergence stiffness (seed eq. 1-4)."""
+    """Fractal Impedance Control: per-axis divergence/convergence stiffness (paper eq. 1-4)."""
 
     name = "fic"
     _law = LAW_FIC
 
 
 class ImpedanceController(TaskSpaceImpedanceController):
-    """Classic impedance control with the constant stiffness K_zeta (seed eq. 10)."""
+    """Classic impedance control with the constant stiffness K_zeta (paper eq. 10)."""
 
     name = "ic"
     _law = LAW_CONSTANT

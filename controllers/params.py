@@ -1,7 +1,7 @@
 """Controller parameters: dataclasses with validation; defaults are the authors' Panda values.
 
-Sources (see shared/DESIGN.md, section 3): the authors' public libfranka code for the
-Panda. Task-space axes are ordered (x, y, z, rx, ry, rz) in the world frame, which is
+Source of the defaults: the authors' public libfranka code for the Panda (Babarahmati et
+al.; see ``docs/parameters.md``). Task-space axes are ordered (x, y, z, rx, ry, rz) in the world frame, which is
 also each arm's base frame (both bases are mounted without rotation).
 """
 
@@ -23,6 +23,11 @@ PANDA_HOME = (0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398)
 _TRANSLATION = FICAxisParams(k_zeta=100.0, x_b=0.05, f_max=17.5)  # N/m, m, N
 _ROTATION = FICAxisParams(k_zeta=5.0, x_b=0.785, f_max=20.0)  # N m/rad, rad, N m
 _ROTATION_X = FICAxisParams(k_zeta=5.0, x_b=0.785, f_max=30.0)  # authors: 30 N m about x
+
+
+# Rows of the packed per-axis parameter array (N_AXIS_ROWS, 6) that every compiled FIC
+# kernel reads (the arms' torque kernel and the haptic master's Cartesian FIC).
+AXIS_K_ZETA, AXIS_X_B, AXIS_F_MAX, AXIS_BETA, AXIS_DAMPING, AXIS_ERROR_DB, AXIS_RATE_DB, N_AXIS_ROWS = range(8)
 
 
 def _default_axes() -> tuple[FICAxisParams, ...]:
@@ -48,7 +53,7 @@ class TaskSpaceGains:
         error_deadband: |e| below which a divergence is not switched to convergence (m, rad).
             The authors' code uses 0.01 in mixed units; 1 mm / 0.01 rad is the SI reading.
         rate_deadband: |de/dt| below which the phase is held (m/s, rad/s).
-        convergence: "energy" (seed eq. 1, default) or "continuous" (later variant).
+        convergence: "energy" (paper eq. 1, default) or "continuous" (later variant).
     """
 
     axes: tuple[FICAxisParams, ...] = field(default_factory=_default_axes)
@@ -68,17 +73,23 @@ class TaskSpaceGains:
                 f"unknown FIC convergence variant {self.convergence!r}; choose one of {CONVERGENCE_VARIANTS}"
             )
 
-    def axis_arrays(self) -> dict[str, np.ndarray]:
-        """Per-axis parameter arrays (shape (6,)) for the compiled torque kernel."""
-        return {
-            "k_zeta": np.array([a.k_zeta for a in self.axes]),
-            "x_b": np.array([a.x_b for a in self.axes]),
-            "f_max": np.array([a.f_max for a in self.axes]),
-            "beta": np.array([a.beta for a in self.axes]),
-            "damping": np.array(self.damping, dtype=np.float64),
-            "error_deadband": np.array(self.error_deadband, dtype=np.float64),
-            "rate_deadband": np.array(self.rate_deadband, dtype=np.float64),
-        }
+    def packed_axes(self) -> np.ndarray:
+        """The per-axis parameters as one contiguous (N_AXIS_ROWS, 6) array, rows ``AXIS_*``:
+        K_zeta, x_b, F_max, beta, D, error and rate dead-bands (SI, per axis)."""
+        packed = np.empty((N_AXIS_ROWS, 6))
+        packed[AXIS_K_ZETA] = [a.k_zeta for a in self.axes]
+        packed[AXIS_X_B] = [a.x_b for a in self.axes]
+        packed[AXIS_F_MAX] = [a.f_max for a in self.axes]
+        packed[AXIS_BETA] = [a.beta for a in self.axes]
+        packed[AXIS_DAMPING] = self.damping
+        packed[AXIS_ERROR_DB] = self.error_deadband
+        packed[AXIS_RATE_DB] = self.rate_deadband
+        return packed
+
+    @property
+    def continuous(self) -> bool:
+        """Whether the continuous-at-switch convergence variant is selected."""
+        return self.convergence == "continuous"
 
 
 @dataclass(frozen=True)

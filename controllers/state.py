@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 ARM_DOF = 7  # Panda arm joints
+# Columns of RobotState.packed_index (n_arms, 2 ARM_DOF + 1): qpos indices, dof indices, site row.
+INDEX_QPOS, INDEX_DOF, INDEX_SITE = 0, ARM_DOF, 2 * ARM_DOF
 
 
 @dataclass
@@ -60,7 +62,8 @@ class RobotState:
         for index, size, name in checks:
             if index.min() < 0 or index.max() >= size:
                 raise ValueError(f"{name} out of range (size {size}): {index}")
-        # The three index arrays side by side, (n_arms, 15), for the compiled kernel.
+        # The three index arrays side by side, (n_arms, 15), for the compiled kernel
+        # (columns INDEX_QPOS, INDEX_DOF, INDEX_SITE).
         self.packed_index = np.ascontiguousarray(
             np.hstack([self.qpos_index, self.dof_index, self.site_index[:, None]]), dtype=np.int64
         )
@@ -70,7 +73,9 @@ class RobotState:
         return int(self.site_index.shape[0])
 
 
-REFERENCE_SIZE = 24  # packed entries per arm: position 3, rotation 9, twist 6, wrench 6
+# Columns of TaskReference.packed (n_arms, REFERENCE_SIZE): position (3), rotation matrix
+# row-major (9), twist (6), feed-forward wrench (6).
+REF_POSITION, REF_ROTATION, REF_TWIST, REF_WRENCH, REFERENCE_SIZE = 0, 3, 12, 18, 24
 
 
 class TaskReference:
@@ -84,16 +89,16 @@ class TaskReference:
         rotation: (n_arms, 3, 3) desired tool orientation R_d.
         twist: (n_arms, 6) desired linear (m/s) and angular (rad/s) velocity.
         wrench: (n_arms, 6) feed-forward force (N) and torque (N m) added to the impedance
-            wrench before ``J^T`` (e.g. the seed's eq. 7 virtual force ``K_c x_M``); zero
+            wrench before ``J^T`` (e.g. the paper's eq. 7 virtual force ``K_c x_M``); zero
             unless a task sets it.
     """
 
     def __init__(self, n_arms: int) -> None:
         self.packed = np.zeros((n_arms, REFERENCE_SIZE))
-        self.position = self.packed[:, 0:3]
-        self.rotation = self.packed[:, 3:12].reshape(n_arms, 3, 3)
-        self.twist = self.packed[:, 12:18]
-        self.wrench = self.packed[:, 18:24]
+        self.position = self.packed[:, REF_POSITION:REF_ROTATION]
+        self.rotation = self.packed[:, REF_ROTATION:REF_TWIST].reshape(n_arms, 3, 3)
+        self.twist = self.packed[:, REF_TWIST:REF_WRENCH]
+        self.wrench = self.packed[:, REF_WRENCH:REFERENCE_SIZE]
         self.rotation[:] = np.eye(3)
 
     @classmethod

@@ -1,6 +1,8 @@
 """TeleCoop: Gymnasium environments for dual-arm tele-cooperation with interaction control.
 
-Importing this package registers the environments (string entry points, so
+Sub-packages: ``core`` (the base env and its 1 kHz loop), ``teleop`` (channel, actions,
+haptic master, operator link), ``physics`` (drilling, materials, workpieces) and
+``tasks`` (one env per file). Importing this package registers the environments (string entry points, so
 ``gymnasium.make`` and ``gymnasium.make_vec`` work)::
 
     import gymnasium as gym
@@ -13,9 +15,8 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from telecoop_envs.base_env import TeleCoopEnv
-from telecoop_envs.tasks.drilling import DrillingEnv
-from telecoop_envs.tasks.via_point_reach import ViaPointReachEnv
+from telecoop_envs.core import TeleCoopEnv
+from telecoop_envs.tasks import DrillingEnv, ViaPointReachEnv
 
 # id -> (entry point, episode length in steps, default kwargs)
 ENVIRONMENTS = {

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from telecoop_envs.channel import ChannelConfig, DelayChannel
+from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 
 DT = 0.001
 

@@ -7,14 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from telecoop_envs.base_env import TeleCoopEnv
-from telecoop_envs.scene import TABLE_TOP_HEIGHT, SceneConfig
+from telecoop_envs.core.env import TeleCoopEnv
+from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, SceneConfig
 
 PAD_TABLE_FRICTION = 0.85  # MuJoCo takes the larger of pad (0.85) and table (0.5)
 
 
 class _PadEnv(TeleCoopEnv):
-    def _task_scene_config(self) -> SceneConfig:
+    def scene_config(self) -> SceneConfig:
         return SceneConfig(tools={"left": "hand", "right": "pad"})
 
 

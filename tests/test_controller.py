@@ -1,4 +1,4 @@
-"""The compiled torque law against seed eq. 4/10 computed with numpy from pinocchio."""
+"""The compiled torque law against paper eq. 4/10 computed with numpy from pinocchio."""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ import pytest
 from benchmarks.drilling_exp1 import ENV_KWARGS as EXP1_KWARGS
 from benchmarks.drilling_exp1 import summarise as summarise_exp1
 from benchmarks.drilling_runs import run_drilling_episode
-from scripted_operators.drilling import DrillingCommand, DrillingOperator
+from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
 
 
 @pytest.mark.parametrize(("env_id", "depth"), [("TeleCoop/DrillWood-v0", 0.01), ("TeleCoop/DrillPLA-v0", 0.01), ("TeleCoop/DrillCarton-v0", 0.003)])

@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from telecoop_envs.drilling import DrillBit, DrillingModel
-from telecoop_envs.materials import CARTON, PLA, WOOD, DrillingMaterial, WorkpieceGeometry, material
-from telecoop_envs.workpiece import WORKPIECE_BODY, WorkpiecePlacement, add_workpiece
+from telecoop_envs.physics.drilling_model import DrillBit, DrillingModel
+from telecoop_envs.physics.materials import CARTON, PLA, WOOD, DrillingMaterial, WorkpieceGeometry, material
+from telecoop_envs.physics.workpiece import WORKPIECE_BODY, WorkpiecePlacement, add_workpiece
 
 BIT = DrillBit(radius=0.0016, length=0.035)
 
@@ -32,7 +32,9 @@ class Rig:
         self.tool = self.model.body("tool").id
         self.workpiece = self.model.body(WORKPIECE_BODY).id
         self.tip = self.model.site("tip").id
-        self.drilling = DrillingModel(self.model, self.data, mat, BIT, self.tool, self.workpiece, self.tip, 4)
+        self.drilling = DrillingModel(
+            self.model, self.data, material=mat, bit=BIT, tool_body=self.tool, workpiece_body=self.workpiece, tip_site=self.tip, max_holes=4
+        )
         self._push = np.zeros(2)  # (down, sideways) N
 
     def push(self, force: float, seconds: float, spindle: bool = True, lateral: float = 0.0, ramp: float = 0.2) -> None:

@@ -1,4 +1,4 @@
-"""The per-axis FIC law against its equations (shared/DESIGN.md section 3)."""
+"""The per-axis FIC law against its equations (docs/fic.md)."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def test_saturation_and_continuity_at_x_b(p: FICAxisParams) -> None:
 
 
 def test_design_numbers_3cm_and_near_x_b() -> None:
-    """DESIGN.md: a 3 cm error gives ~3 N for IC and FIC; FIC reaches 15-17.5 N near x_b."""
+    """The authors' design point: a 3 cm error gives ~3 N for IC and FIC; FIC reaches 15-17.5 N near x_b."""
     assert fic.divergence_force(0.03, TRANSLATION) == pytest.approx(3.22, abs=0.05)
     assert fic.divergence_force(0.049, TRANSLATION) >= 14.5
     assert fic.divergence_force(TRANSLATION.x_b, TRANSLATION) == pytest.approx(17.5)

@@ -9,11 +9,11 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from controllers.state import TaskReference
-from scripted_operators.haptic_human import HapticDrillingOperator
-from telecoop_envs.channel import ChannelConfig
-from telecoop_envs.haptic_master import HapticDevice, HapticDeviceParams
-from telecoop_envs.haptic_teleop import HapticConfig, HapticTeleoperation
-from telecoop_envs.via_point_actions import WorkspaceBounds
+from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
+from telecoop_envs.teleop.channel import ChannelConfig
+from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams
+from telecoop_envs.teleop.haptic_coupling import HapticConfig, HapticTeleoperation
+from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 BOX = WorkspaceBounds(low=(0.2, -0.3, 0.7), high=(0.8, 0.3, 1.3))
 
@@ -37,7 +37,7 @@ def test_master_never_exceeds_its_force_limits_or_workspace() -> None:
 
 @pytest.mark.parametrize("delay", [0.0, 0.1, 0.5, 1.0])
 def test_a_replica_wrench_step_reaches_the_master_exactly_delay_later(delay: float) -> None:
-    teleop = HapticTeleoperation(HapticConfig(), ChannelConfig(delay=delay), 0, BOX, 0.001)
+    teleop = HapticTeleoperation(config=HapticConfig(), channel=ChannelConfig(delay=delay), arm_index=0, workspace=BOX, dt=0.001)
     teleop.reset(0, np.array([0.5, 0.0, 1.0]), np.eye(3))
     reference = TaskReference(1)
     rng = np.random.default_rng(0)

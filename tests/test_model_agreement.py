@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from controllers.robot_model import PandaModel
-from telecoop_envs.mujoco_state import MujocoRobotState
-from telecoop_envs.scene import SceneConfig, build_scene
+from telecoop_envs.core.robot_state import MujocoRobotState
+from telecoop_envs.core.scene import SceneConfig, build_scene
 
 TOLERANCE = 1e-8
 

@@ -14,7 +14,7 @@ pinocchio unchanged (controllers.robot_description.rigid_tool_inertia).
       <geom name="motor" type="cylinder" size="0.024 0.09" pos="0 0 0.11" mass="0.55" rgba="0.15 0.15 0.18 1"/>
       <geom name="nose" type="cylinder" size="0.009 0.015" pos="0 0 0.215" mass="0.07" rgba="0.3 0.3 0.32 1"/>
       <!-- The bit collides only with surfaces of contype 2 (the table top): its interaction with
-           the workpiece is computed by telecoop_envs.drilling, since MuJoCo removes no material. -->
+           the workpiece is computed by telecoop_envs.physics.drilling_model, since MuJoCo removes no material. -->
       <geom name="bit" type="cylinder" size="0.0016 0.0175" pos="0 0 0.2475" mass="0.002" contype="2" conaffinity="2" rgba="0.8 0.75 0.6 1"/>
       <site name="tcp" pos="0 0 0.265" size="0.002"/>
     </body>

@@ -10,11 +10,16 @@ A task is a sequence of targets from a fixed pattern of hole locations on the to
 face normal within ``lateral_tolerance``; a target is done once its hole is that deep and
 the bit is back out of the hole, and the episode terminates when every target is done.
 
-Reward per step (SI, per the weights below): depth progress of the hole at the target
-(1 per mm, counted in full within the lateral tolerance and fading to 0 at three times
-it), minus the lateral error of the hole (or of the bit before a hole exists) to the
-target, minus thrust above ``EXCESSIVE_THRUST``, minus the tool's tilt from the drilling
-axis while the bit is in contact.
+Reward per step, the sum of four terms reported in ``info`` (weights are kwargs):
+
+- ``reward_depth = depth_reward_weight * depth gained at the target this step`` (m),
+  counted in full within the lateral tolerance and fading to 0 at three times it;
+- ``reward_lateral = -lateral_cost_weight * lateral error`` (m) of the hole (or of the bit
+  before a hole exists) to the target;
+- ``reward_thrust = -thrust_cost_weight * (peak thrust - excessive_thrust)`` (N) when the
+  step's peak thrust exceeds ``excessive_thrust``;
+- ``reward_tilt = -tilt_cost_weight * tilt`` (rad) of the bit axis from the face normal,
+  while the bit touches the part.
 """
 
 from __future__ import annotations
@@ -27,14 +32,15 @@ import mujoco
 import numpy as np
 
 from controllers.so3 import matrix_to_rotvec
-from telecoop_envs.base_env import TeleCoopEnv, TickModel
-from telecoop_envs.drilling import DrillBit, DrillingModel, DrillingState, Hole
-from telecoop_envs.materials import DrillingMaterial
-from telecoop_envs.materials import material as material_preset
-from telecoop_envs.observations import ObservationField
-from telecoop_envs.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig
-from telecoop_envs.via_point_actions import WorkspaceBounds
-from telecoop_envs.workpiece import (
+from controllers.validation import checked_positive
+from telecoop_envs.core.env import TeleCoopEnv
+from telecoop_envs.physics.drilling_model import DrillBit, DrillingModel, DrillingState, Hole
+from telecoop_envs.physics.materials import DrillingMaterial
+from telecoop_envs.physics.materials import material as material_preset
+from telecoop_envs.core.observations import ObservationField
+from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig
+from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
+from telecoop_envs.physics.workpiece import (
     WORKPIECE_BODY,
     WorkpiecePlacement,
     add_workpiece,
@@ -53,11 +59,6 @@ MAX_HOLES = 8
 # an impedance-controlled arm is told to push (the thrust grows with the offset).
 SETPOINT_BELOW_TABLE = 0.05  # m
 
-EXCESSIVE_THRUST = 20.0  # N: above the FIC's 17.5 N saturation; more risks the bit and the part
-DEPTH_REWARD = 1000.0  # per m of depth: 1 per mm
-LATERAL_PENALTY = 100.0  # per m of lateral error per step: 0.1 at 1 mm
-FORCE_PENALTY = 0.05  # per N above EXCESSIVE_THRUST per step
-TILT_PENALTY = 1.0  # per rad of tilt per step, while in contact
 CAPTURE_FACTOR = 3.0  # a hole within this many tolerances of the target counts (fading)
 RETRACT_CLEARANCE = 0.005  # m above the face: the bit is out
 
@@ -73,6 +74,24 @@ class DrillingTaskState:
     workpiece_start: np.ndarray
 
 
+@dataclass(frozen=True)
+class DrillingFacts:
+    """What the drilling operator knows of its task (:class:`OperatorView.task`).
+
+    Attributes:
+        drill_arm, secure_arm: indices of the arm with the Dremel and of the pad arm.
+        fixture: "pad" (the pad arm secures the free workpiece) or "clamp".
+        secure_point: where the pad presses, (x, y) on the top face, workpiece frame, m.
+        top_face_height: height of the top face above the workpiece origin, m.
+    """
+
+    drill_arm: int
+    secure_arm: int
+    fixture: str
+    secure_point: tuple[float, float]
+    top_face_height: float
+
+
 class DrillingEnv(TeleCoopEnv):
     """Drill holes at pattern points of a workpiece.
 
@@ -84,6 +103,12 @@ class DrillingEnv(TeleCoopEnv):
         target_depth: hole depth to reach, m.
         lateral_tolerance: largest hole position error for success, m.
         spindle_speed_rpm: Dremel speed, rpm.
+        depth_reward_weight: reward per m of depth gained at the target (1 per mm).
+        lateral_cost_weight: cost per m of lateral hole error, per step (0.1 at 1 mm).
+        thrust_cost_weight: cost per N of peak thrust above ``excessive_thrust``, per step.
+        excessive_thrust: thrust that starts to cost, N (above the FIC's 17.5 N saturation:
+            more risks the bit and the part).
+        tilt_cost_weight: cost per rad of tool tilt while the bit touches the part, per step.
         **kwargs: :class:`TeleCoopEnv` arguments.
     """
 
@@ -95,6 +120,11 @@ class DrillingEnv(TeleCoopEnv):
         target_depth: float = 0.010,
         lateral_tolerance: float = 0.002,
         spindle_speed_rpm: float = 10_000.0,
+        depth_reward_weight: float = 1000.0,
+        lateral_cost_weight: float = 100.0,
+        thrust_cost_weight: float = 0.05,
+        excessive_thrust: float = 20.0,
+        tilt_cost_weight: float = 1.0,
         **kwargs: Any,
     ) -> None:
         self.material = material if isinstance(material, DrillingMaterial) else material_preset(material)
@@ -106,8 +136,28 @@ class DrillingEnv(TeleCoopEnv):
             raise ValueError(f"lateral_tolerance must be > 0 m, got {lateral_tolerance}")
         self.target_depth = float(target_depth)
         self.lateral_tolerance = float(lateral_tolerance)
-        self._spindle_speed_rpm = float(spindle_speed_rpm)
+        self.depth_reward_weight = checked_positive("depth_reward_weight", depth_reward_weight, allow_zero=True)
+        self.lateral_cost_weight = checked_positive("lateral_cost_weight", lateral_cost_weight, allow_zero=True)
+        self.thrust_cost_weight = checked_positive("thrust_cost_weight", thrust_cost_weight, allow_zero=True)
+        self.excessive_thrust = checked_positive("excessive_thrust", excessive_thrust, allow_zero=True)
+        self.tilt_cost_weight = checked_positive("tilt_cost_weight", tilt_cost_weight, allow_zero=True)
         super().__init__(**kwargs)
+        bit_geom = self.model.geom("left/tool/bit")
+        self.bit = DrillBit(
+            radius=float(bit_geom.size[0]), length=2.0 * float(bit_geom.size[1]), spindle_speed_rpm=float(spindle_speed_rpm)
+        )
+        drill = self.arms[DRILL_ARM]
+        self.drilling = DrillingModel(
+            self.model,
+            self.data,
+            material=self.material,
+            bit=self.bit,
+            tool_body=drill.tool_body,
+            workpiece_body=self.model.body(WORKPIECE_BODY).id,
+            tip_site=drill.tcp_site,
+            max_holes=MAX_HOLES,
+        )
+        self.add_tick_model(self.drilling)
         limit = min(self.bit.length, self.material.geometry.drillable_thickness)
         if self.target_depth > limit and self.material.geometry.wall_thickness is None:
             raise ValueError(f"target_depth {self.target_depth} m exceeds what the bit can drill here ({limit} m)")
@@ -118,15 +168,16 @@ class DrillingEnv(TeleCoopEnv):
         self.target_index = 0
         self._done: list[tuple[float, float, float]] = []
         self._last_target_depth = 0.0
+        self._depth_gain = 0.0
 
     # ------------------------------------------------------------------ scene
-    def _task_scene_config(self) -> SceneConfig:
+    def scene_config(self) -> SceneConfig:
         def workpiece(spec: mujoco.MjSpec) -> None:
             add_workpiece(spec, self.material, self.placement, TABLE_TOP_HEIGHT)
 
         return SceneConfig(tools={"left": "dremel", "right": "pad"}, props=(workpiece,))
 
-    def _task_workspace(self, arm: ArmHandles) -> WorkspaceBounds:
+    def arm_workspace(self, arm: ArmHandles) -> WorkspaceBounds:
         """A box over the workpiece: the drill arm's half (+y) or the pad arm's half (-y),
         from ``SETPOINT_BELOW_TABLE`` under the table top (pushing set-points) to 30 cm above."""
         x, y = WORKPIECE_CENTRE_XY
@@ -139,26 +190,8 @@ class DrillingEnv(TeleCoopEnv):
             high=(x + 0.12, y_range[1], TABLE_TOP_HEIGHT + 0.30),
         )
 
-    def _task_tick_models(self) -> list[TickModel]:
-        bit_geom = self.model.geom("left/tool/bit")
-        self.bit = DrillBit(
-            radius=float(bit_geom.size[0]), length=2.0 * float(bit_geom.size[1]), spindle_speed_rpm=self._spindle_speed_rpm
-        )
-        drill = self.arms[DRILL_ARM]
-        self.drilling = DrillingModel(
-            self.model,
-            self.data,
-            self.material,
-            self.bit,
-            tool_body=drill.tool_body,
-            workpiece_body=self.model.body(WORKPIECE_BODY).id,
-            tip_site=drill.tcp_site,
-            max_holes=MAX_HOLES,
-        )
-        return [self.drilling]
-
     # ------------------------------------------------------------------ episode
-    def _task_reset(self) -> None:
+    def initialize_episode(self) -> None:
         self.drilling.reset()
         if isinstance(self._target_spec, int):
             picks = self.np_random.choice(len(HOLE_PATTERN), size=self._target_spec, replace=False)
@@ -169,9 +202,10 @@ class DrillingEnv(TeleCoopEnv):
         self._done = []
         self._workpiece_start = self._workpiece_pose()
         self._last_target_depth = 0.0
+        self._depth_gain = 0.0
         self._sync_markers()
 
-    def _task_get_state(self) -> DrillingTaskState:
+    def get_task_state(self) -> DrillingTaskState:
         return DrillingTaskState(
             drilling=self.drilling.snapshot(),
             targets=self.targets,
@@ -180,7 +214,7 @@ class DrillingEnv(TeleCoopEnv):
             workpiece_start=self._workpiece_start.copy(),
         )
 
-    def _task_set_state(self, state: DrillingTaskState) -> None:
+    def set_task_state(self, state: DrillingTaskState) -> None:
         self.drilling.restore(state.drilling)
         self.targets = tuple(state.targets)
         self.target_index = int(state.target_index)
@@ -192,16 +226,28 @@ class DrillingEnv(TeleCoopEnv):
     def _sync_markers(self) -> None:
         update_hole_markers(self.model, self._hole_markers, self.drilling.holes, self.bit.radius)
 
-    def _apply_tool_commands(self) -> None:
-        super()._apply_tool_commands()
-        self.drilling.spindle_on = bool(self.tool_command[DRILL_ARM] > 0.0)
+    def after_tool_command(self, arm: int, command: float) -> None:
+        if arm == DRILL_ARM:
+            self.drilling.spindle_on = command > 0.0
 
-    def _task_advance(self) -> None:
+    def after_step(self) -> None:
         self._sync_markers()
         if self.target_index < len(self.targets) and self._target_hole_depth() >= self.target_depth and self._bit_out():
             self._done.append((self._target_hole_depth(), *(float(e) for e in self.hole_position_error())))
             self.target_index += 1
             self._last_target_depth = self._target_hole_depth()
+        depth = self._target_hole_depth()
+        self._depth_gain = max(0.0, depth - self._last_target_depth)
+        self._last_target_depth = depth
+
+    def operator_facts(self) -> DrillingFacts:
+        return DrillingFacts(
+            drill_arm=DRILL_ARM,
+            secure_arm=SECURE_ARM,
+            fixture=self.placement.fixture,
+            secure_point=SECURE_POINT,
+            top_face_height=self.drilling.top_height,
+        )
 
     # ------------------------------------------------------------------ geometry readouts
     def _workpiece_pose(self) -> np.ndarray:
@@ -278,7 +324,7 @@ class DrillingEnv(TeleCoopEnv):
         return float(np.linalg.norm(pose[:3] - start[:3])), float(angle)
 
     # ------------------------------------------------------------------ observation
-    def _task_observation_fields(self) -> list[ObservationField]:
+    def task_observation_fields(self) -> list[ObservationField]:
         return [
             ObservationField("target_pos", 3, "current target on the top face, world frame, m"),
             ObservationField("target_axis", 3, "drilling direction at the target (inward face normal), world frame"),
@@ -292,7 +338,7 @@ class DrillingEnv(TeleCoopEnv):
             ObservationField("targets_left", 1, "targets not yet done"),
         ]
 
-    def _task_observation(self) -> dict[str, np.ndarray]:
+    def task_observation(self) -> dict[str, np.ndarray]:
         origin, R = self._workpiece_frame()
         hole = self.target_hole()
         start = np.empty(9)
@@ -311,19 +357,20 @@ class DrillingEnv(TeleCoopEnv):
         }
 
     # ------------------------------------------------------------------ reward, end, info
-    def _task_reward(self) -> float:
-        depth = self._target_hole_depth()
+    def get_reward(self) -> tuple[float, dict[str, float]]:
         error = float(np.linalg.norm(self.hole_position_error()))
         weight = float(np.clip((CAPTURE_FACTOR - error / self.lateral_tolerance) / (CAPTURE_FACTOR - 1.0), 0.0, 1.0))
-        progress = DEPTH_REWARD * max(0.0, depth - self._last_target_depth) * weight
-        self._last_target_depth = depth
         stats = self.drilling.step_statistics
-        reward = progress - LATERAL_PENALTY * error - FORCE_PENALTY * max(0.0, stats["peak_thrust"] - EXCESSIVE_THRUST)
-        if stats["contact_fraction"] > 0.0:
-            reward -= TILT_PENALTY * self.tool_inclination()
-        return reward
+        terms = {
+            "reward_depth": self.depth_reward_weight * self._depth_gain * weight,
+            "reward_lateral": -self.lateral_cost_weight * error,
+            "reward_thrust": -self.thrust_cost_weight * max(0.0, stats["peak_thrust"] - self.excessive_thrust),
+            "reward_tilt": -self.tilt_cost_weight * self.tool_inclination() if stats["contact_fraction"] > 0.0 else 0.0,
+        }
+        reward = terms["reward_depth"] + terms["reward_lateral"] + terms["reward_thrust"] + terms["reward_tilt"]
+        return reward, terms
 
-    def _task_terminated(self) -> bool:
+    def should_terminate(self) -> bool:
         return self.target_index >= len(self.targets)
 
     def _is_success(self) -> bool:
@@ -338,7 +385,7 @@ class DrillingEnv(TeleCoopEnv):
         workpiece plane from the target to the hole entry."""
         return tuple(self._done)
 
-    def _task_info(self) -> dict[str, Any]:
+    def task_info(self) -> dict[str, Any]:
         error = self.hole_position_error()
         thrust, lateral = self.thrust_and_lateral_force()
         distance, rotation = self.workpiece_displacement()

@@ -2,24 +2,28 @@
 
 Every ``target_period`` seconds a new target pose is drawn for each arm (uniformly in a
 dexterous box inside its workspace, orientation within ``max_target_tilt`` of the
-nominal), both at the same instant. The operator sees the targets and issues via-points; the reward is the
-negative tracking error of the TCPs to the targets. A task for tracking comparisons
-(FIC vs IC) and for RL sanity checks.
+nominal), both at the same instant. The operator sees the targets and issues
+via-points. A task for tracking comparisons (FIC vs IC) and for RL sanity checks.
+
+Reward per step, the sum of two terms reported in ``info``:
+
+- ``reward_position = -position_cost_weight * sum over arms of |p_target - p_TCP|`` (m);
+- ``reward_rotation = -rotation_cost_weight * sum over arms of angle(R_target R_TCP^T)``
+  (rad); the default 0.1 per rad makes 0.1 rad (5.7 deg) cost as much as 1 cm.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from controllers.so3 import orientation_error, rotvec_to_matrix
-from telecoop_envs.base_env import TeleCoopEnv
-from telecoop_envs.observations import ObservationField
+from controllers.validation import checked_positive
+from telecoop_envs.core.env import TeleCoopEnv
+from telecoop_envs.core.observations import ObservationField
 
-# Weight that converts orientation error to an equivalent distance in the reward, m/rad:
-# 0.1 m/rad makes 0.1 rad (5.7 deg) cost as much as 1 cm.
-ROTATION_REWARD_WEIGHT = 0.1
 # Targets are drawn in a box inside the workspace (world frame offsets from the arm base,
 # m). With the hand pointing down, points lower than ~20 cm above the table close to the
 # base need a straight wrist (joint 6 near pi: joints 5 and 7 collinear, a singularity)
@@ -29,16 +33,34 @@ SUCCESS_POSITION_TOLERANCE = 0.01  # m
 SUCCESS_ROTATION_TOLERANCE = 0.05  # rad
 
 
+@dataclass(frozen=True)
+class ViaPointReachFacts:
+    """What the reach operator knows of its task: the arms, in action order."""
+
+    arm_names: tuple[str, ...]
+
+
 class ViaPointReachEnv(TeleCoopEnv):
     """Both arms reach random synchronous targets.
 
     Args:
         target_period: seconds between target switches (a multiple of the step is not needed).
         max_target_tilt: largest target orientation offset from nominal, rad.
+        position_cost_weight: reward per m of TCP distance to the target, per arm and step.
+        rotation_cost_weight: reward per rad of TCP angle to the target, per arm and step.
         **kwargs: :class:`TeleCoopEnv` arguments.
     """
 
-    def __init__(self, target_period: float = 5.0, max_target_tilt: float = 0.3, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        target_period: float = 5.0,
+        max_target_tilt: float = 0.3,
+        position_cost_weight: float = 1.0,
+        rotation_cost_weight: float = 0.1,
+        **kwargs: Any,
+    ) -> None:
+        self.position_cost_weight = checked_positive("position_cost_weight", position_cost_weight, allow_zero=True)
+        self.rotation_cost_weight = checked_positive("rotation_cost_weight", rotation_cost_weight, allow_zero=True)
         if not (np.isfinite(target_period) and target_period > 0.0):
             raise ValueError(f"target_period must be finite and > 0 s, got {target_period}")
         if not (np.isfinite(max_target_tilt) and 0.0 <= max_target_tilt < np.pi):
@@ -65,14 +87,14 @@ class ViaPointReachEnv(TeleCoopEnv):
             self.target_rotation[i] = rotvec_to_matrix(direction * angle) @ self.nominal_rotations[i]
         self._next_switch = self.data.time + self.target_period
 
-    def _task_reset(self) -> None:
+    def initialize_episode(self) -> None:
         self._draw_targets()
 
-    def _task_advance(self) -> None:
+    def after_step(self) -> None:
         if self.data.time >= self._next_switch - 1e-9:
             self._draw_targets()
 
-    def _task_observation_fields(self) -> list[ObservationField]:
+    def task_observation_fields(self) -> list[ObservationField]:
         fields = []
         for arm in self.arms:
             fields += [
@@ -81,7 +103,7 @@ class ViaPointReachEnv(TeleCoopEnv):
             ]
         return fields + [ObservationField("time_to_switch", 1, "time until the next targets, s")]
 
-    def _task_observation(self) -> dict[str, np.ndarray]:
+    def task_observation(self) -> dict[str, np.ndarray]:
         values: dict[str, np.ndarray] = {}
         for i, arm in enumerate(self.arms):
             values[f"{arm.name}/target_pos"] = self.target_position[i]
@@ -89,15 +111,22 @@ class ViaPointReachEnv(TeleCoopEnv):
         values["time_to_switch"] = np.array([self._next_switch - self.data.time])
         return values
 
+    def operator_facts(self) -> ViaPointReachFacts:
+        return ViaPointReachFacts(arm_names=tuple(arm.name for arm in self.arms))
+
     def target_errors(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-arm distance (m) and angle (rad) from the TCP to the task target."""
         return self.pose_errors(self.target_position, self.target_rotation)
 
-    def _task_reward(self) -> float:
+    def get_reward(self) -> tuple[float, dict[str, float]]:
         position, angle = self.target_errors()
-        return -float(np.sum(position + ROTATION_REWARD_WEIGHT * angle))
+        terms = {
+            "reward_position": -self.position_cost_weight * float(np.sum(position)),
+            "reward_rotation": -self.rotation_cost_weight * float(np.sum(angle)),
+        }
+        return terms["reward_position"] + terms["reward_rotation"], terms
 
-    def _task_info(self) -> dict[str, Any]:
+    def task_info(self) -> dict[str, Any]:
         position, angle = self.target_errors()
         return {
             "target_error_pos": position,

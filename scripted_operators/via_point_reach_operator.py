@@ -12,22 +12,26 @@ import gymnasium as gym
 import numpy as np
 
 from controllers.so3 import rotvec_to_matrix
-from telecoop_envs.tasks.via_point_reach import ViaPointReachEnv
+from scripted_operators.station import operator_view
+from telecoop_envs.core.observations import Observation
+from telecoop_envs.tasks.via_point_reach import ViaPointReachFacts
 
 
 class ViaPointReachOperator:
     """Scripted operator: ``act(observation) -> action``."""
 
     def __init__(self, env: gym.Env) -> None:
-        task = env.unwrapped
-        if not isinstance(task, ViaPointReachEnv):
-            raise TypeError(f"ViaPointReachOperator drives ViaPointReachEnv, got {type(task).__name__}")
-        self._layout = task.observation_layout
-        self._action_map = task.action_map
-        self._arms = [arm.name for arm in task.arms]
-        self._nominal = task.nominal_rotations
+        view = operator_view(env)
+        if not isinstance(view.task, ViaPointReachFacts):
+            raise TypeError(f"ViaPointReachOperator drives ViaPointReachEnv, got {type(env.unwrapped).__name__}")
+        if view.haptic is not None:
+            raise TypeError("ViaPointReachOperator sends via-points to both arms; the env is in haptic mode")
+        self._layout = view.observation_layout
+        self._action_map = view.action_map
+        self._arms = view.task.arm_names
+        self._nominal = view.nominal_rotations
 
-    def _poses(self, observation, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    def _poses(self, observation: Observation, kind: str) -> tuple[np.ndarray, np.ndarray]:
         get = self._layout.get
         position = np.stack([get(observation, f"{arm}/{kind}_pos") for arm in self._arms])
         rotation = np.stack(
@@ -35,7 +39,7 @@ class ViaPointReachOperator:
         )
         return position, rotation
 
-    def act(self, observation) -> np.ndarray:
+    def act(self, observation: Observation) -> np.ndarray:
         target_pos, target_rot = self._poses(observation, "target")
         setpoint_pos, setpoint_rot = self._poses(observation, "setpoint")
         tool = np.stack([self._layout.get(observation, f"{arm}/tool_command")[0] for arm in self._arms])

@@ -15,7 +15,7 @@ import mujoco
 import numba
 import numpy as np
 
-from telecoop_envs.scene import ArmHandles
+from telecoop_envs.core.scene import ArmHandles
 
 
 @numba.njit(cache=True)

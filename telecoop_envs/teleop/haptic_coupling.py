@@ -5,10 +5,10 @@ Each 1 ms tick (inside the env's loop, after MuJoCo's position stage):
 1. the replica's measured wrench (F/T sensor) enters the feedback channel;
 2. the master receives the (delayed, held) wrench, the hand pulls the handle toward the
    hand's target, and the master integrates one tick under ``F_M = FIC_SHE + K_A F_FB``
-   (:mod:`telecoop_envs.haptic_master`); its pose, velocity, grasp state and the tool
+   (:mod:`telecoop_envs.teleop.haptic_master`); its pose, velocity, grasp state and the tool
    button enter the command channel;
 3. the replica receives the (delayed, held) master state and sets the arm's reference
-   (seed eqs. 6 and 7):
+   (paper eqs. 6 and 7):
 
    - grasp pressed: the FIC tracks the mapped master pose, ``x_d = x_anchor + s (x_M -
      x_M,anchor)`` (position scale ``s``; orientation by the master's relative rotation),
@@ -28,15 +28,17 @@ linearly over the step's ticks (the hand moves, it does not jump).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from controllers.so3 import orientation_error, rotvec_to_matrix
 from controllers.state import TaskReference
 from controllers.trajectory import TrajectoryLimits
-from telecoop_envs.channel import ChannelConfig, DelayChannel
-from telecoop_envs.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
-from telecoop_envs.via_point_actions import WorkspaceBounds
+from telecoop_envs.core.observations import ObservationField
+from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
+from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
+from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 HAPTIC_ARM_ACTION_SIZE = 8  # hand position (3), hand rotation (3), grasp, tool
 # command payload: master pose (6), velocity (6), grasp pressed (1), tool (1)
@@ -85,10 +87,22 @@ class HapticConfig:
     mapping: HapticMapping = field(default_factory=HapticMapping)
 
 
-class HapticTeleoperation:
-    """Master, hand, both channel directions and the replica coupling for one arm."""
+# The energy ports this coupling owns, in the order of :meth:`HapticTeleoperation.write_port_powers`.
+ENERGY_PORTS = ("hand", "master_she", "channel_master")
 
-    def __init__(self, config: HapticConfig, channel: ChannelConfig, arm_index: int, workspace: WorkspaceBounds, dt: float) -> None:
+
+class HapticTeleoperation:
+    """Master, hand, both channel directions and the replica coupling for one arm.
+
+    Args:
+        config: device, hand, master controller and mapping.
+        channel: the channel's quality (both directions).
+        arm_index: the replica arm the master drives.
+        workspace: that arm's set-point box, world frame.
+        dt: tick, s.
+    """
+
+    def __init__(self, *, config: HapticConfig, channel: ChannelConfig, arm_index: int, workspace: WorkspaceBounds, dt: float) -> None:
         self.config = config
         self.arm_index = arm_index
         self.workspace = workspace
@@ -187,7 +201,7 @@ class HapticTeleoperation:
         self._command[13] = self.tool_button
 
     def _update_setpoint(self, command: np.ndarray, elapsed: float) -> None:
-        """The replica's set-point from a received master state (seed eqs. 6 and 7);
+        """The replica's set-point from a received master state (paper eqs. 6 and 7);
         ``elapsed`` (s) since the previous one bounds the set-point's move."""
         pose, velocity = command[0:6], command[6:12]
         pressed = command[12] > 0.5
@@ -222,6 +236,41 @@ class HapticTeleoperation:
             np.multiply(self._virtual_k, pose, out=self._feedforward)
 
     # ------------------------------------------------------------------ readouts
+    @property
+    def hand_reach(self) -> np.ndarray:
+        """Hand target per action unit (6): m in translation, rad in rotation (device frame)."""
+        return self._reach.copy()
+
+    def write_port_powers(self, out: np.ndarray) -> None:
+        """This tick's power (W) at :data:`ENERGY_PORTS` into ``out`` (3): the hand on the
+        handle, FIC_SHE on the handle, and the fed-back wrench ``K_A F_FB`` rendered on the
+        handle (the channel's master port)."""
+        master = self.master
+        out[0] = master.hand_wrench @ master.velocity
+        out[1] = master.she_wrench @ master.velocity
+        out[2] = master.feedback_wrench @ master.velocity
+
+    def info(self) -> dict[str, Any]:
+        """The master's state for the env's ``info["master"]``."""
+        m = self.master
+        return {
+            "pose": m.pose.copy(),
+            "motor_wrench": m.motor_wrench.copy(),
+            "hand_wrench": m.hand_wrench.copy(),
+            "grasp_pressed": m.grasp_pressed,
+            "replica_following": self.pressed,
+            "received_wrench": self.received_wrench.copy(),
+        }
+
+    def observation_fields(self) -> list[ObservationField]:
+        """The master's local (undelayed) fields in the operator's observation."""
+        return [
+            ObservationField("master/pose", 6, "master handle position (m) and wrist rotation vector (rad), device frame"),
+            ObservationField("master/velocity", 6, "master handle velocity, m/s and rad/s"),
+            ObservationField("master/grasp", 2, "grasp opening (m) and pressed (1) or released (0)"),
+            ObservationField("master/motor_wrench", 6, "wrench the master's motors apply to the hand (F_M), N and N m"),
+        ]
+
     def observation(self) -> dict[str, np.ndarray]:
         """The operator's local view of the master (not delayed)."""
         m = self.master

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from controllers.state import RobotState
-from telecoop_envs.scene import ArmHandles
+from telecoop_envs.core.scene import ArmHandles
 
 
 class MujocoRobotState:

@@ -1,21 +1,38 @@
-"""Base environment: two Pandas under FIC or IC, one operator action per step.
+"""The base env: two Pandas under FIC or IC, one operator action per step.
 
 The env owns the inner loop (Gymnasium's ``MujocoEnv.do_simulation`` would hold ``ctrl``
 constant): each ``step()`` hands one operator action to the operator link
-(:mod:`telecoop_envs.operator_link`: via-points or a haptic master, across the channel),
-then runs ``frame_skip`` physics ticks of 1 ms, each ``mj_step1`` -> what the channel
-delivers and the references -> both arms' controllers -> tick models (materials) ->
-energy monitor -> ``mj_step2``.
+(:mod:`telecoop_envs.teleop.operator_link`: via-points or a haptic master, across the
+channel), then runs ``frame_skip`` physics ticks of 1 ms, each ``mj_step1`` -> what the
+channel delivers and the references -> both arms' controllers -> tick models (materials,
+co-workers) -> energy monitor -> ``mj_step2``.
 
-Tasks subclass :class:`TeleCoopEnv` and override the ``_task_*`` hooks: scene props,
-workspace, tick models, episode reset, task state, extra observation fields, reward,
-termination and info.
+A task subclasses :class:`TeleCoopEnv` and overrides hooks; none is required. Hooks that
+describe the task are queries, called once while the base is constructed, and must not
+create state the task relies on later:
+
+- ``scene_config()``: the tools and props to compile into the scene;
+- ``arm_workspace(arm)``: an arm's set-point box (world frame, m);
+- ``task_observation_fields()``: the task's observation fields.
+
+Hooks named for when they run:
+
+- ``initialize_episode()``: at ``reset``, after the arms are placed and before the
+  channel is primed; draws the episode's task state from ``self.np_random``;
+- ``after_tool_command(arm, command)``: when a tool command reaches the replica;
+- ``after_step()``: after the physics of a step, before its observation and reward.
+
+Readouts, called after ``after_step``: ``task_observation()``, ``get_reward()`` (total and
+named terms, reported in ``info``), ``should_terminate()``, ``task_info()``; and
+``get_task_state()`` / ``set_task_state(state)``, ``initial_tool_command()``,
+``operator_facts()``. Objects that run in the loop (tick models) are built by the task
+after ``super().__init__()`` and registered with :meth:`TeleCoopEnv.add_tick_model`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import mujoco
@@ -27,32 +44,18 @@ from controllers.robot_description import tool_spec
 from controllers.so3 import orientation_error
 from controllers.state import ARM_DOF
 from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
-from telecoop_envs.channel import ChannelConfig
-from telecoop_envs.energy import EnergyMonitor
-from telecoop_envs.ft_sensor import FlangeWrenchSensors
-from telecoop_envs.haptic_teleop import HapticConfig
-from telecoop_envs.mujoco_state import MujocoRobotState
-from telecoop_envs.observations import ObservationField, ObservationLayout
-from telecoop_envs.operator_link import OperatorLink
-from telecoop_envs.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
-from telecoop_envs.via_point_actions import ViaPointActionConfig, WorkspaceBounds
-
-# A joint faster than this multiple of its rated limit means the simulation diverged.
-DIVERGENCE_VELOCITY_FACTOR = 4.0
-_INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
-
-
-class TickModel(Protocol):
-    """A force model that runs inside the 1 kHz loop (a material, a co-worker's hand).
-
-    ``begin_step`` is called once per env step, with the env's generator for every random
-    draw; ``apply`` once per tick, after MuJoCo's position and velocity stages, and adds
-    its wrenches to ``data.xfrc_applied`` (which the env clears every tick).
-    """
-
-    def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None: ...
-
-    def apply(self) -> None: ...
+from telecoop_envs.core.divergence import DivergenceDetector
+from telecoop_envs.core.energy_monitor import ArmPortInputs, EnergyMonitor
+from telecoop_envs.core.ft_sensors import FlangeWrenchSensors
+from telecoop_envs.core.observations import Observation, ObservationField, ObservationLayout
+from telecoop_envs.core.robot_state import MujocoRobotState
+from telecoop_envs.core.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
+from telecoop_envs.core.tick_model import TickModel
+from telecoop_envs.teleop.channel import ChannelConfig
+from telecoop_envs.teleop.haptic_coupling import HapticConfig
+from telecoop_envs.teleop.operator_link import OperatorLink
+from telecoop_envs.teleop.operator_view import OperatorView
+from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, WorkspaceBounds
 
 
 @dataclass(frozen=True)
@@ -79,13 +82,13 @@ def default_workspace(base_position: np.ndarray) -> WorkspaceBounds:
     )
 
 
-def _copy_observation(observation: np.ndarray | dict[str, np.ndarray]) -> np.ndarray | dict[str, np.ndarray]:
+def _copy_observation(observation: Observation) -> Observation:
     if isinstance(observation, dict):
         return {k: v.copy() for k, v in observation.items()}
     return observation.copy()
 
 
-class TeleCoopEnv(gym.Env):
+class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
     """Dual-arm tele-cooperation environment (see the README for every kwarg).
 
     Args:
@@ -100,9 +103,11 @@ class TeleCoopEnv(gym.Env):
         reset_noise_scale: half-width of the uniform joint noise added to the home posture at
             reset, rad (drawn from ``np_random``).
         render_mode: None or "rgb_array".
+        render_width, render_height: image size, pixels.
         delay, jitter, bandwidth, loss: the teleoperation channel between operator and
-            replica, both directions (:class:`telecoop_envs.channel.ChannelConfig`): one-way
-            delay (s), extra uniform delay per packet (s), packet rate (Hz), loss probability.
+            replica, both directions (:class:`telecoop_envs.teleop.channel.ChannelConfig`):
+            one-way delay (s), extra uniform delay per packet (s), packet rate (Hz), loss
+            probability.
         haptic_arm: the arm the haptic master drives ("left" or "right").
         haptic_config: master device, hand, master controller and mapping (haptic mode).
     """
@@ -129,6 +134,34 @@ class TeleCoopEnv(gym.Env):
         haptic_arm: str = "left",
         haptic_config: HapticConfig | None = None,
     ) -> None:
+        self._check_options(controller=controller, frame_skip=frame_skip, reset_noise_scale=reset_noise_scale, render_mode=render_mode)
+        self.controller_name = controller
+        self.action_mode = action_mode
+        self.frame_skip = int(frame_skip)
+        self.reset_noise_scale = float(reset_noise_scale)
+        self.render_mode = render_mode
+        self._render_size = (render_height, render_width)
+        self._renderer: mujoco.Renderer | None = None
+        self._build_physics()
+        self._build_control(controller, controller_params, trajectory_limits)
+        self._build_operator_link(
+            action_mode=action_mode,
+            channel=ChannelConfig(delay=delay, jitter=jitter, bandwidth=bandwidth, loss=loss),
+            action_config=ViaPointActionConfig(target_mode=target_mode),
+            haptic_arm=haptic_arm,
+            haptic_config=haptic_config,
+        )
+        self._build_spaces(obs_mode)
+        self._build_monitors()
+        self.tick_models: list[TickModel] = []
+        self._tick = 0
+        self._step_count = 0
+        self._failed = False
+        self._last_observation: Observation | None = None
+        self._step_wrench = np.zeros((self.n_arms, 6))
+
+    # ------------------------------------------------------------------ builders
+    def _check_options(self, *, controller: str, frame_skip: int, reset_noise_scale: float, render_mode: str | None) -> None:
         if controller not in CONTROLLERS:
             raise ValueError(f"unknown controller {controller!r}; choose one of {sorted(CONTROLLERS)}")
         if not (isinstance(frame_skip, int | np.integer) and frame_skip >= 1):
@@ -137,112 +170,132 @@ class TeleCoopEnv(gym.Env):
             raise ValueError(f"reset_noise_scale must be finite and >= 0, got {reset_noise_scale}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}; choose one of {self.metadata['render_modes']}")
-        self.controller_name = controller
-        self.action_mode = action_mode
-        self.frame_skip = int(frame_skip)
-        self.reset_noise_scale = float(reset_noise_scale)
-        self.render_mode = render_mode
-        self._render_size = (render_height, render_width)
-        self._renderer: mujoco.Renderer | None = None
 
-        self.scene = build_scene(self._task_scene_config())
+    def _build_physics(self) -> None:
+        """Compile the scene with the task's props; the home posture and tool frames."""
+        self.scene = build_scene(self.scene_config())
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
         self.arms = self.scene.arms
         self.n_arms = len(self.arms)
         self.dt = self.model.opt.timestep * self.frame_skip
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
-
-        self.controller = make_controller(controller, controller_params, n_arms=self.n_arms, dt=self.model.opt.timestep)
-        self.trajectory = ViaPointTrajectory(self.n_arms, trajectory_limits)
-        self.robot = MujocoRobotState(self.model, self.data, self.arms)  # the controllers' view of data
-        self._ctrl_index = np.stack([a.actuator_index for a in self.arms])
         self._home_qpos = self._home_configuration()
         self.nominal_rotations = self._nominal_tool_rotations()
-        self.workspaces = tuple(self._task_workspace(arm) for arm in self.arms)
-        replica_fields = self._robot_observation_fields() + self._task_observation_fields()
+        self.workspaces = tuple(self.arm_workspace(arm) for arm in self.arms)
+
+    def _build_control(self, controller: str, params: ControllerParams | None, limits: TrajectoryLimits | None) -> None:
+        """Both arms' controllers, their via-point paths, and the controllers' view of data."""
+        self.controller = make_controller(controller, params, n_arms=self.n_arms, dt=self.model.opt.timestep)
+        self.trajectory = ViaPointTrajectory(self.n_arms, limits)
+        self.robot = MujocoRobotState(self.model, self.data, self.arms)
+        self._ctrl_index = np.stack([a.actuator_index for a in self.arms])
+        self.tool_command = np.zeros(self.n_arms)
+
+    def _build_operator_link(
+        self,
+        *,
+        action_mode: str,
+        channel: ChannelConfig,
+        action_config: ViaPointActionConfig,
+        haptic_arm: str,
+        haptic_config: HapticConfig | None,
+    ) -> None:
+        """The operator's side: action space, channel, haptic master (haptic mode)."""
+        replica_fields = self._robot_observation_fields() + self.task_observation_fields()
         self._replica_layout = ObservationLayout(replica_fields, "flat")
         self.link = OperatorLink(
-            action_mode,
-            ChannelConfig(delay=delay, jitter=jitter, bandwidth=bandwidth, loss=loss),
-            ViaPointActionConfig(target_mode=target_mode),
-            self.workspaces,
-            self.nominal_rotations,
-            self.trajectory,
-            self._set_tool_command,
-            ARM_NAMES,
-            haptic_arm,
-            haptic_config,
-            self._replica_layout.size,
-            self.model.opt.timestep,
+            action_mode=action_mode,
+            channel=channel,
+            action_config=action_config,
+            workspaces=self.workspaces,
+            nominal_rotations=self.nominal_rotations,
+            trajectory=self.trajectory,
+            set_tool=self._set_tool_command,
+            arm_names=ARM_NAMES,
+            haptic_arm=haptic_arm,
+            haptic_config=haptic_config,
+            observation_size=self._replica_layout.size,
+            dt=self.model.opt.timestep,
         )
         self.action_map = self.link.action_map
+
+    def _build_spaces(self, obs_mode: str) -> None:
         self.action_space = self.link.action_space
-        self.observation_layout = ObservationLayout(replica_fields + self.link.observation_fields(), obs_mode)
+        fields = list(self._replica_layout.fields) + self.link.observation_fields()
+        self.observation_layout = ObservationLayout(fields, obs_mode)
         self.observation_space = self.observation_layout.space()
+
+    def _build_monitors(self) -> None:
+        """F/T sensors, the energy monitor on every port, the divergence detector."""
         self.flange_sensors = FlangeWrenchSensors(self.model, self.data, self.arms)
-        self.energy = EnergyMonitor(self._energy_ports(), self.model.opt.timestep)
-        self._port_power = np.zeros(len(self.energy.ports))
-        port_sites = np.array([[a.tcp_site, a.ft_site] for a in self.arms], dtype=np.int64)
-        self._energy_arguments = (
-            self.robot.state.jacobian,
-            self.data.qvel,
-            self.robot.state.dof_index,
-            self.data.site_xpos,
-            port_sites,
-            self.controller.wrench,
+        arm_inputs = ArmPortInputs(
+            jacobian=self.robot.state.jacobian,
+            qvel=self.data.qvel,
+            dof_index=self.robot.state.dof_index,
+            site_xpos=self.data.site_xpos,
+            sites=np.array([[a.tcp_site, a.ft_site] for a in self.arms], dtype=np.int64),
+            commanded=self.controller.wrench,
         )
-        self._tick = 0
-        self._step_count = 0
-        self.tool_command = np.zeros(self.n_arms)
-        self._failed = False
-        self._warnings_before = [0] * len(_INSTABILITY_WARNINGS)
-        self._last_observation: np.ndarray | dict[str, np.ndarray] | None = None
-        self._step_wrench = np.zeros((self.n_arms, 6))
-        self.tick_models: tuple[TickModel, ...] = tuple(self._task_tick_models())
+        self.energy = EnergyMonitor([a.name for a in self.arms], arm_inputs, self.link.energy_ports(), self.model.opt.timestep)
+        self.divergence = DivergenceDetector(self.data, self.arms)
+
+    def add_tick_model(self, model: TickModel) -> None:
+        """Run ``model`` in the 1 kHz loop from now on (after the ones added before it)."""
+        self.tick_models.append(model)
 
     # ------------------------------------------------------------------ task hooks
-    def _task_scene_config(self) -> SceneConfig:
+    def scene_config(self) -> SceneConfig:
+        """The tools and props of the task's scene (queried once, before compiling)."""
         return SceneConfig()
 
-    def _task_workspace(self, arm: ArmHandles) -> WorkspaceBounds:
+    def arm_workspace(self, arm: ArmHandles) -> WorkspaceBounds:
+        """The set-point box of ``arm``, world frame, m (queried once per arm)."""
         return default_workspace(arm.base_position)
 
-    def _task_tick_models(self) -> list[TickModel]:
-        """Force models run every tick (materials, co-workers); built after the scene."""
+    def task_observation_fields(self) -> list[ObservationField]:
+        """The task's fields in the replica-side observation (queried once)."""
         return []
 
-    def _task_get_state(self) -> Any:
+    def initialize_episode(self) -> None:
+        """At reset: draw the episode's task state (from ``self.np_random``)."""
+
+    def after_tool_command(self, arm: int, command: float) -> None:
+        """A tool command in [-1, 1] has reached arm ``arm`` of the replica."""
+
+    def after_step(self) -> None:
+        """After the physics of one step: update the task (e.g. switch targets)."""
+
+    def task_observation(self) -> dict[str, np.ndarray]:
+        """The values of :meth:`task_observation_fields` now."""
+        return {}
+
+    def get_reward(self) -> tuple[float, dict[str, float]]:
+        """The step's reward and its terms (``reward_<name>``, summing to it)."""
+        return 0.0, {}
+
+    def should_terminate(self) -> bool:
+        """Whether the task is over (success or failure)."""
+        return False
+
+    def task_info(self) -> dict[str, Any]:
+        """The task's entries of ``info``."""
+        return {}
+
+    def get_task_state(self) -> Any:
         """A copy of the task's own state (e.g. drilled holes), for :meth:`get_state`."""
         return None
 
-    def _task_set_state(self, state: Any) -> None:
-        """Restore what :meth:`_task_get_state` returned."""
+    def set_task_state(self, state: Any) -> None:
+        """Restore what :meth:`get_task_state` returned."""
 
-    def _task_reset(self) -> None:
-        """Draw the episode's task state (from ``self.np_random``)."""
-
-    def _task_observation_fields(self) -> list[ObservationField]:
-        return []
-
-    def _task_observation(self) -> dict[str, np.ndarray]:
-        return {}
-
-    def _task_advance(self) -> None:
-        """Update the task after the physics of one step (e.g. switch targets)."""
-
-    def _task_reward(self) -> float:
-        return 0.0
-
-    def _task_terminated(self) -> bool:
-        return False
-
-    def _task_info(self) -> dict[str, Any]:
-        return {}
-
-    def _task_initial_tool_command(self) -> np.ndarray:
+    def initial_tool_command(self) -> np.ndarray:
         """Tool commands at reset: the hand open (+1), a spindle off (-1)."""
         return np.array([1.0 if tool_spec(arm.tool).command == "gripper" else -1.0 for arm in self.arms])
+
+    def operator_facts(self) -> Any:
+        """The task's fixed facts an operator may know (a frozen dataclass), or None."""
+        return None
 
     # ------------------------------------------------------------------ setup helpers
     def _home_configuration(self) -> np.ndarray:
@@ -274,23 +327,23 @@ class TeleCoopEnv(gym.Env):
         return fields
 
     # ------------------------------------------------------------------ gym API
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Observation, dict[str, Any]]:
         super().reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
         noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, size=(self.n_arms, ARM_DOF))
         qpos = self._home_qpos.copy()
         for i, arm in enumerate(self.arms):
             qpos[arm.qpos_index] += noise[i]
-        self.tool_command = self._task_initial_tool_command().astype(np.float64)
-        self._apply_tool_commands()
-        for arm in self.arms:  # start the fingers where their servo holds them
-            if arm.gripper_actuator >= 0:
+        self.tool_command[:] = self.initial_tool_command()
+        for i, arm in enumerate(self.arms):
+            self._apply_tool_command(i)
+            if arm.gripper_actuator >= 0:  # start the fingers where their servo holds them
                 finger = self.model.actuator_trnid[arm.gripper_actuator, 0]
                 qpos[self.model.jnt_qposadr[finger]] = self.data.ctrl[arm.gripper_actuator]
         self._tick = 0
         self._step_count = 0
         self._set_physics_state(qpos, np.zeros(self.model.nv))
-        self._task_reset()
+        self.initialize_episode()
         self._reset_link()
         self.energy.reset()
         self._failed = False
@@ -298,7 +351,7 @@ class TeleCoopEnv(gym.Env):
 
     def get_state(self) -> EnvState:
         """A copy of the joint state and the task state (holes, targets...)."""
-        return EnvState(qpos=self.data.qpos.copy(), qvel=self.data.qvel.copy(), task=self._task_get_state())
+        return EnvState(qpos=self.data.qpos.copy(), qvel=self.data.qvel.copy(), task=self.get_task_state())
 
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray, task_state: Any = None) -> None:
         """Set joint positions and velocities; controllers and paths re-anchor at the new pose.
@@ -315,8 +368,12 @@ class TeleCoopEnv(gym.Env):
             raise ValueError("set_state got non-finite qpos or qvel")
         self._set_physics_state(qpos, qvel)
         if task_state is not None:
-            self._task_set_state(task_state)
+            self.set_task_state(task_state)
         self._reset_link()
+
+    def operator_view(self) -> OperatorView:
+        """What an operator may know about this env besides its observations."""
+        return self.link.operator_view(self.observation_layout, self.nominal_rotations, self.dt, self.operator_facts())
 
     def _set_physics_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
         self.data.qpos[:] = qpos
@@ -336,21 +393,25 @@ class TeleCoopEnv(gym.Env):
         self.link.reset(self._tick, state.site_pos[tcp].copy(), state.site_mat[tcp].reshape(-1, 3, 3).copy())
         self.link.reset_feedback(self._tick, self._replica_flat_observation())
 
-    def step(self, action: np.ndarray):
+    def step(self, action: np.ndarray) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._failed:
             raise RuntimeError("the simulation diverged in an earlier step; call reset() before step()")
         action = self._validated_action(action)
         self._step_count += 1
         self.link.begin_step(action, self._step_count, self.data.time, self._tick, self.frame_skip, self.np_random)
         self._simulate(self.frame_skip)
-        failure = self._divergence_reason()
+        failure = self.divergence.reason()
         if failure is not None:
             self._failed = True
-            info = {"failure": failure}
-            return _copy_observation(self._last_observation), 0.0, False, True, info
-        self._task_advance()
+            assert self._last_observation is not None  # reset() built one
+            return _copy_observation(self._last_observation), 0.0, False, True, {"failure": failure}
+        self.after_step()
         observation = self._observation()
-        return observation, float(self._task_reward()), bool(self._task_terminated()), False, self._info()
+        reward, reward_terms = self.get_reward()
+        terminated = bool(self.should_terminate())
+        info = self._info()
+        info.update(reward_terms)
+        return observation, float(reward), terminated, False, info
 
     def _validated_action(self, action: np.ndarray) -> np.ndarray:
         try:
@@ -366,12 +427,13 @@ class TeleCoopEnv(gym.Env):
     def _set_tool_command(self, arm: int, command: float) -> None:
         """Apply one arm's tool command on the replica (called when a command arrives)."""
         self.tool_command[arm] = command
-        self._apply_tool_commands()
+        self._apply_tool_command(arm)
 
-    def _apply_tool_commands(self) -> None:
-        for arm, command in zip(self.arms, self.tool_command, strict=True):
-            if arm.gripper_actuator >= 0:
-                self.data.ctrl[arm.gripper_actuator] = 0.5 * (command + 1.0) * FINGER_TRAVEL
+    def _apply_tool_command(self, arm: int) -> None:
+        handles, command = self.arms[arm], float(self.tool_command[arm])
+        if handles.gripper_actuator >= 0:
+            self.data.ctrl[handles.gripper_actuator] = 0.5 * (command + 1.0) * FINGER_TRAVEL
+        self.after_tool_command(arm, command)
 
     def _simulate(self, n_ticks: int) -> None:
         """The 1 kHz loop, ``n_ticks`` times: what the channel delivers, paths, both
@@ -383,10 +445,10 @@ class TeleCoopEnv(gym.Env):
         tick_models, applied = self.tick_models, d.xfrc_applied
         for tick_model in tick_models:
             tick_model.begin_step(n_ticks, self.np_random)
-        self._warnings_before = [d.warning[w].number for w in _INSTABILITY_WARNINGS]
-        direct, feedback, haptic = link.passes_through, link.has_feedback, link.haptic is not None
+        self.divergence.begin_step()
+        direct, feedback, link_ports = link.passes_through, link.has_feedback, bool(link.energy_ports())
         read_wrench = self.flange_sensors.read
-        integrate_energy, energy_arguments, power = self.energy.integrate_with_arms, self._energy_arguments, self._port_power
+        energy_tick, link_power = self.energy.tick, self.energy.external_power
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
             tick = self._tick
@@ -399,44 +461,12 @@ class TeleCoopEnv(gym.Env):
                 applied[:] = 0.0
                 for tick_model in tick_models:
                     tick_model.apply()
-            if haptic:
-                self._master_port_powers()
-            integrate_energy(energy_arguments, wrench, power)
+            if link_ports:
+                link.write_port_powers(link_power)
+            energy_tick(wrench)
             mujoco.mj_step2(m, d)
             self._tick += 1
         mujoco.mj_forward(m, d)  # the step-end sample for the channel is taken by _observation
-
-    def _energy_ports(self) -> list[str]:
-        ports = [f"{kind}_{arm.name}" for arm in self.arms for kind in ("controller", "environment")]
-        if self.link.haptic is not None:
-            ports += ["hand", "master_she", "channel_master"]
-        return ports
-
-    def _master_port_powers(self) -> None:
-        """This tick's power at the haptic master's ports (the arm ports come from the
-        energy monitor's kernel)."""
-        master, power, row = self.link.haptic.master, self._port_power, 2 * self.n_arms
-        power[row] = master.hand_wrench @ master.velocity
-        power[row + 1] = master.she_wrench @ master.velocity
-        power[row + 2] = master.feedback_wrench @ master.velocity
-
-    def _divergence_reason(self) -> str | None:
-        d = self.data
-        for w, before in zip(_INSTABILITY_WARNINGS, self._warnings_before, strict=True):
-            if d.warning[w].number > before:
-                return f"MuJoCo reported {w.name} (unstable simulation) before t = {d.time:.3f} s"
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            return f"non-finite joint state at t = {d.time:.3f} s"
-        for arm in self.arms:
-            speed = np.abs(d.qvel[arm.dof_index])
-            limit = DIVERGENCE_VELOCITY_FACTOR * arm.velocity_limit
-            if np.any(speed > limit):
-                j = int(np.argmax(speed / limit))
-                return (
-                    f"{arm.name} joint {j + 1} at {speed[j]:.2f} rad/s, over {DIVERGENCE_VELOCITY_FACTOR:g}x its "
-                    f"{arm.velocity_limit[j]:.3f} rad/s limit, at t = {d.time:.3f} s"
-                )
-        return None
 
     # ------------------------------------------------------------------ readouts
     def tool_pose(self, arm: int) -> tuple[np.ndarray, np.ndarray]:
@@ -449,7 +479,7 @@ class TeleCoopEnv(gym.Env):
 
         The sensor reads the wrench the flange applies to the tool subtree; the tool's own
         weight is removed (as a tared real sensor would), inertial loads are not
-        (:class:`telecoop_envs.ft_sensor.FlangeWrenchSensors`).
+        (:class:`telecoop_envs.core.ft_sensors.FlangeWrenchSensors`).
         """
         return self.flange_sensors.read()[arm].copy()
 
@@ -472,15 +502,17 @@ class TeleCoopEnv(gym.Env):
 
     def _replica_flat_observation(self) -> np.ndarray:
         """The replica side's observation fields, flat (what crosses the feedback channel)."""
-        return self._replica_layout.build({**self._robot_observation(), **self._task_observation()})
+        observation = self._replica_layout.build({**self._robot_observation(), **self.task_observation()})
+        assert isinstance(observation, np.ndarray)  # the replica layout is flat
+        return observation
 
-    def _observation(self):
+    def _observation(self) -> Observation:
         """The operator's observation: the replica's fields as the channel delivers them
         (also refreshing the true values that reward and info use), plus local fields."""
         truth = self._replica_flat_observation()
         if self.link.feedback_due(self._tick):  # this tick's sample, built once for both uses
             self.link.send_feedback(self._tick, truth)
-        replica = self.link.operator_view(self._tick, truth)
+        replica = self.link.delivered_observation(self._tick, truth)
         values = {**self._replica_layout.unpack(replica), **self.link.local_observation()}
         observation = self.observation_layout.build(values)
         self._last_observation = observation
@@ -516,20 +548,11 @@ class TeleCoopEnv(gym.Env):
                 "torque": self.controller.torque[i].copy(),
             }
         info["energy"] = self.energy.report()
-        haptic = self.link.haptic
-        if haptic is not None:
-            info["master"] = {
-                "pose": haptic.master.pose.copy(),
-                "motor_wrench": haptic.master.motor_wrench.copy(),
-                "hand_wrench": haptic.master.hand_wrench.copy(),
-                "grasp_pressed": haptic.master.grasp_pressed,
-                "replica_following": haptic.pressed,
-                "received_wrench": haptic.received_wrench.copy(),
-            }
-        info.update(self._task_info())
+        info.update(self.link.info())
+        info.update(self.task_info())
         return info
 
-    def render(self):
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
@@ -542,4 +565,3 @@ class TeleCoopEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
-

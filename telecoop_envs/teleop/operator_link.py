@@ -1,14 +1,14 @@
 """The operator's side of the loop: action space, the channel, and what reaches the replica.
 
 :class:`OperatorLink` turns one operator action per env step into what the replica's
-controllers follow, tick by tick, across the channel (:mod:`telecoop_envs.channel`):
+controllers follow, tick by tick, across the channel (:mod:`telecoop_envs.teleop.channel`):
 
-- ``action_mode="via_point"``: 7 numbers per arm (:mod:`telecoop_envs.via_point_actions`).
+- ``action_mode="via_point"``: 7 numbers per arm (:mod:`telecoop_envs.teleop.via_point_actions`).
   The action crosses the command channel tagged with its step number; the replica decodes
   it into synchronous via-points at the tick it arrives (once per action, however many
   samples of it arrive).
 - ``action_mode="haptic"``: ``[hand position (3), hand rotation (3), grasp, tool]`` for the
-  arm the master drives (:mod:`telecoop_envs.haptic_teleop`), then the other arm's 7
+  arm the master drives (:mod:`telecoop_envs.teleop.haptic_coupling`), then the other arm's 7
   via-point numbers. The master, the hand and both channel directions run every tick.
 
 The operator's observation of the replica crosses the feedback channel: the replica
@@ -21,22 +21,27 @@ and nothing is delayed, at no cost.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from controllers.state import TaskReference
 from controllers.trajectory import ViaPointTrajectory
-from telecoop_envs.channel import ChannelConfig, DelayChannel
-from telecoop_envs.haptic_teleop import HAPTIC_ARM_ACTION_SIZE, HapticConfig, HapticTeleoperation
-from telecoop_envs.observations import ObservationField
-from telecoop_envs.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
+from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
+from telecoop_envs.core.observations import ObservationField, ObservationLayout
+from telecoop_envs.teleop.haptic_coupling import ENERGY_PORTS, HAPTIC_ARM_ACTION_SIZE, HapticConfig, HapticTeleoperation
+from telecoop_envs.teleop.operator_view import HapticView, OperatorView
+from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
 
 ACTION_MODES = ("via_point", "haptic")
 
 
 class OperatorLink:
     """Operator action -> channel -> replica references and tool commands, and back.
+
+    The link owns what only it knows about: the master's local observation fields, its
+    energy ports and its info (the env asks; it never reaches into the master).
 
     Args:
         action_mode: "via_point" or "haptic".
@@ -54,6 +59,7 @@ class OperatorLink:
 
     def __init__(
         self,
+        *,
         action_mode: str,
         channel: ChannelConfig,
         action_config: ViaPointActionConfig,
@@ -78,7 +84,9 @@ class OperatorLink:
         self.haptic: HapticTeleoperation | None = None
         if action_mode == "haptic":
             h = arm_names.index(haptic_arm)
-            self.haptic = HapticTeleoperation(haptic_config or HapticConfig(), channel, h, workspaces[h], dt)
+            self.haptic = HapticTeleoperation(
+                config=haptic_config or HapticConfig(), channel=channel, arm_index=h, workspace=workspaces[h], dt=dt
+            )
             self.via_point_arms = tuple(i for i in range(len(arm_names)) if i != h)
         else:
             self.via_point_arms = tuple(range(len(arm_names)))
@@ -94,20 +102,46 @@ class OperatorLink:
         self._payload = np.zeros(1 + n_via)
         self._applied_step = 0.0
 
-    # ------------------------------------------------------------------ fields
+    # ------------------------------------------------------------------ what the link owns
     def observation_fields(self) -> list[ObservationField]:
         """Local (undelayed) fields the operator sees besides the replica's."""
-        if self.haptic is None:
-            return []
-        return [
-            ObservationField("master/pose", 6, "master handle position (m) and wrist rotation vector (rad), device frame"),
-            ObservationField("master/velocity", 6, "master handle velocity, m/s and rad/s"),
-            ObservationField("master/grasp", 2, "grasp opening (m) and pressed (1) or released (0)"),
-            ObservationField("master/motor_wrench", 6, "wrench the master's motors apply to the hand (F_M), N and N m"),
-        ]
+        return [] if self.haptic is None else self.haptic.observation_fields()
 
     def local_observation(self) -> dict[str, np.ndarray]:
         return {} if self.haptic is None else self.haptic.observation()
+
+    def energy_ports(self) -> tuple[str, ...]:
+        """Names of the energy ports on the operator's side (the master's, in haptic mode)."""
+        return () if self.haptic is None else ENERGY_PORTS
+
+    def write_port_powers(self, out: np.ndarray) -> None:
+        """This tick's power (W) at each of :meth:`energy_ports` into ``out``."""
+        if self.haptic is not None:
+            self.haptic.write_port_powers(out)
+
+    def info(self) -> dict[str, Any]:
+        """The operator side's entries of the env's info (``"master"`` in haptic mode)."""
+        return {} if self.haptic is None else {"master": self.haptic.info()}
+
+    def operator_view(self, observation_layout: ObservationLayout, nominal_rotations: np.ndarray, step_time: float, task: Any) -> OperatorView:
+        """What an operator may read about this link and the env besides its observations."""
+        haptic = None
+        if self.haptic is not None:
+            haptic = HapticView(
+                arm_index=self.haptic.arm_index,
+                position_scale=self.haptic.config.mapping.position_scale,
+                device_workspace=self.haptic.config.device.workspace_box,
+                hand_reach=self.haptic.hand_reach[:3],
+            )
+        return OperatorView(
+            observation_layout=observation_layout,
+            action_map=self.action_map,
+            nominal_rotations=nominal_rotations.copy(),
+            step_time=step_time,
+            channel=self.channel,
+            haptic=haptic,
+            task=task,
+        )
 
     # ------------------------------------------------------------------ episode
     def reset(self, tick: int, position: np.ndarray, rotation: np.ndarray) -> None:
@@ -179,7 +213,7 @@ class OperatorLink:
     def send_feedback(self, tick: int, replica_observation: np.ndarray) -> None:
         self._feedback.send(tick, replica_observation)
 
-    def operator_view(self, tick: int, replica_observation: np.ndarray) -> np.ndarray:
+    def delivered_observation(self, tick: int, replica_observation: np.ndarray) -> np.ndarray:
         """The replica observation as the operator sees it at ``tick`` (delayed and held)."""
         return replica_observation if self._feedback is None else self._feedback.receive(tick)
 

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from telecoop_envs.drilling import Hole
-from telecoop_envs.materials import DrillingMaterial
+from telecoop_envs.physics.drilling_model import Hole
+from telecoop_envs.physics.materials import DrillingMaterial
 
 FIXTURES = ("pad", "clamp")
 WORKPIECE_BODY = "workpiece/body"

@@ -10,7 +10,7 @@ The operator's hand (:class:`HumanHandParams`) is a spring-damper between the ha
 target pose (the operator's action) and the handle, with the endpoint impedance of a
 human arm holding a stylus, so the master's motor wrench really pushes back on the hand.
 
-The master controller (seed eq. 5) is ``F_M = FIC_SHE + K_A F_FB``: the master-side FIC
+The master controller (paper eq. 5) is ``F_M = FIC_SHE + K_A F_FB``: the master-side FIC
 pulling the handle to its rest pose (safety and haptic enhancement) plus the replica's
 measured wrench, fed back through the channel and scaled by ``K_A``; the sum is
 saturated at the motor limits.
@@ -34,7 +34,7 @@ from controllers.validation import require_positive
 
 @dataclass(frozen=True)
 class HapticDeviceParams:
-    """Sigma.7 facts (DESIGN.md section 4: the data sheet as commonly cited) and estimates.
+    """Sigma.7 facts (the manufacturer's data sheet as commonly cited, see docs/parameters.md) and estimates.
 
     Attributes:
         workspace_radius: translation workspace, a vertical cylinder of 190 mm diameter, m.
@@ -112,7 +112,7 @@ class HumanHandParams:
 
 
 def _master_gains() -> TaskSpaceGains:
-    """The authors' Sigma.7 values (DESIGN.md section 3): K_zeta 100 N/m, D 2.5 N s/m,
+    """The authors' Sigma.7 values (their public code, see docs/parameters.md): K_zeta 100 N/m, D 2.5 N s/m,
     F_max 15 N; rotation K_zeta 0.1 N m/rad, D 0.01 N m s/rad, tau_max 0.2 N m. They give no
     x_b for the master; 4 cm keeps the FIC inside the 9.5 cm workspace, and 0.1 rad is
     needed in rotation (F_max/x_b - K_zeta must exceed 1)."""
@@ -126,12 +126,12 @@ def _master_gains() -> TaskSpaceGains:
 
 @dataclass(frozen=True)
 class MasterControlParams:
-    """The master's controller, seed eq. 5.
+    """The master's controller, paper eq. 5.
 
     Attributes:
         she_gains: FIC_SHE, pulling the handle to its rest pose.
         feedback_scale: ``K_A`` per axis: the authors feed back 0.5 x the replica's force
-            and 0.015 x its torque (the seed writes K_A = 1).
+            and 0.015 x its torque (the paper writes K_A = 1).
     """
 
     she_gains: TaskSpaceGains = field(default_factory=_master_gains)
@@ -144,8 +144,26 @@ class MasterControlParams:
 
 
 FRICTION_SLIP_SPEED = 1.0e-3  # m/s or rad/s: Coulomb friction is regularised below it
-# Rows of the packed per-DoF parameters (9, 7): DoFs x, y, z, rx, ry, rz, grasp.
-_MASS, _VISCOUS, _COULOMB, _HAND_K, _HAND_D, _LIMIT, _FEEDBACK, _LIMIT_LOW, _SPARE = range(9)
+# Packed arrays of the compiled device tick. DoF columns: x, y, z, rx, ry, rz, grasp.
+GRASP = 6
+# Rows of the per-DoF parameters (N_DOF_ROWS, 7).
+DOF_MASS, DOF_VISCOUS, DOF_COULOMB, DOF_HAND_K, DOF_HAND_D, DOF_LIMIT_HIGH, DOF_FEEDBACK, DOF_LIMIT_LOW, N_DOF_ROWS = range(9)
+# Entries of the scalar parameters (N_SCALARS,).
+(
+    SC_DT,  # s
+    SC_FORCE_LIMIT,  # N
+    SC_TORQUE_LIMIT,  # N m
+    SC_GRASP_FORCE_LIMIT,  # N
+    SC_GRASP_SPRING,  # N/m
+    SC_WORKSPACE_RADIUS,  # m
+    SC_FINGER_STIFFNESS,  # N/m
+    SC_FINGER_DAMPING,  # N s/m
+    N_SCALARS,
+) = range(9)
+# Rows of the state (N_STATE_ROWS, 7) and of the hand target (N_STATE_ROWS, 6).
+ROW_POSITION, ROW_VELOCITY, N_STATE_ROWS = range(3)
+# Rows of the wrench outputs (N_WRENCH_ROWS, 6).
+W_HAND, W_MOTOR, W_SHE, W_FEEDBACK, N_WRENCH_ROWS = range(5)
 
 
 @numba.njit(cache=True)
@@ -158,66 +176,97 @@ def _secant_tanh(v: float) -> float:
 
 
 @numba.njit(cache=True)
-def _device_tick(state, hand_target, squeeze, replica_wrench, params, scalars, she_axis, she_continuous, she_state, out):  # type: ignore[no-untyped-def]
-    """One tick of the handle and grasp under hand, FIC_SHE and fed-back wrench.
-
-    state: (2, 7) positions and velocities of the 7 DoFs (x, y, z, rx, ry, rz, grasp);
-    hand_target: (2, 6) the hand's target pose and rate; scalars: dt, force limit, torque
-    limit, grasp force limit, grasp spring, workspace radius, finger stiffness, finger
-    damping; out: (4, 6) hand, motor, SHE share, feedback share wrenches.
-    """
-    dt, f_limit, t_limit, g_limit, g_spring, radius, k_finger, d_finger = (
-        scalars[0], scalars[1], scalars[2], scalars[3], scalars[4], scalars[5], scalars[6], scalars[7]
-    )
+def _motor_wrench(
+    state: np.ndarray, replica_wrench: np.ndarray, params: np.ndarray, scalars: np.ndarray,
+    she_axis: np.ndarray, she_continuous: bool, she_state: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """``F_M = FIC_SHE + K_A F_FB``, saturated at the motor limits, into ``out`` rows
+    ``W_MOTOR`` (total), ``W_SHE`` and ``W_FEEDBACK`` (its two scaled shares)."""
     error = np.empty(6)
     velocity = np.empty(6)
     she = np.empty(6)
     for i in range(6):
-        error[i] = -state[0, i]
-        velocity[i] = state[1, i]
+        error[i] = -state[ROW_POSITION, i]
+        velocity[i] = state[ROW_VELOCITY, i]
     cartesian_fic_kernel(error, velocity, she_axis, she_continuous, she_state, she)
     total = np.empty(6)
     for i in range(6):
-        total[i] = she[i] + params[_FEEDBACK, i] * replica_wrench[i]
+        total[i] = she[i] + params[DOF_FEEDBACK, i] * replica_wrench[i]
     norm_f = np.sqrt(total[0] ** 2 + total[1] ** 2 + total[2] ** 2)
     norm_t = np.sqrt(total[3] ** 2 + total[4] ** 2 + total[5] ** 2)
-    scale_f = min(1.0, f_limit / max(norm_f, 1e-12))
-    scale_t = min(1.0, t_limit / max(norm_t, 1e-12))
+    scale_f = min(1.0, scalars[SC_FORCE_LIMIT] / max(norm_f, 1e-12))
+    scale_t = min(1.0, scalars[SC_TORQUE_LIMIT] / max(norm_t, 1e-12))
     for i in range(6):
         scale = scale_f if i < 3 else scale_t
-        hand = params[_HAND_K, i] * (hand_target[0, i] - state[0, i]) + params[_HAND_D, i] * (hand_target[1, i] - state[1, i])
-        out[0, i] = hand
-        out[2, i] = scale * she[i]
-        out[3, i] = scale * params[_FEEDBACK, i] * replica_wrench[i]
-        out[1, i] = out[2, i] + out[3, i]
-        # friction as a velocity-dependent damping, integrated implicitly (stable at 1 ms)
-        m = params[_MASS, i]
-        damping = params[_VISCOUS, i] + params[_COULOMB, i] * _secant_tanh(state[1, i])
-        state[1, i] = (state[1, i] + dt * (hand + out[1, i]) / m) / (1.0 + dt * damping / m)
-        state[0, i] += dt * state[1, i]
-    # mechanical stops: the handle stays in the workspace; velocity into a stop is lost
-    radial = np.sqrt(state[0, 0] ** 2 + state[0, 1] ** 2)
+        out[W_SHE, i] = scale * she[i]
+        out[W_FEEDBACK, i] = scale * params[DOF_FEEDBACK, i] * replica_wrench[i]
+        out[W_MOTOR, i] = out[W_SHE, i] + out[W_FEEDBACK, i]
+
+
+@numba.njit(cache=True)
+def _apply_stops(state: np.ndarray, params: np.ndarray, radius: float) -> None:
+    """Mechanical stops: the handle stays in the workspace; velocity into a stop is lost."""
+    radial = np.sqrt(state[ROW_POSITION, 0] ** 2 + state[ROW_POSITION, 1] ** 2)
     if radial > radius:
-        nx, ny = state[0, 0] / radial, state[0, 1] / radial
-        state[0, 0], state[0, 1] = nx * radius, ny * radius
-        outward = state[1, 0] * nx + state[1, 1] * ny
+        nx, ny = state[ROW_POSITION, 0] / radial, state[ROW_POSITION, 1] / radial
+        state[ROW_POSITION, 0], state[ROW_POSITION, 1] = nx * radius, ny * radius
+        outward = state[ROW_VELOCITY, 0] * nx + state[ROW_VELOCITY, 1] * ny
         if outward > 0.0:
-            state[1, 0] -= outward * nx
-            state[1, 1] -= outward * ny
+            state[ROW_VELOCITY, 0] -= outward * nx
+            state[ROW_VELOCITY, 1] -= outward * ny
     for i in range(2, 7):
-        if state[0, i] > params[_LIMIT, i] or state[0, i] < params[_LIMIT_LOW, i]:
-            state[0, i] = min(max(state[0, i], params[_LIMIT_LOW, i]), params[_LIMIT, i])
-            state[1, i] = 0.0
-    # grasp: the finger closes it (squeeze) or rests; the motor renders a return spring
-    g, g_rate, travel = state[0, 6], state[1, 6], params[_LIMIT, 6]
-    finger = -k_finger * g - d_finger * g_rate if squeeze else 0.0
-    motor = min(g_spring * (travel - g), g_limit)
-    m = params[_MASS, 6]
-    damping = params[_VISCOUS, 6] + params[_COULOMB, 6] * _secant_tanh(g_rate)
-    state[1, 6] = (g_rate + dt * (finger + motor) / m) / (1.0 + dt * damping / m)
-    state[0, 6] = min(max(g + dt * state[1, 6], 0.0), travel)
-    if state[0, 6] == 0.0 or state[0, 6] == travel:
-        state[1, 6] = 0.0
+        if state[ROW_POSITION, i] > params[DOF_LIMIT_HIGH, i] or state[ROW_POSITION, i] < params[DOF_LIMIT_LOW, i]:
+            state[ROW_POSITION, i] = min(max(state[ROW_POSITION, i], params[DOF_LIMIT_LOW, i]), params[DOF_LIMIT_HIGH, i])
+            state[ROW_VELOCITY, i] = 0.0
+
+
+@numba.njit(cache=True)
+def _grasp_tick(state: np.ndarray, squeeze: bool, params: np.ndarray, scalars: np.ndarray) -> None:
+    """The grasp DoF: the finger closes it (squeeze) or rests; the motor renders a return
+    spring, saturated at the grasp force limit."""
+    dt = scalars[SC_DT]
+    g, g_rate, travel = state[ROW_POSITION, GRASP], state[ROW_VELOCITY, GRASP], params[DOF_LIMIT_HIGH, GRASP]
+    finger = -scalars[SC_FINGER_STIFFNESS] * g - scalars[SC_FINGER_DAMPING] * g_rate if squeeze else 0.0
+    motor = min(scalars[SC_GRASP_SPRING] * (travel - g), scalars[SC_GRASP_FORCE_LIMIT])
+    m = params[DOF_MASS, GRASP]
+    damping = params[DOF_VISCOUS, GRASP] + params[DOF_COULOMB, GRASP] * _secant_tanh(g_rate)
+    state[ROW_VELOCITY, GRASP] = (g_rate + dt * (finger + motor) / m) / (1.0 + dt * damping / m)
+    state[ROW_POSITION, GRASP] = min(max(g + dt * state[ROW_VELOCITY, GRASP], 0.0), travel)
+    if state[ROW_POSITION, GRASP] == 0.0 or state[ROW_POSITION, GRASP] == travel:
+        state[ROW_VELOCITY, GRASP] = 0.0
+
+
+@numba.njit(cache=True)
+def device_tick(
+    state: np.ndarray, hand_target: np.ndarray, squeeze: bool, replica_wrench: np.ndarray, params: np.ndarray,
+    scalars: np.ndarray, she_axis: np.ndarray, she_continuous: bool, she_state: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """One tick of the handle and grasp under hand, FIC_SHE and fed-back wrench.
+
+    Args:
+        state: (N_STATE_ROWS, 7) positions and velocities of the 7 DoFs; updated.
+        hand_target: (N_STATE_ROWS, 6) the hand's target pose and rate.
+        squeeze: the finger closes the grasp.
+        replica_wrench: (6) the wrench received from the replica, N and N m.
+        params: (N_DOF_ROWS, 7) per-DoF parameters, rows ``DOF_*``.
+        scalars: (N_SCALARS,) entries ``SC_*``.
+        she_axis, she_continuous, she_state: FIC_SHE (:class:`CartesianFICArrays`).
+        out: (N_WRENCH_ROWS, 6) hand, motor, SHE share and feedback share wrenches.
+    """
+    dt = scalars[SC_DT]
+    _motor_wrench(state, replica_wrench, params, scalars, she_axis, she_continuous, she_state, out)
+    for i in range(6):
+        hand = params[DOF_HAND_K, i] * (hand_target[ROW_POSITION, i] - state[ROW_POSITION, i]) + params[DOF_HAND_D, i] * (
+            hand_target[ROW_VELOCITY, i] - state[ROW_VELOCITY, i]
+        )
+        out[W_HAND, i] = hand
+        # friction as a velocity-dependent damping, integrated implicitly (stable at 1 ms)
+        m = params[DOF_MASS, i]
+        damping = params[DOF_VISCOUS, i] + params[DOF_COULOMB, i] * _secant_tanh(state[ROW_VELOCITY, i])
+        state[ROW_VELOCITY, i] = (state[ROW_VELOCITY, i] + dt * (hand + out[W_MOTOR, i]) / m) / (1.0 + dt * damping / m)
+        state[ROW_POSITION, i] += dt * state[ROW_VELOCITY, i]
+    _apply_stops(state, params, scalars[SC_WORKSPACE_RADIUS])
+    _grasp_tick(state, squeeze, params, scalars)
 
 
 class HapticDevice:
@@ -240,43 +289,49 @@ class HapticDevice:
         self.control = MasterControlParams() if control is None else control
         self.dt = float(dt)
         self.she = CartesianFIC(self.control.she_gains)
-        params = np.zeros((9, 7))
-        params[_MASS] = [d.mass] * 3 + [d.inertia] * 3 + [d.grasp_mass]
-        params[_VISCOUS] = [d.viscous_friction[0]] * 3 + [d.viscous_friction[1]] * 3 + [d.viscous_friction[2]]
-        params[_COULOMB] = [d.coulomb_friction[0]] * 3 + [d.coulomb_friction[1]] * 3 + [d.coulomb_friction[2]]
-        params[_HAND_K, :6] = [h.stiffness] * 3 + [h.rotational_stiffness] * 3
-        params[_HAND_D, :6] = [h.damping] * 3 + [h.rotational_damping] * 3
-        params[_LIMIT] = [d.workspace_radius, d.workspace_radius, d.workspace_half_height, *d.rotation_half_range, d.grasp_travel]
-        params[_LIMIT_LOW] = -params[_LIMIT]
-        params[_LIMIT_LOW, 6] = 0.0
-        params[_FEEDBACK, :6] = self.control.feedback_scale
+        params = np.zeros((N_DOF_ROWS, 7))
+        params[DOF_MASS] = [d.mass] * 3 + [d.inertia] * 3 + [d.grasp_mass]
+        params[DOF_VISCOUS] = [d.viscous_friction[0]] * 3 + [d.viscous_friction[1]] * 3 + [d.viscous_friction[2]]
+        params[DOF_COULOMB] = [d.coulomb_friction[0]] * 3 + [d.coulomb_friction[1]] * 3 + [d.coulomb_friction[2]]
+        params[DOF_HAND_K, :6] = [h.stiffness] * 3 + [h.rotational_stiffness] * 3
+        params[DOF_HAND_D, :6] = [h.damping] * 3 + [h.rotational_damping] * 3
+        params[DOF_LIMIT_HIGH] = [d.workspace_radius, d.workspace_radius, d.workspace_half_height, *d.rotation_half_range, d.grasp_travel]
+        params[DOF_LIMIT_LOW] = -params[DOF_LIMIT_HIGH]
+        params[DOF_LIMIT_LOW, GRASP] = 0.0
+        params[DOF_FEEDBACK, :6] = self.control.feedback_scale
         self._params = params
-        self._scalars = np.array(
-            [dt, d.force_limit, d.torque_limit, d.grasp_force_limit, d.grasp_spring, d.workspace_radius, h.finger_stiffness, h.finger_damping]
-        )
-        self._state = np.zeros((2, 7))
-        self._hand_target = np.zeros((2, 6))
-        self._wrenches = np.zeros((4, 6))
-        self.pose = self._state[0, :6]  # position (m), wrist angles as a rotation vector (rad)
-        self.velocity = self._state[1, :6]
-        self.hand_wrench, self.motor_wrench, self.she_wrench, self.feedback_wrench = self._wrenches
+        scalars = np.zeros(N_SCALARS)
+        scalars[SC_DT] = dt
+        scalars[SC_FORCE_LIMIT], scalars[SC_TORQUE_LIMIT], scalars[SC_GRASP_FORCE_LIMIT] = d.force_limit, d.torque_limit, d.grasp_force_limit
+        scalars[SC_GRASP_SPRING], scalars[SC_WORKSPACE_RADIUS] = d.grasp_spring, d.workspace_radius
+        scalars[SC_FINGER_STIFFNESS], scalars[SC_FINGER_DAMPING] = h.finger_stiffness, h.finger_damping
+        self._scalars = scalars
+        self._state = np.zeros((N_STATE_ROWS, 7))
+        self._hand_target = np.zeros((N_STATE_ROWS, 6))
+        self._wrenches = np.zeros((N_WRENCH_ROWS, 6))
+        self.pose = self._state[ROW_POSITION, :6]  # position (m), wrist angles as a rotation vector (rad)
+        self.velocity = self._state[ROW_VELOCITY, :6]
+        self.hand_wrench = self._wrenches[W_HAND]
+        self.motor_wrench = self._wrenches[W_MOTOR]
+        self.she_wrench = self._wrenches[W_SHE]
+        self.feedback_wrench = self._wrenches[W_FEEDBACK]
         self.reset()
 
     def reset(self) -> None:
         self._state[:] = 0.0
-        self._state[0, 6] = self.device.grasp_travel  # grasp open at rest
+        self._state[ROW_POSITION, GRASP] = self.device.grasp_travel  # grasp open at rest
         self._wrenches[:] = 0.0
         self.she.reset()
 
     @property
     def grasp(self) -> float:
         """Grasp opening, m (0 closed)."""
-        return float(self._state[0, 6])
+        return float(self._state[ROW_POSITION, GRASP])
 
     @property
     def grasp_pressed(self) -> bool:
         """The grasp DoF is squeezed past half its travel."""
-        return self._state[0, 6] < 0.5 * self.device.grasp_travel
+        return bool(self._state[ROW_POSITION, GRASP] < 0.5 * self.device.grasp_travel)
 
     def tick(self, hand_pose: np.ndarray, hand_velocity: np.ndarray, squeeze: bool, replica_wrench: np.ndarray) -> None:
         """Advance one tick.
@@ -288,9 +343,8 @@ class HapticDevice:
             replica_wrench: the replica's measured wrench as received through the channel
                 (6, world = device axes), N and N m.
         """
-        self._hand_target[0] = hand_pose
-        self._hand_target[1] = hand_velocity
-        _device_tick(
-            self._state, self._hand_target, squeeze, replica_wrench, self._params, self._scalars,
-            *self.she.kernel_arguments(), self._wrenches,
-        )  # fmt: skip
+        self._hand_target[ROW_POSITION] = hand_pose
+        self._hand_target[ROW_VELOCITY] = hand_velocity
+        device_tick(
+            self._state, self._hand_target, squeeze, replica_wrench, self._params, self._scalars, *self.she.arrays, self._wrenches
+        )

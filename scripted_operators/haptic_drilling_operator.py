@@ -1,6 +1,6 @@
 """A scripted human operator for ``action_mode="haptic"`` on the drilling envs.
 
-It moves the hand that holds the simulated master (:mod:`telecoop_envs.haptic_master`)
+It moves the hand that holds the simulated master (:mod:`telecoop_envs.teleop.haptic_master`)
 the way a person teleoperating with a delayed view would:
 
 - **perception**: it acts on the observation it gets (already delayed by the channel),
@@ -18,7 +18,7 @@ the way a person teleoperating with a delayed view would:
 - **grasp button** (the paper's use): pressed, the replica follows the master; the
   operator releases it to re-centre the hand when a move would leave the device's
   workspace (clutching), and presses it again; the spindle button runs the Dremel while
-  drilling. It never lets go while the bit is in the material: released, the seed's eq. 7
+  drilling. It never lets go while the bit is in the material: released, the paper's eq. 7
   turns the handle's offset into a force on the replica.
 
 Per target: approach above the target, descend along the drilling axis to
@@ -35,9 +35,8 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from scripted_operators.drilling import DrillingCommand, PadSecuring
-from telecoop_envs.haptic_teleop import HAND_REACH
-from telecoop_envs.tasks.drilling import DRILL_ARM, DrillingEnv
+from scripted_operators.drilling_operator import DrillingCommand, PadSecuring, drilling_view
+from telecoop_envs.core.observations import Observation
 
 REACTION_TIME = 0.2  # s
 SUBMOVEMENT_BASE_TIME = 0.25  # s
@@ -79,23 +78,23 @@ class HapticDrillingOperator:
     """
 
     def __init__(self, env: gym.Env, command: DrillingCommand | None = None, seed: int = 0) -> None:
-        task = env.unwrapped
-        if not isinstance(task, DrillingEnv) or task.link.haptic is None or task.link.haptic.arm_index != DRILL_ARM:
+        view, facts = drilling_view(env)
+        if view.haptic is None or view.haptic.arm_index != facts.drill_arm:
             raise TypeError("HapticDrillingOperator drives a DrillingEnv in haptic mode with haptic_arm='left'")
         self.command = DrillingCommand() if command is None else command
-        self._task = task
-        self._layout = task.observation_layout
-        self._dt = task.dt
-        self._scale = task.link.haptic.config.mapping.position_scale
-        self._device = task.link.haptic.config.device
-        self._reach = HAND_REACH * self._device.workspace_box
+        self._action_map = view.action_map
+        self._layout = view.observation_layout
+        self._dt = view.step_time
+        self._scale = view.haptic.position_scale
+        self._workspace = view.haptic.device_workspace
+        self._reach = view.haptic.hand_reach
         self._seed = seed
-        channel = task.link.channel
+        channel = view.channel
         # the operator knows the loop's latency (it is told, or learns it): round trip plus
         # a sample period each way
         self._latency = 2.0 * (channel.delay + channel.jitter + 1.0 / channel.bandwidth)
         self._speed_window = 0.1 + 1.0 / channel.bandwidth
-        self.pad = PadSecuring(task, self.command)
+        self.pad = PadSecuring(view, facts, self.command)
         self.reset()
 
     def reset(self) -> None:
@@ -124,7 +123,7 @@ class HapticDrillingOperator:
         self._phase_start = self._time
         self._push = 0.0
 
-    def act(self, observation) -> np.ndarray:
+    def act(self, observation: Observation) -> np.ndarray:
         self._time += self._dt
         self._seen.append(observation)
         seen = self._seen[0]  # what the operator has perceived by now
@@ -144,7 +143,7 @@ class HapticDrillingOperator:
         hand = hand + TREMOR_AMPLITUDE * np.sin(2.0 * np.pi * self._tremor_frequency * self._time + self._tremor_phase)
         haptic = np.concatenate([hand / self._reach, np.zeros(3), [1.0 if self._grasp else -1.0, spindle]])
         pad_position, pad_rotation = self.pad.setpoint(observation)
-        via = self._task.action_map.encode(pad_position[None], pad_rotation[None], np.zeros(1))
+        via = self._action_map.encode(pad_position[None], pad_rotation[None], np.zeros(1))
         return np.clip(np.concatenate([haptic, via]), -1.0, 1.0).astype(np.float32)
 
     def _goal(self, seen, target: np.ndarray, axis: np.ndarray, tip: np.ndarray) -> np.ndarray:
@@ -154,7 +153,7 @@ class HapticDrillingOperator:
         settled = self._move is None and np.linalg.norm(tip - approach) < SETTLE_TOLERANCE
         depth = float(self._layout.get(seen, "hole_depth")[0])
         if self.phase == "approach" and settled and self._time - self._phase_start > c.settle_time:
-            if np.any(np.abs(self._hand) > RECENTRE_FRACTION * self._device.workspace_box):
+            if np.any(np.abs(self._hand) > RECENTRE_FRACTION * self._workspace):
                 # drill from near the handle's centre, where FIC_SHE is soft and even (far
                 # off-centre its phase switches make the held handle jump): clutch first
                 self._recentre = True
@@ -198,7 +197,7 @@ class HapticDrillingOperator:
         if np.linalg.norm(error) < SETTLE_TOLERANCE and self.phase not in ("descend", "hold"):
             return
         drilling = self.phase in ("descend", "hold")  # never let go while the bit cuts: push instead
-        limit = self._reach if drilling else CLUTCH_FRACTION * self._device.workspace_box
+        limit = self._reach if drilling else CLUTCH_FRACTION * self._workspace
         wanted = self._hand + CORRECTION_GAIN * error / self._scale
         goal = np.clip(wanted, -limit, limit)
         distance = float(np.linalg.norm(goal - self._hand))

@@ -1,7 +1,7 @@
 """Drillable workpiece materials: named SI parameters with the reasoning behind each value.
 
 A :class:`DrillingMaterial` describes how a small twist drill (about 3 mm, Dremel-like
-spindle) acts on the material; :mod:`telecoop_envs.drilling` turns it into forces. The
+spindle) acts on the material; :mod:`telecoop_envs.physics.drilling_model` turns it into forces. The
 feed law is the mechanistic one of drilling practice: above a thrust threshold (the
 cutting lips bite instead of rubbing) the excess thrust sets the feed per revolution,
 ``F - F_resist = K_t * r * f_rev``, with ``K_t`` the specific thrust pressure of the material

@@ -25,7 +25,10 @@ import numpy as np
 
 from controllers.so3 import rotvec_to_matrix
 from controllers.validation import require_positive
-from telecoop_envs.tasks.drilling import DRILL_ARM, SECURE_ARM, SECURE_POINT, DrillingEnv
+from scripted_operators.station import operator_view
+from telecoop_envs.core.observations import Observation
+from telecoop_envs.tasks.drilling import DrillingFacts
+from telecoop_envs.teleop.operator_view import OperatorView
 
 PHASES = ("approach", "descend", "hold", "retract")
 PAD_SETTLE_TOLERANCE = 0.005  # m: the pad is over its point and may press
@@ -62,19 +65,28 @@ class DrillingCommand:
         require_positive(self, ("press_depth", "settle_time"), allow_zero=True)
 
 
+def drilling_view(env: gym.Env) -> tuple[OperatorView, DrillingFacts]:
+    """The operator's view of a drilling env, and the task's facts in it."""
+    view = operator_view(env)
+    if not isinstance(view.task, DrillingFacts):
+        raise TypeError(f"a drilling operator drives a DrillingEnv, got {type(env.unwrapped).__name__}")
+    return view, view.task
+
+
 class DrillingOperator:
     """Scripted drilling operator: ``act(observation) -> action``; call ``reset()`` per episode."""
 
     def __init__(self, env: gym.Env, command: DrillingCommand | None = None) -> None:
-        task = env.unwrapped
-        if not isinstance(task, DrillingEnv):
-            raise TypeError(f"DrillingOperator drives DrillingEnv, got {type(task).__name__}")
+        view, facts = drilling_view(env)
+        if view.haptic is not None:
+            raise TypeError("DrillingOperator sends via-points to both arms; use HapticDrillingOperator in haptic mode")
         self.command = DrillingCommand() if command is None else command
-        self._layout = task.observation_layout
-        self._action_map = task.action_map
-        self._nominal = task.nominal_rotations
-        self._dt = task.dt
-        self.pad = PadSecuring(task, self.command)
+        self._layout = view.observation_layout
+        self._action_map = view.action_map
+        self._nominal = view.nominal_rotations
+        self._dt = view.step_time
+        self._drill_arm = facts.drill_arm
+        self.pad = PadSecuring(view, facts, self.command)
         self.reset()
 
     def reset(self) -> None:
@@ -88,7 +100,7 @@ class DrillingOperator:
         self.phase = phase
         self._phase_time = 0.0
 
-    def act(self, observation) -> np.ndarray:
+    def act(self, observation: Observation) -> np.ndarray:
         get = self._layout.get
         c = self.command
         target = get(observation, "target_pos")
@@ -124,7 +136,7 @@ class DrillingOperator:
             spindle = 1.0 if face_height < 0.0 else -1.0
         pad_position, pad_rotation = self.pad.setpoint(observation)
         positions = np.stack([setpoint, pad_position])
-        rotations = np.stack([_rotation_with_z(axis, self._nominal[DRILL_ARM]), pad_rotation])
+        rotations = np.stack([_rotation_with_z(axis, self._nominal[self._drill_arm]), pad_rotation])
         tools = np.array([spindle, 0.0])
         goal_pos = np.stack([get(observation, f"{arm}/setpoint_pos") for arm in ("left", "right")])
         goal_rot = np.stack(
@@ -141,11 +153,12 @@ class PadSecuring:
     the workpiece would drag it along with any lateral error of the pad. With a clamp the
     pad arm holds still."""
 
-    def __init__(self, task: DrillingEnv, command: DrillingCommand) -> None:
-        self._layout = task.observation_layout
-        self._nominal = task.nominal_rotations[SECURE_ARM]
-        self._top_height = 0.5 * task.material.geometry.size[2]
-        self._secure = task.placement.fixture == "pad"
+    def __init__(self, view: OperatorView, facts: DrillingFacts, command: DrillingCommand) -> None:
+        self._layout = view.observation_layout
+        self._nominal = view.nominal_rotations[facts.secure_arm]
+        self._top_height = facts.top_face_height
+        self._secure_point = facts.secure_point
+        self._secure = facts.fixture == "pad"
         self._command = command
         self.reset()
 
@@ -153,14 +166,14 @@ class PadSecuring:
         self._point: tuple[np.ndarray, np.ndarray] | None = None
         self._pressing = False
 
-    def setpoint(self, observation) -> tuple[np.ndarray, np.ndarray]:
+    def setpoint(self, observation: Observation) -> tuple[np.ndarray, np.ndarray]:
         """The pad arm's set-point (position m, rotation matrix), world frame."""
         get = self._layout.get
         if not self._secure:
             return get(observation, "right/setpoint_pos").copy(), rotvec_to_matrix(get(observation, "right/setpoint_rot")) @ self._nominal
         if self._point is None:
             R = rotvec_to_matrix(get(observation, "workpiece_rot"))
-            point = get(observation, "workpiece_pos") + R @ np.array([SECURE_POINT[0], SECURE_POINT[1], self._top_height])
+            point = get(observation, "workpiece_pos") + R @ np.array([self._secure_point[0], self._secure_point[1], self._top_height])
             self._point = (point, -R[:, 2])
         point, axis = self._point
         rotation = _rotation_with_z(axis, self._nominal)

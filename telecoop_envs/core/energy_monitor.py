@@ -21,32 +21,61 @@ masses); ``info["energy"]`` reports every port.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
 
-class EnergyMonitor:
-    """Energy in and out (J) per named port."""
+class ArmPortInputs(NamedTuple):
+    """The arrays the arm ports' powers are computed from (views, refreshed in place).
 
-    def __init__(self, ports: list[str], dt: float) -> None:
+    Attributes:
+        jacobian: (n_arms, 6, nv) world-aligned TCP Jacobians.
+        qvel: (nv,) joint velocities, rad/s.
+        dof_index: (n_arms, 7) each arm's joints in ``qvel`` and the Jacobian.
+        site_xpos: (nsite, 3) site positions, world frame, m.
+        sites: (n_arms, 2) rows of each arm's TCP site and F/T site in ``site_xpos``.
+        commanded: (n_arms, 6) each controller's commanded task wrench, N and N m.
+    """
+
+    jacobian: np.ndarray
+    qvel: np.ndarray
+    dof_index: np.ndarray
+    site_xpos: np.ndarray
+    sites: np.ndarray
+    commanded: np.ndarray
+
+
+class EnergyMonitor:
+    """Energy in and out (J) per named port: two per arm (controller, environment), then
+    the ports other elements own (e.g. a haptic master's), whose powers those elements
+    write into :attr:`external_power` every tick.
+
+    Args:
+        arm_names: the arms, in order.
+        arm_inputs: the arrays the arm ports' powers are computed from.
+        external_ports: names of the other ports.
+        dt: tick, s.
+    """
+
+    def __init__(self, arm_names: Sequence[str], arm_inputs: ArmPortInputs, external_ports: Sequence[str], dt: float) -> None:
         self.dt = float(dt)
-        self.ports = tuple(ports)
+        self.ports = tuple(f"{kind}_{name}" for name in arm_names for kind in ("controller", "environment")) + tuple(external_ports)
+        self._arm_inputs = arm_inputs
         self.energy = np.zeros((len(self.ports), 2))  # columns: in, out
+        self.power = np.zeros(len(self.ports))  # this tick's power per port, W
+        self.external_power = self.power[2 * len(arm_names) :]
 
     def reset(self) -> None:
         self.energy[:] = 0.0
 
-    def integrate_with_arms(self, arm_state: tuple[np.ndarray, ...], environment: np.ndarray, power: np.ndarray) -> None:
-        """The arm ports' powers (the first ``2 n_arms`` ports: controller and environment
-        per arm) into ``power``, then one tick of every port.
-
-        Args:
-            arm_state: (jacobian, qvel, dof_index, site_xpos, sites, commanded wrench), see
-                :func:`arm_port_powers`.
-            environment: (n_arms, 6) environment wrench at each F/T sensor.
-            power: (n_ports,) W; entries past the arm ports are set by the caller.
-        """
-        integrate_arm_ports(*arm_state, environment, power, self.energy, self.dt)
+    def tick(self, environment: np.ndarray) -> None:
+        """The arm ports' powers from this tick's state and ``environment`` (n_arms, 6), the
+        environment wrench at each F/T sensor, then one tick of every port's energy (the
+        external ports' powers must already be in :attr:`external_power`)."""
+        integrate_arm_ports(*self._arm_inputs, environment, self.power, self.energy, self.dt)
 
     def report(self) -> dict[str, dict[str, float]]:
         """Energy in, out and net (in - out) per port, J."""

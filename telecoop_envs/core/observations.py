@@ -15,9 +15,14 @@ import numpy as np
 
 OBS_MODES = ("flat", "dict")
 
+# An observation in either mode: one flat vector, or named fields.
+Observation = np.ndarray | dict[str, np.ndarray]
+
 
 @dataclass(frozen=True)
 class ObservationField:
+    """One named observation entry: ``size`` floats, documented in ``doc`` (units, frame)."""
+
     name: str
     size: int
     doc: str
@@ -48,7 +53,7 @@ class ObservationLayout:
             {f.name: gym.spaces.Box(-np.inf, np.inf, shape=(f.size,), dtype=np.float64) for f in self.fields}
         )
 
-    def build(self, values: dict[str, np.ndarray]) -> np.ndarray | dict[str, np.ndarray]:
+    def build(self, values: dict[str, np.ndarray]) -> Observation:
         """Assemble an observation from per-field values (any array-likes of the right size)."""
         if self.mode == "flat":
             out = np.empty(self.size)
@@ -67,7 +72,7 @@ class ObservationLayout:
         """Per-field views of a flat observation vector."""
         return {name: flat[sl] for name, sl in self.slices.items()}
 
-    def get(self, observation: np.ndarray | dict[str, np.ndarray], name: str) -> np.ndarray:
+    def get(self, observation: Observation, name: str) -> np.ndarray:
         """Read one field back out of an observation of either mode."""
         if isinstance(observation, dict):
             return np.asarray(observation[name])

@@ -1,0 +1,32 @@
+"""The env's core: the base env and its 1 kHz loop, scene, robot state, sensors, energy
+monitor, observation layout and the tick-model contract."""
+
+from telecoop_envs.core.divergence import DivergenceDetector
+from telecoop_envs.core.energy_monitor import ArmPortInputs, EnergyMonitor
+from telecoop_envs.core.env import EnvState, TeleCoopEnv, default_workspace
+from telecoop_envs.core.ft_sensors import FlangeWrenchSensors
+from telecoop_envs.core.observations import Observation, ObservationField, ObservationLayout
+from telecoop_envs.core.robot_state import MujocoRobotState
+from telecoop_envs.core.scene import ARM_NAMES, TABLE_TOP_HEIGHT, ArmHandles, Scene, SceneConfig, build_scene
+from telecoop_envs.core.tick_model import TickModel
+
+__all__ = [
+    "ARM_NAMES",
+    "TABLE_TOP_HEIGHT",
+    "ArmHandles",
+    "ArmPortInputs",
+    "DivergenceDetector",
+    "EnergyMonitor",
+    "EnvState",
+    "FlangeWrenchSensors",
+    "MujocoRobotState",
+    "Observation",
+    "ObservationField",
+    "ObservationLayout",
+    "Scene",
+    "SceneConfig",
+    "TeleCoopEnv",
+    "TickModel",
+    "build_scene",
+    "default_workspace",
+]

@@ -1,0 +1,633 @@
+"""Bit-workpiece interaction of a rotary tool: the forces MuJoCo cannot produce.
+
+MuJoCo removes no material, so the drill bit does not collide with the workpiece
+(``assets/tools/dremel.xml`` gives the bit its own collision group); this model applies
+the interaction explicitly, every 1 ms tick, as equal and opposite wrenches on the tool
+body and the workpiece body (``data.xfrc_applied``). So the F/T sensor of the drilling arm
+measures the thrust, and the workpiece (and the arm securing it) feels the reaction.
+
+All geometry is computed in the workpiece frame (the top face, +z, is the drilled face):
+
+- **Rubbing** (bit on the face, outside any hole): a unilateral spring-damper normal
+  force, Coulomb friction, and with the spindle on a lateral force that rotates at the
+  spindle frequency (runout) plus a wandering walking force (an Ornstein-Uhlenbeck
+  direction drawn from the env's ``np_random``), both proportional to the thrust.
+- **Engagement**: with the spindle on, thrust above the material's threshold starts a
+  hole where the bit axis meets the face, along the bit axis.
+- **Feed**: the bit tip presses on the hole bottom (same spring-damper); the bottom moves
+  at ``v = n (F - F_resist) / (K_t r)`` (mechanistic feed law, see
+  :mod:`telecoop_envs.physics.materials`), ``F_resist = F_threshold + k_flute depth + F_smear
+  exp(-v_mean/v_smear)``; the bit's length bounds the depth; a hole deeper than the wall
+  goes through and the bottom disappears (carton punctures).
+- **Guidance**: once in a hole, the bit's engaged section is held on the hole axis by two
+  lateral spring-dampers at its ends (lateral and tilt stiffness, capped at the wall's
+  crushing strength), with axial friction proportional to the lateral load.
+- **Reaction torque** about the bit axis while cutting, ``M = c F D`` (on the workpiece
+  along the spindle rotation, the opposite on the tool); it stops with the spindle.
+
+The hole table (entry point, axis, depth, through flag per hole) is the model's state:
+:meth:`DrillingModel.snapshot` and :meth:`DrillingModel.restore` save and restore it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import mujoco
+import numba
+import numpy as np
+
+from telecoop_envs.physics.materials import DrillingMaterial
+
+# Highest spindle speed the 1 ms loop represents: 30,000 rpm is 500 Hz, the Nyquist rate.
+MAX_SPINDLE_SPEED_RPM = 25_000.0
+THERMAL_TIME_CONSTANT = 0.3  # s: how fast the cutting zone's feed history (smearing) forgets
+FRICTION_SLIP_SPEED = 1.0e-3  # m/s: below it Coulomb friction is regularised linearly
+MIN_ENTRY_COSINE = 0.2  # a bit within ~78 deg of the face normal can start a hole
+
+# Packed arrays of the compiled tick, one named index per entry.
+# Parameters (DrillingModel._params): material, bit, geometry and loop constants, SI.
+(
+    P_SURFACE_STIFFNESS,  # N/m, face and hole bottom
+    P_SURFACE_DAMPING,  # N s/m
+    P_THRUST_THRESHOLD,  # N: the lips bite above it
+    P_FEED_COMPLIANCE,  # (m/s) of feed per N of excess thrust
+    P_FLUTE_RESISTANCE,  # N per m of depth
+    P_SMEAR_RESISTANCE,  # N at zero feed (PLA)
+    P_SMEAR_FEED_RATE,  # m/s: feed at which smearing has fallen by 1/e
+    P_RUB_FRICTION,  # Coulomb coefficient, bit on the face
+    P_WALK_RATIO,  # walking force per N of thrust
+    P_WALK_CORRELATION_TIME,  # s
+    P_RUNOUT_RATIO,  # runout force per N of friction
+    P_HOLE_LATERAL_STIFFNESS,  # N/m, whole engaged section
+    P_HOLE_GUIDE_LENGTH,  # m: engaged length of full guidance
+    P_HOLE_LATERAL_DAMPING,  # N s/m
+    P_HOLE_FRICTION,  # axial friction per N of lateral load
+    P_CRUSH_STRENGTH,  # Pa: caps the guidance force per projected area
+    P_TORQUE_RATIO,  # reaction torque per (thrust x diameter)
+    P_BIT_RADIUS,  # m
+    P_BIT_LENGTH,  # m
+    P_THICKNESS,  # m: drillable wall thickness along the normal
+    P_TOP_HEIGHT,  # m: top face height in the workpiece frame
+    P_HALF_X,  # m: face half-extents
+    P_HALF_Y,
+    P_SPINDLE_RATE,  # rad/s
+    P_DT,  # s
+    P_THERMAL_TIME,  # s
+    P_SLIP_SPEED,  # m/s
+    N_PARAMS,
+) = range(28)
+# State (DrillingModel._state): engaged hole (-1 none), spindle phase (rad), walking
+# direction (2, an OU process), mean feed (m/s, filtered), number of holes.
+S_ENGAGED_HOLE, S_SPINDLE_PHASE, S_WALK_X, S_WALK_Y, S_MEAN_FEED, S_HOLE_COUNT, N_STATE = range(7)
+# Hole table columns (workpiece frame): entry (3, m), axis (3, unit), depth (m), through (0/1).
+H_ENTRY, H_AXIS, H_DEPTH, H_THROUGH, N_HOLE_COLUMNS = 0, 3, 6, 7, 8
+# Step statistics: thrust sum (N), peak thrust (N), lateral force sum (N), ticks with
+# thrust, ticks, peak lateral force (N).
+ST_THRUST_SUM, ST_THRUST_PEAK, ST_LATERAL_SUM, ST_CONTACT_TICKS, ST_TICKS, ST_LATERAL_PEAK, N_STATS = range(7)
+# Body and site ids: tool, workpiece, tip site, and the tool's and workpiece's root bodies.
+ID_TOOL, ID_WORKPIECE, ID_TIP_SITE, ID_TOOL_ROOT, ID_WORKPIECE_ROOT, N_IDS = range(6)
+
+
+class BodyKinematics(NamedTuple):
+    """Views of the MjData arrays the drilling tick reads (world frame, SI)."""
+
+    xpos: np.ndarray
+    xmat: np.ndarray
+    xipos: np.ndarray
+    cvel: np.ndarray
+    subtree_com: np.ndarray
+    site_xpos: np.ndarray
+    site_xmat: np.ndarray
+
+
+@dataclass(frozen=True)
+class DrillBit:
+    """The rotary tool's bit.
+
+    Attributes:
+        radius: bit radius, m (a 3.2 mm Dremel bit: 1.6 mm).
+        length: exposed flute length from the collet, m; bounds the hole depth.
+        spindle_speed_rpm: spindle speed, revolutions per minute (Dremel 4000:
+            5,000-35,000; at most 25,000 here, so the 1 kHz loop resolves the rotation).
+    """
+
+    radius: float
+    length: float
+    spindle_speed_rpm: float = 10_000.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.radius) and 0.0 < self.radius < 0.02):
+            raise ValueError(f"DrillBit.radius must be in (0, 0.02) m, got {self.radius}")
+        if not (np.isfinite(self.length) and 0.0 < self.length < 0.2):
+            raise ValueError(f"DrillBit.length must be in (0, 0.2) m, got {self.length}")
+        if not (np.isfinite(self.spindle_speed_rpm) and 0.0 < self.spindle_speed_rpm <= MAX_SPINDLE_SPEED_RPM):
+            raise ValueError(
+                f"DrillBit.spindle_speed_rpm must be in (0, {MAX_SPINDLE_SPEED_RPM:g}] rpm (the 1 kHz loop "
+                f"cannot resolve faster rotation), got {self.spindle_speed_rpm}"
+            )
+
+    @property
+    def revolutions_per_second(self) -> float:
+        return self.spindle_speed_rpm / 60.0
+
+
+@dataclass(frozen=True)
+class DrillingState:
+    """A copy of the drilling model's state (hole table, engagement, noise processes)."""
+
+    holes: np.ndarray  # (max_holes, 8) workpiece frame: entry (m), axis, depth (m), through
+    state: np.ndarray  # engaged hole (-1 none), spindle phase (rad), walk direction (2), mean feed (m/s), hole count
+
+
+@dataclass(frozen=True)
+class Hole:
+    """One hole, in the workpiece frame: entry point on the face (m), unit axis into the
+    material, depth along the axis (m), and whether it goes through the wall."""
+
+    entry: np.ndarray
+    axis: np.ndarray
+    depth: float
+    through: bool
+
+
+class DrillingModel:
+    """The drilling interaction between one tool body and one workpiece body.
+
+    Args:
+        model, data: the compiled scene and its data.
+        material: the workpiece's material (:mod:`telecoop_envs.physics.materials`).
+        bit: the drill bit.
+        tool_body: body id of the tool (the bit is rigid with it).
+        workpiece_body: body id of the workpiece (top face at ``+size_z/2``).
+        tip_site: site at the bit tip, its z axis along the bit toward the tip.
+        max_holes: capacity of the hole table; with it full, the bit only rubs.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        *,
+        material: DrillingMaterial,
+        bit: DrillBit,
+        tool_body: int,
+        workpiece_body: int,
+        tip_site: int,
+        max_holes: int = 8,
+    ) -> None:
+        if max_holes < 1:
+            raise ValueError(f"max_holes must be >= 1, got {max_holes}")
+        self.model, self.data = model, data
+        self.material, self.bit = material, bit
+        self.max_holes = int(max_holes)
+        workpiece_mass = float(model.body_subtreemass[workpiece_body])
+        self._params = _pack_params(material, bit, workpiece_mass, model.opt.timestep)
+        ids = np.zeros(N_IDS, dtype=np.int64)
+        ids[ID_TOOL], ids[ID_WORKPIECE], ids[ID_TIP_SITE] = tool_body, workpiece_body, tip_site
+        ids[ID_TOOL_ROOT], ids[ID_WORKPIECE_ROOT] = model.body_rootid[tool_body], model.body_rootid[workpiece_body]
+        self._ids = ids
+        self._kinematics = BodyKinematics(
+            xpos=data.xpos,
+            xmat=data.xmat,
+            xipos=data.xipos,
+            cvel=data.cvel,
+            subtree_com=data.subtree_com,
+            site_xpos=data.site_xpos,
+            site_xmat=data.site_xmat,
+        )
+        self._holes = np.zeros((self.max_holes, N_HOLE_COLUMNS))
+        self._state = np.zeros(N_STATE)
+        self._stats = np.zeros(N_STATS)
+        self._noise = np.zeros((1, 2))
+        self._tick = 0
+        self.spindle_on = False
+        self.top_height = 0.5 * material.geometry.size[2]
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """No holes, bit free, noise processes at rest."""
+        self._holes[:] = 0.0
+        self._state[:] = 0.0
+        self._state[S_ENGAGED_HOLE] = -1.0
+        self._stats[:] = 0.0
+
+    def snapshot(self) -> DrillingState:
+        return DrillingState(holes=self._holes.copy(), state=self._state.copy())
+
+    def restore(self, snapshot: DrillingState) -> None:
+        if snapshot.holes.shape != self._holes.shape or snapshot.state.shape != self._state.shape:
+            raise ValueError(
+                f"drilling snapshot has holes {snapshot.holes.shape} and state {snapshot.state.shape}, "
+                f"this model needs {self._holes.shape} and {self._state.shape}"
+            )
+        self._holes[:] = snapshot.holes
+        self._state[:] = snapshot.state
+
+    @property
+    def holes(self) -> tuple[Hole, ...]:
+        """Holes drilled so far, in the order they were started."""
+        return tuple(
+            Hole(
+                entry=row[H_ENTRY : H_ENTRY + 3].copy(),
+                axis=row[H_AXIS : H_AXIS + 3].copy(),
+                depth=float(row[H_DEPTH]),
+                through=bool(row[H_THROUGH]),
+            )
+            for row in self._holes[: self.hole_count]
+        )
+
+    @property
+    def hole_count(self) -> int:
+        return int(self._state[S_HOLE_COUNT])
+
+    @property
+    def engaged_hole(self) -> int:
+        """Index of the hole the bit is in, -1 when it is not in any hole."""
+        return int(self._state[S_ENGAGED_HOLE])
+
+    # ------------------------------------------------------------------ per step / tick
+    def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None:
+        """Draw this step's noise (from the env's generator) and clear the step's statistics."""
+        self._noise = np_random.standard_normal((n_ticks, 2))
+        self._tick = 0
+        self._stats[:] = 0.0
+
+    def apply(self) -> None:
+        """One tick: add the interaction wrenches to ``data.xfrc_applied`` and advance the holes.
+
+        Call after MuJoCo's position and velocity stages (``mj_step1``), before ``mj_step2``.
+        """
+        drilling_tick(
+            self._params,
+            self._state,
+            self._holes,
+            self._noise[min(self._tick, len(self._noise) - 1)],
+            self.spindle_on,
+            *self._kinematics,
+            self._ids,
+            self.data.xfrc_applied,
+            self._stats,
+        )
+        self._tick += 1
+
+    @property
+    def step_statistics(self) -> dict[str, float]:
+        """Bit-workpiece force over the last step: mean thrust while the bit pushes on the
+        face or the hole bottom and peak thrust (N), mean lateral force over those ticks and
+        peak lateral force (N), and the fraction of ticks with thrust."""
+        s = self._stats
+        contact = max(s[ST_CONTACT_TICKS], 1.0)
+        return {
+            "mean_thrust": float(s[ST_THRUST_SUM] / contact),
+            "peak_thrust": float(s[ST_THRUST_PEAK]),
+            "mean_lateral_force": float(s[ST_LATERAL_SUM] / contact),
+            "peak_lateral_force": float(s[ST_LATERAL_PEAK]),
+            "contact_fraction": float(s[ST_CONTACT_TICKS] / max(s[ST_TICKS], 1.0)),
+        }
+
+
+def _pack_params(material: DrillingMaterial, bit: DrillBit, workpiece_mass: float, dt: float) -> np.ndarray:
+    """The kernel's parameter vector, indexed by the ``P_*`` constants."""
+    m = material
+    geometry = m.geometry
+    params = np.zeros(N_PARAMS)
+    params[P_SURFACE_STIFFNESS] = m.surface_stiffness
+    params[P_SURFACE_DAMPING] = 2.0 * m.contact_damping_ratio * np.sqrt(m.surface_stiffness * workpiece_mass)
+    params[P_THRUST_THRESHOLD] = m.thrust_threshold
+    params[P_FEED_COMPLIANCE] = bit.revolutions_per_second / (m.specific_thrust * bit.radius)
+    params[P_FLUTE_RESISTANCE] = m.flute_resistance
+    params[P_SMEAR_RESISTANCE] = m.smear_resistance
+    params[P_SMEAR_FEED_RATE] = m.smear_feed_rate
+    params[P_RUB_FRICTION] = m.rub_friction
+    params[P_WALK_RATIO] = m.walk_ratio
+    params[P_WALK_CORRELATION_TIME] = m.walk_correlation_time
+    params[P_RUNOUT_RATIO] = m.runout_ratio
+    params[P_HOLE_LATERAL_STIFFNESS] = m.hole_lateral_stiffness
+    params[P_HOLE_GUIDE_LENGTH] = m.hole_guide_length
+    params[P_HOLE_LATERAL_DAMPING] = 2.0 * m.hole_damping_ratio * np.sqrt(m.hole_lateral_stiffness * workpiece_mass)
+    params[P_HOLE_FRICTION] = m.hole_friction
+    params[P_CRUSH_STRENGTH] = m.crush_strength
+    params[P_TORQUE_RATIO] = m.torque_ratio
+    params[P_BIT_RADIUS] = bit.radius
+    params[P_BIT_LENGTH] = bit.length
+    params[P_THICKNESS] = geometry.drillable_thickness
+    params[P_TOP_HEIGHT] = 0.5 * geometry.size[2]
+    params[P_HALF_X] = 0.5 * geometry.size[0]
+    params[P_HALF_Y] = 0.5 * geometry.size[1]
+    params[P_SPINDLE_RATE] = 2.0 * np.pi * bit.revolutions_per_second
+    params[P_DT] = dt
+    params[P_THERMAL_TIME] = THERMAL_TIME_CONSTANT
+    params[P_SLIP_SPEED] = FRICTION_SLIP_SPEED
+    return params
+
+
+@numba.njit(cache=True)
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+@numba.njit(cache=True)
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@numba.njit(cache=True)
+def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R v`` for a 3x3 rotation (numba's ``@`` would need a BLAS)."""
+    return np.array([_dot(R[0], v), _dot(R[1], v), _dot(R[2], v)])
+
+
+@numba.njit(cache=True)
+def _rotate_back(R: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``R^T v``."""
+    return np.array([
+        R[0, 0] * v[0] + R[1, 0] * v[1] + R[2, 0] * v[2],
+        R[0, 1] * v[0] + R[1, 1] * v[1] + R[2, 1] * v[2],
+        R[0, 2] * v[0] + R[1, 2] * v[1] + R[2, 2] * v[2],
+    ])
+
+
+@numba.njit(cache=True)
+def _point_velocity(cvel: np.ndarray, subtree_com: np.ndarray, body: int, root: int, point: np.ndarray) -> np.ndarray:
+    """World velocity of a point fixed to ``body`` (cvel is given at the root's subtree CoM)."""
+    return cvel[body, 3:6] + _cross(cvel[body, 0:3], point - subtree_com[root])
+
+
+@numba.njit(cache=True)
+def _relative_velocity(R: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray, ids: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Velocity of the tool point over the coincident workpiece point, workpiece frame."""
+    v_tool = _point_velocity(cvel, subtree_com, ids[ID_TOOL], ids[ID_TOOL_ROOT], point)
+    v_workpiece = _point_velocity(cvel, subtree_com, ids[ID_WORKPIECE], ids[ID_WORKPIECE_ROOT], point)
+    return _rotate_back(R, v_tool - v_workpiece)
+
+
+@numba.njit(cache=True)
+def _apply_pair(xfrc: np.ndarray, xipos: np.ndarray, ids: np.ndarray, force: np.ndarray, point: np.ndarray) -> None:
+    """Force (world) on the tool at ``point``, its opposite on the workpiece."""
+    tool, workpiece = ids[ID_TOOL], ids[ID_WORKPIECE]
+    xfrc[tool, 0:3] += force
+    xfrc[tool, 3:6] += _cross(point - xipos[tool], force)
+    xfrc[workpiece, 0:3] -= force
+    xfrc[workpiece, 3:6] -= _cross(point - xipos[workpiece], force)
+
+
+@numba.njit(cache=True)
+def _advance_noise(params: np.ndarray, state: np.ndarray, noise: np.ndarray) -> None:
+    """With the spindle on: the runout's phase turns, the walking direction wanders (OU)."""
+    dt = params[P_DT]
+    state[S_SPINDLE_PHASE] = (state[S_SPINDLE_PHASE] + params[P_SPINDLE_RATE] * dt) % (2.0 * np.pi)
+    tau = params[P_WALK_CORRELATION_TIME]
+    state[S_WALK_X] += -state[S_WALK_X] * dt / tau + np.sqrt(2.0 * dt / tau) * noise[0]
+    state[S_WALK_Y] += -state[S_WALK_Y] * dt / tau + np.sqrt(2.0 * dt / tau) * noise[1]
+
+
+@numba.njit(cache=True)
+def _engaged_hole(params: np.ndarray, state: np.ndarray, holes: np.ndarray, tip: np.ndarray) -> int:
+    """The hole the bit tip is in (-1 none). The bit stays in its hole until the tip rises
+    above the entry; otherwise it enters a hole whose mouth it is within."""
+    k = int(state[S_ENGAGED_HOLE])
+    if k >= 0 and _dot(tip - holes[k, H_ENTRY : H_ENTRY + 3], holes[k, H_AXIS : H_AXIS + 3]) < 0.0:
+        k = -1
+    if k < 0:
+        for j in range(int(state[S_HOLE_COUNT])):
+            u = holes[j, H_AXIS : H_AXIS + 3]
+            rel = tip - holes[j, H_ENTRY : H_ENTRY + 3]
+            z = _dot(rel, u)
+            radial = rel - z * u
+            if 0.0 <= z < params[P_BIT_LENGTH] and np.sqrt(_dot(radial, radial)) < params[P_BIT_RADIUS]:
+                k = j
+                break
+    return k
+
+
+@numba.njit(cache=True)
+def _rub_on_face(
+    params: np.ndarray,
+    state: np.ndarray,
+    holes: np.ndarray,
+    spindle_on: bool,
+    tip: np.ndarray,
+    axis: np.ndarray,
+    tip_world: np.ndarray,
+    R: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    xipos: np.ndarray,
+    ids: np.ndarray,
+    xfrc: np.ndarray,
+) -> tuple[float, float]:
+    """The bit on the face outside any hole: normal spring-damper, Coulomb friction,
+    runout and walking forces, the lips' friction torque, and the start of a hole when the
+    thrust passes the threshold. Returns (thrust, lateral force), N."""
+    thrust, lateral = 0.0, 0.0
+    penetration = params[P_TOP_HEIGHT] - tip[2]
+    if penetration > 0.0 and abs(tip[0]) <= params[P_HALF_X] and abs(tip[1]) <= params[P_HALF_Y]:
+        v = _relative_velocity(R, cvel, subtree_com, ids, tip_world)
+        normal = params[P_SURFACE_STIFFNESS] * penetration - params[P_SURFACE_DAMPING] * v[2]
+        if normal > 0.0:
+            mu = params[P_RUB_FRICTION]
+            f = np.zeros(3)
+            f[2] = normal
+            slip = np.sqrt(v[0] * v[0] + v[1] * v[1] + params[P_SLIP_SPEED] * params[P_SLIP_SPEED])
+            f[0] = -mu * normal * v[0] / slip
+            f[1] = -mu * normal * v[1] / slip
+            if spindle_on:
+                runout = params[P_RUNOUT_RATIO] * mu
+                f[0] += normal * (runout * np.cos(state[S_SPINDLE_PHASE]) + params[P_WALK_RATIO] * state[S_WALK_X])
+                f[1] += normal * (runout * np.sin(state[S_SPINDLE_PHASE]) + params[P_WALK_RATIO] * state[S_WALK_Y])
+                # friction torque of the rotating lips on the face (flat disc: 2/3 mu F r)
+                torque = (2.0 / 3.0) * mu * normal * params[P_BIT_RADIUS] * _rotate(R, axis)
+                xfrc[ids[ID_TOOL], 3:6] -= torque
+                xfrc[ids[ID_WORKPIECE], 3:6] += torque
+                _maybe_start_hole(params, state, holes, tip, axis, normal, penetration)
+            _apply_pair(xfrc, xipos, ids, _rotate(R, f), tip_world)
+            thrust = normal
+            lateral = np.sqrt(f[0] * f[0] + f[1] * f[1])
+    state[S_MEAN_FEED] += -state[S_MEAN_FEED] * params[P_DT] / params[P_THERMAL_TIME]
+    return thrust, lateral
+
+
+@numba.njit(cache=True)
+def _maybe_start_hole(
+    params: np.ndarray, state: np.ndarray, holes: np.ndarray, tip: np.ndarray, axis: np.ndarray, normal: float, penetration: float
+) -> None:
+    """The lips bite once the normal force beats the threshold (and smearing): a hole
+    starts where the bit axis meets the face, along the bit axis."""
+    smear = params[P_SMEAR_RESISTANCE] * np.exp(-state[S_MEAN_FEED] / params[P_SMEAR_FEED_RATE])
+    n_holes = int(state[S_HOLE_COUNT])
+    if normal > params[P_THRUST_THRESHOLD] + smear and n_holes < holes.shape[0] and axis[2] < -MIN_ENTRY_COSINE:
+        holes[n_holes, H_ENTRY : H_ENTRY + 3] = tip + axis * (penetration / axis[2])
+        holes[n_holes, H_ENTRY + 2] = params[P_TOP_HEIGHT]
+        holes[n_holes, H_AXIS : H_AXIS + 3] = axis / np.sqrt(_dot(axis, axis))
+        holes[n_holes, H_DEPTH] = 0.0
+        holes[n_holes, H_THROUGH] = 0.0
+        state[S_HOLE_COUNT] = n_holes + 1
+        state[S_ENGAGED_HOLE] = n_holes
+
+
+@numba.njit(cache=True)
+def _cut_in_hole(
+    params: np.ndarray,
+    state: np.ndarray,
+    holes: np.ndarray,
+    k: int,
+    spindle_on: bool,
+    tip: np.ndarray,
+    axis: np.ndarray,
+    tip_world: np.ndarray,
+    R: np.ndarray,
+    origin: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    xipos: np.ndarray,
+    ids: np.ndarray,
+    xfrc: np.ndarray,
+) -> tuple[float, float]:
+    """The bit in hole ``k``: thrust on the bottom, feed, guidance, axial friction and
+    the reaction torque. Returns (thrust, lateral force), N."""
+    entry = holes[k, H_ENTRY : H_ENTRY + 3]
+    u = holes[k, H_AXIS : H_AXIS + 3]
+    depth = holes[k, H_DEPTH]
+    through = holes[k, H_THROUGH] > 0.5
+    z = _dot(tip - entry, u)
+    v_tip = _relative_velocity(R, cvel, subtree_com, ids, tip_world)
+    z_rate = _dot(v_tip, u)
+    wall = params[P_THICKNESS] / max(-u[2], MIN_ENTRY_COSINE)  # wall length along this axis
+    thrust = 0.0
+    if not through and z > depth:
+        thrust = max(0.0, params[P_SURFACE_STIFFNESS] * (z - depth) + params[P_SURFACE_DAMPING] * z_rate)
+    _feed(params, state, holes, k, spindle_on, thrust, wall)
+    material_end = wall if holes[k, H_THROUGH] > 0.5 else holes[k, H_DEPTH]
+    lateral = _guide_bit(params, entry, u, z, material_end, tip, axis, R, origin, cvel, subtree_com, xipos, ids, xfrc)
+    axial = -thrust - params[P_HOLE_FRICTION] * lateral * np.tanh(z_rate / params[P_SLIP_SPEED])
+    _apply_pair(xfrc, xipos, ids, _rotate(R, axial * u), tip_world)
+    if spindle_on:
+        radius = params[P_BIT_RADIUS]
+        torque = (params[P_TORQUE_RATIO] * thrust * 2.0 * radius + params[P_HOLE_FRICTION] * lateral * radius) * _rotate(R, u)
+        xfrc[ids[ID_TOOL], 3:6] -= torque
+        xfrc[ids[ID_WORKPIECE], 3:6] += torque
+    return thrust, lateral
+
+
+@numba.njit(cache=True)
+def _feed(params: np.ndarray, state: np.ndarray, holes: np.ndarray, k: int, spindle_on: bool, thrust: float, wall: float) -> None:
+    """The hole bottom advances at ``v = (F - F_resist) * feed compliance``, with
+    ``F_resist = threshold + k_flute depth + smearing``; the bit's length bounds the depth
+    and a hole as deep as the wall goes through."""
+    depth = holes[k, H_DEPTH]
+    feed_rate = 0.0
+    if spindle_on and thrust > 0.0:
+        smear = params[P_SMEAR_RESISTANCE] * np.exp(-state[S_MEAN_FEED] / params[P_SMEAR_FEED_RATE])
+        resist = params[P_THRUST_THRESHOLD] + params[P_FLUTE_RESISTANCE] * depth + smear
+        feed_rate = max(0.0, thrust - resist) * params[P_FEED_COMPLIANCE]
+    state[S_MEAN_FEED] += (feed_rate - state[S_MEAN_FEED]) * params[P_DT] / params[P_THERMAL_TIME]
+    depth = min(depth + feed_rate * params[P_DT], params[P_BIT_LENGTH])
+    if depth >= wall:
+        depth = wall
+        holes[k, H_THROUGH] = 1.0
+    holes[k, H_DEPTH] = depth
+
+
+@numba.njit(cache=True)
+def _guide_bit(
+    params: np.ndarray,
+    entry: np.ndarray,
+    u: np.ndarray,
+    z: float,
+    material_end: float,
+    tip: np.ndarray,
+    axis: np.ndarray,
+    R: np.ndarray,
+    origin: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    xipos: np.ndarray,
+    ids: np.ndarray,
+    xfrc: np.ndarray,
+) -> float:
+    """Two lateral spring-dampers at the ends of the bit's engaged section ``[s0, s1]``
+    along the hole hold it on the axis (lateral and tilt stiffness), each capped at the
+    wall's crushing strength. Returns the lateral force, N."""
+    bit_length, guide_length = params[P_BIT_LENGTH], params[P_HOLE_GUIDE_LENGTH]
+    s1 = min(z, material_end)
+    s0 = max(0.0, z - bit_length)
+    engaged = s1 - s0
+    lateral = 0.0
+    if engaged > 0.0:
+        guide = min(engaged, guide_length) / guide_length
+        k_lat = 0.5 * params[P_HOLE_LATERAL_STIFFNESS] * guide
+        c_lat = 0.5 * params[P_HOLE_LATERAL_DAMPING] * np.sqrt(guide)
+        cap = 0.5 * params[P_CRUSH_STRENGTH] * 2.0 * params[P_BIT_RADIUS] * engaged
+        for s in (s0, s1):
+            point = tip - axis * (z - s)
+            rel = point - entry
+            offset = rel - _dot(rel, u) * u
+            point_world = origin + _rotate(R, point)
+            v = _relative_velocity(R, cvel, subtree_com, ids, point_world)
+            v_perp = v - _dot(v, u) * u
+            f = -k_lat * offset - c_lat * v_perp
+            magnitude = np.sqrt(_dot(f, f))
+            if magnitude > cap:
+                f *= cap / magnitude
+                magnitude = cap
+            lateral += magnitude
+            _apply_pair(xfrc, xipos, ids, _rotate(R, f), point_world)
+    return lateral
+
+
+@numba.njit(cache=True)
+def drilling_tick(
+    params: np.ndarray,
+    state: np.ndarray,
+    holes: np.ndarray,
+    noise: np.ndarray,
+    spindle_on: bool,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    xipos: np.ndarray,
+    cvel: np.ndarray,
+    subtree_com: np.ndarray,
+    site_xpos: np.ndarray,
+    site_xmat: np.ndarray,
+    ids: np.ndarray,
+    xfrc: np.ndarray,
+    stats: np.ndarray,
+) -> None:
+    """One tick of the bit-workpiece interaction (see the module docstring).
+
+    Args:
+        params, state, holes, stats: the packed arrays (``P_*``, ``S_*``, ``H_*``, ``ST_*``);
+            state, holes and stats are updated.
+        noise: this tick's two standard-normal draws (walking direction).
+        spindle_on: whether the spindle runs.
+        xpos ... site_xmat: :class:`BodyKinematics`.
+        ids: body and site ids (``ID_*``).
+        xfrc: ``data.xfrc_applied``; the wrenches are added to it.
+    """
+    workpiece, site = ids[ID_WORKPIECE], ids[ID_TIP_SITE]
+    R = xmat[workpiece].reshape(3, 3)
+    origin = xpos[workpiece]
+    tip_world = site_xpos[site]
+    axis_world = site_xmat[site].reshape(3, 3)[:, 2].copy()
+    tip = _rotate_back(R, tip_world - origin)
+    axis = _rotate_back(R, axis_world)
+    if spindle_on:
+        _advance_noise(params, state, noise)
+    k = _engaged_hole(params, state, holes, tip)
+    state[S_ENGAGED_HOLE] = k
+    stats[ST_TICKS] += 1.0
+    if k < 0:
+        thrust, lateral = _rub_on_face(params, state, holes, spindle_on, tip, axis, tip_world, R, cvel, subtree_com, xipos, ids, xfrc)
+    else:
+        thrust, lateral = _cut_in_hole(
+            params, state, holes, k, spindle_on, tip, axis, tip_world, R, origin, cvel, subtree_com, xipos, ids, xfrc
+        )
+    if thrust > 0.0:
+        stats[ST_CONTACT_TICKS] += 1.0
+    stats[ST_THRUST_SUM] += thrust
+    stats[ST_THRUST_PEAK] = max(stats[ST_THRUST_PEAK], thrust)
+    stats[ST_LATERAL_SUM] += lateral
+    stats[ST_LATERAL_PEAK] = max(stats[ST_LATERAL_PEAK], lateral)
