@@ -105,7 +105,9 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     print(f"{'run':14s}{'peak N':>9s}{'mean N':>9s}{'depth mm':>10s}{'axial err mm':>14s}")
     for key, r in results.items():
         if r.get("episodes"):
-            print(f"{key:14s}{r['peak_thrust_N']:9.2f}{r['mean_thrust_N']:9.2f}{r['depth_reached_mm']:10.2f}{r['final_axial_error_mm']:14.2f}")
+            print(
+                f"{key:14s}{r['peak_thrust_N']:9.2f}{r['mean_thrust_N']:9.2f}{r['depth_reached_mm']:10.2f}{r['final_axial_error_mm']:14.2f}"
+            )
     print_failures_and_path(failures, json_path)
     return results
 

@@ -10,6 +10,7 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
+from telecoop_envs import DrillingEnv, unwrap
 
 
 @dataclass
@@ -40,7 +41,7 @@ def run_drilling_episode(
     """Drive ``env_id`` with the scripted drilling operator until the episode ends."""
     env = gym.make(env_id, controller=controller, **env_kwargs)
     operator = DrillingOperator(env, command)
-    task = env.unwrapped
+    task = unwrap(env, DrillingEnv)
     layout = task.observation_layout
     obs, _ = env.reset(seed=seed)
     record = DrillingRecord()
@@ -64,8 +65,10 @@ def run_drilling_episode(
             record.success = bool(info["is_success"])
             break
     record.holes = list(task.finished_holes)
-    if task.target_index < len(task.targets) and task.target_hole() is not None:
-        record.unfinished_hole = (task.target_hole().depth, *(float(e) for e in task.hole_position_error()))
+    hole = task.target_hole()
+    if task.target_index < len(task.targets) and hole is not None:
+        error_x, error_y = (float(e) for e in task.hole_position_error())
+        record.unfinished_hole = (hole.depth, error_x, error_y)
     env.close()
     return record
 

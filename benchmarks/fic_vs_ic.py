@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -24,18 +25,19 @@ import telecoop_envs  # noqa: F401  (registers the environments)
 from benchmarks import drilling_exp1, drilling_pattern
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, save_figure, write_json
 from scripted_operators import ViaPointReachOperator
+from telecoop_envs import ViaPointReachEnv, unwrap
 
 ENV_ID = "TeleCoop/ViaPointReach-v0"
 CONTROLLERS = ("fic", "ic")
 
 
-def run_episode(controller: str, seed: int) -> dict[str, np.ndarray]:
+def run_episode(controller: str, seed: int) -> dict[str, Any]:
     """One full episode; per-step arrays of shape (steps, 2 arms) and, if the simulation
     diverged, ``failure`` (the env's reason; the episode's samples stop there)."""
     env = gym.make(ENV_ID, controller=controller)
     operator = ViaPointReachOperator(env)
     obs, _ = env.reset(seed=seed)
-    u = env.unwrapped
+    u = unwrap(env, ViaPointReachEnv)
     time, tracking_pos, tracking_rot, reach_pos, settled, force = [], [], [], [], [], []
     layout = u.observation_layout
     failure = None
@@ -66,7 +68,7 @@ def run_episode(controller: str, seed: int) -> dict[str, np.ndarray]:
     }
 
 
-def summarise(episodes: list[dict[str, np.ndarray]]) -> dict[str, float]:
+def summarise(episodes: list[dict[str, Any]]) -> dict[str, float]:
     cat = {k: np.concatenate([e[k] for e in episodes]) for k in ("tracking_pos", "tracking_rot", "reach_pos", "settled_pos", "force")}
     return {
         "tracking_error_mean_mm": 1e3 * float(cat["tracking_pos"].mean()),

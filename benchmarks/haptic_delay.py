@@ -25,6 +25,7 @@ import numpy as np
 import telecoop_envs  # noqa: F401  (registers the environments)
 from benchmarks.results_io import save_figure, write_json
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
+from telecoop_envs import DrillingEnv, unwrap
 
 ENV_ID = "TeleCoop/DrillWood-v0"
 DELAYS = (0.0, 0.1, 0.25, 0.5, 1.0)  # s, one way
@@ -39,7 +40,7 @@ def run_cell(controller: str, delay: float, bandwidth: float, seconds: float, se
         ENV_ID, controller=controller, action_mode="haptic", frame_skip=FRAME_SKIP, delay=delay, bandwidth=bandwidth,
         targets=(TARGET,), max_episode_steps=int(round(seconds * 1000 / FRAME_SKIP)),
     )  # fmt: skip
-    task = env.unwrapped
+    task = unwrap(env, DrillingEnv)
     operator = HapticDrillingOperator(env, seed=seed)
     obs, info = env.reset(seed=seed)
     peak_speed, thrust_sum, contact = 0.0, 0.0, 0.0
@@ -60,7 +61,11 @@ def run_cell(controller: str, delay: float, bandwidth: float, seconds: float, se
             break
     holes = task.finished_holes
     hole = task.target_hole()
-    error = (np.hypot(holes[0][1], holes[0][2]) if holes else float(np.linalg.norm(task.hole_position_error()))) if (holes or hole) else float("nan")
+    error = (
+        (np.hypot(holes[0][1], holes[0][2]) if holes else float(np.linalg.norm(task.hole_position_error())))
+        if (holes or hole)
+        else float("nan")
+    )
     energy = info.get("energy", {})
     env.close()
     return {
@@ -131,7 +136,10 @@ def main(argv: list[str] | None = None) -> dict:
             row = ""
             for c in CONTROLLERS:
                 r = results[c][key]
-                row += "".join(f"{'DIV' if r['diverged'] else r[k]:>22}" if r["diverged"] else f"{r[k]:22.2f}" for k in ("time_to_finish_s", "hole_error_mm", "mean_thrust_N"))
+                row += "".join(
+                    f"{'DIV' if r['diverged'] else r[k]:>22}" if r["diverged"] else f"{r[k]:22.2f}"
+                    for k in ("time_to_finish_s", "hole_error_mm", "mean_thrust_N")
+                )
             print(f"{key:16s}{row}")
     print(f"wrote {path}")
     return results

@@ -1,17 +1,22 @@
 """Speed: env time per 1 ms tick vs raw ``mj_step`` of the same compiled model, and the
 controller's time per arm per tick, measured side by side in one run.
 
-    python -m benchmarks.speed [--steps 200] [--out results]
+    python -m benchmarks.speed [--seconds 45] [--repeats 3] [--out results]
 
-- env tick: ``env.step`` wall time / ``frame_skip`` (paths, both controllers, physics,
-  tick models, plus the per-step observation and info), with random via-point actions on
-  ``TeleCoop/ViaPointReach-v0`` and the scripted drilling operator's actions (approach,
-  drill, retract) on ``TeleCoop/DrillWood-v0``;
+Every case runs the same simulated time (``--seconds``, 45 s by default), from the same
+seed, so the workloads are alike: ViaPointReach with random via-points; DrillWood with
+the scripted drilling operator (approach, drill one hole, retract); DrillWood in haptic
+mode with the scripted human at the master through a 0.1 s / 100 Hz channel at 100 Hz
+steps (approach, clutching, drilling the same hole). Each case reports what it covered:
+its step rate and the share of ticks the bit touched the part.
+
+- env tick: ``env.step`` wall time / ticks (paths, both controllers, physics, tick models,
+  channel and master, plus the per-step observation and info);
 - raw ``mj_step``: the same compiled model over the same states (each env step's start
   state restored, the controllers' torques of that moment held for the step's ticks);
 - controller per arm: ``MujocoRobotState.refresh`` (two ``mj_jacSite``) plus the compiled
   torque kernel for both arms, divided by two; and the kernel alone;
-- drilling model: one ``DrillingModel.apply`` with the bit in its hole (DrillWood only).
+- drilling model: one ``DrillingModel.apply`` with the bit in its hole (via-point DrillWood).
 
 Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out.
 """
@@ -21,55 +26,72 @@ from __future__ import annotations
 import argparse
 import pathlib
 import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
-import telecoop_envs  # noqa: F401
 from benchmarks.results_io import write_json
 from scripted_operators.drilling_operator import DrillingOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
+from telecoop_envs import DrillingEnv, TeleCoopEnv, unwrap
 
-# (label, env id, kwargs): random via-points; the scripted drilling operator; haptic
-# teleoperation through a 0.1 s / 100 Hz channel driven by the scripted human (100 Hz steps)
-CONFIGS = (
-    ("ViaPointReach", "TeleCoop/ViaPointReach-v0", {}),
-    ("DrillWood", "TeleCoop/DrillWood-v0", {}),
-    ("DrillWood haptic", "TeleCoop/DrillWood-v0", {"action_mode": "haptic", "delay": 0.1, "bandwidth": 100.0, "frame_skip": 10}),
+
+@dataclass(frozen=True)
+class SpeedCase:
+    """One workload: an env, its kwargs, and who drives it (None: random via-points)."""
+
+    label: str
+    env_id: str
+    kwargs: dict[str, Any] = field(default_factory=dict)
+    operator: Callable[[gym.Env], Any] | None = None
+
+
+CASES = (
+    SpeedCase("ViaPointReach", "TeleCoop/ViaPointReach-v0"),
+    SpeedCase("DrillWood", "TeleCoop/DrillWood-v0", operator=DrillingOperator),
+    SpeedCase(
+        "DrillWood haptic",
+        "TeleCoop/DrillWood-v0",
+        {"action_mode": "haptic", "delay": 0.1, "bandwidth": 100.0, "frame_skip": 10},
+        HapticDrillingOperator,
+    ),
 )
 
 
-def _best(fn, repeats: int) -> float:
+def _best(fn: Callable[[], None], repeats: int) -> float:
     best = np.inf
     for _ in range(repeats):
         start = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - start)
-    return best
+    return float(best)
 
 
-def _actions(env: gym.Env, steps: int) -> list[np.ndarray]:
-    """Random via-points for the reach task; the scripted drilling (or haptic human)
-    operator's commands for a drilling task (recorded once, replayed: the env is
-    deterministic)."""
+def _record_actions(env: gym.Env, case: SpeedCase, steps: int) -> tuple[list[np.ndarray], float]:
+    """The case's actions (recorded once, replayed: the env is deterministic) and the share
+    of ticks the bit touched the part (0 without a drill)."""
     obs, _ = env.reset(seed=0)
-    task = env.unwrapped
-    if not hasattr(task, "drilling"):
+    if case.operator is None:
         env.action_space.seed(0)
-        return [env.action_space.sample() for _ in range(steps)]
-    operator = HapticDrillingOperator(env) if task.link.haptic is not None else DrillingOperator(env)
-    actions = []
+        return [env.action_space.sample() for _ in range(steps)], 0.0
+    operator = case.operator(env)
+    actions, contact = [], 0.0
     for _ in range(steps):
         actions.append(operator.act(obs))
-        obs, *_ = env.step(actions[-1])
-    return actions
+        obs, _, _, _, info = env.step(actions[-1])
+        contact += info["drilling"]["contact_fraction"] if "drilling" in info else 0.0
+    return actions, contact / steps
 
 
-def measure(env_id: str, kwargs: dict, controller: str, steps: int, repeats: int) -> dict[str, float]:
-    env = gym.make(env_id, controller=controller, max_episode_steps=None, **kwargs)
-    u = env.unwrapped
-    actions = _actions(env, steps)
+def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> dict[str, float]:
+    env = gym.make(case.env_id, controller=controller, max_episode_steps=None, **case.kwargs)
+    u = unwrap(env, TeleCoopEnv)
+    steps = int(round(seconds / u.dt))
+    actions, contact = _record_actions(env, case, steps)
     for a in actions[:5]:  # warm-up: numba kernels are compiled or loaded from cache
         env.step(a)
 
@@ -116,23 +138,14 @@ def measure(env_id: str, kwargs: dict, controller: str, steps: int, repeats: int
     controller_per_arm = _best(run_controller, repeats) / n_calls / u.n_arms
     kernel_per_arm = _best(run_kernel, repeats) / n_calls / u.n_arms
     extra = {}
-    if hasattr(u, "drilling") and u.link.haptic is None:
-        env.reset(seed=0)
-        for a in actions:  # stop where the bit is in its hole
-            env.step(a)
-            if u.drilling.engaged_hole >= 0 and u.drilling.holes[0].depth > 0.005:
-                break
-        u.drilling.begin_step(n_calls, u.np_random)
-
-        def run_drilling() -> None:
-            u.drilling._tick = 0
-            for _ in range(n_calls):
-                u.drilling.apply()
-
-        extra["drilling_model_tick_us"] = 1e6 * _best(run_drilling, repeats) / n_calls
+    if isinstance(u, DrillingEnv) and u.action_mode == "via_point":
+        extra["drilling_model_tick_us"] = 1e6 * _drilling_model_tick(env, u, actions, n_calls, repeats)
     env.close()
     return {
         **extra,
+        "simulated_s": ticks * model.opt.timestep,
+        "step_rate_hz": 1.0 / u.dt,
+        "bit_contact_share": contact,
         "env_tick_us": 1e6 * env_tick,
         "raw_mj_step_us": 1e6 * raw_tick,
         "env_over_raw": env_tick / raw_tick,
@@ -143,20 +156,40 @@ def measure(env_id: str, kwargs: dict, controller: str, steps: int, repeats: int
     }
 
 
-def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
+def _drilling_model_tick(env: gym.Env, task: DrillingEnv, actions: list[np.ndarray], n_calls: int, repeats: int) -> float:
+    """Seconds per ``DrillingModel.apply`` with the bit in its hole."""
+    env.reset(seed=0)
+    for a in actions:  # stop where the bit is in its hole
+        env.step(a)
+        if task.drilling.engaged_hole >= 0 and task.drilling.holes[0].depth > 0.005:
+            break
+    task.drilling.begin_step(n_calls, task.np_random)
+
+    def run_drilling() -> None:
+        task.drilling.begin_step(n_calls, task.np_random)
+        for _ in range(n_calls):
+            task.drilling.apply()
+
+    return _best(run_drilling, repeats) / n_calls
+
+
+def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, default=200, help="env steps per timing run (100 ticks each)")
+    parser.add_argument("--seconds", type=float, default=45.0, help="simulated time per timing run, s (every case)")
     parser.add_argument("--repeats", type=int, default=3, help="timing runs; the best is kept")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
     args = parser.parse_args(argv)
-    results = {label: {c: measure(env_id, kwargs, c, args.steps, args.repeats) for c in ("fic", "ic")} for label, env_id, kwargs in CONFIGS}
-    command = f"python -m benchmarks.speed --steps {args.steps} --repeats {args.repeats}"
+    if not (args.seconds > 0.0 and args.repeats >= 1):
+        parser.error("--seconds must be > 0 and --repeats >= 1")
+    results = {case.label: {c: measure(case, c, args.seconds, args.repeats) for c in ("fic", "ic")} for case in CASES}
+    command = f"python -m benchmarks.speed --seconds {args.seconds:g} --repeats {args.repeats}"
     path = write_json(args.out, "speed", {"results": results}, command)
     for label, per_controller in results.items():
         for controller, r in per_controller.items():
             drilling = f"; drilling model {r['drilling_model_tick_us']:.1f} us/tick" if "drilling_model_tick_us" in r else ""
             print(
-                f"{label} {controller.upper()}: env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw "
+                f"{label} {controller.upper()} ({r['simulated_s']:.0f} s at {r['step_rate_hz']:.0f} Hz steps, bit in contact "
+                f"{100 * r['bit_contact_share']:.0f} % of ticks): env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw "
                 f"mj_step ({r['raw_mj_step_us']:.1f} us), {r['real_time_factor']:.0f}x real time; controller "
                 f"{r['controller_per_arm_tick_us']:.1f} us/arm/tick (kernel alone {r['kernel_per_arm_tick_us']:.1f}){drilling}"
             )

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
+from controllers.compiled import kernel
 from controllers.fic import DIVERGENCE, fic_axis_update
 from controllers.params import (
     AXIS_BETA,
@@ -44,7 +44,7 @@ class CartesianFICArrays(NamedTuple):
     state: np.ndarray
 
 
-@numba.njit(cache=True)
+@kernel
 def cartesian_fic_kernel(
     error: np.ndarray, velocity: np.ndarray, axis: np.ndarray, continuous: bool, state: np.ndarray, wrench: np.ndarray
 ) -> None:

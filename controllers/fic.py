@@ -34,8 +34,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from controllers.compiled import kernel, ufunc
 
 DIVERGENCE = 1
 CONVERGENCE = 0
@@ -86,7 +87,7 @@ class FICAxisParams:
 # ---------------------------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
+@kernel
 def _divergence_force(e: float, k: float, xb: float, fmax: float, beta: float) -> float:
     a = abs(e)
     if a > xb:
@@ -94,7 +95,7 @@ def _divergence_force(e: float, k: float, xb: float, fmax: float, beta: float) -
     return (k + math.exp(beta * e * e)) * e
 
 
-@numba.njit(cache=True)
+@kernel
 def _stored_energy(e_max: float, k: float, xb: float, fmax: float, beta: float) -> float:
     """integral_0^|e_max| K_d(s) s ds in closed form (J, or J/rad^2 * rad^2 = J)."""
     a = abs(e_max)
@@ -104,7 +105,7 @@ def _stored_energy(e_max: float, k: float, xb: float, fmax: float, beta: float) 
     return at_xb + fmax * (a - xb)
 
 
-@numba.njit(cache=True)
+@kernel
 def _convergence_stiffness(e_max: float, k: float, xb: float, fmax: float, beta: float) -> float:
     a = abs(e_max)
     if a < 1e-9:
@@ -113,10 +114,8 @@ def _convergence_stiffness(e_max: float, k: float, xb: float, fmax: float, beta:
     return 4.0 * _stored_energy(a, k, xb, fmax, beta) / (a * a)
 
 
-@numba.njit(cache=True)
-def _convergence_force(
-    e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool
-) -> float:
+@kernel
+def _convergence_force(e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool) -> float:
     if continuous:
         if abs(e_max) < 1e-12:
             return 0.0
@@ -124,7 +123,7 @@ def _convergence_force(
     return _convergence_stiffness(e_max, k, xb, fmax, beta) * (e - 0.5 * e_max)
 
 
-@numba.njit(cache=True)
+@kernel
 def fic_axis_update(
     e: float,
     e_rate: float,
@@ -169,22 +168,22 @@ def fic_axis_update(
 _SIG = ["float64(float64, float64, float64, float64, float64)"]
 
 
-@numba.vectorize(_SIG, cache=True)
+@ufunc(_SIG)
 def _divergence_force_ufunc(e, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
     return _divergence_force(e, k, xb, fmax, beta)
 
 
-@numba.vectorize(_SIG, cache=True)
+@ufunc(_SIG)
 def _stored_energy_ufunc(e_max, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
     return _stored_energy(e_max, k, xb, fmax, beta)
 
 
-@numba.vectorize(_SIG, cache=True)
+@ufunc(_SIG)
 def _convergence_stiffness_ufunc(e_max, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
     return _convergence_stiffness(e_max, k, xb, fmax, beta)
 
 
-@numba.vectorize(["float64(float64, float64, float64, float64, float64, float64, boolean)"], cache=True)
+@ufunc(["float64(float64, float64, float64, float64, float64, float64, boolean)"])
 def _convergence_force_ufunc(e, e_max, k, xb, fmax, beta, continuous):  # type: ignore[no-untyped-def]
     return _convergence_force(e, e_max, k, xb, fmax, beta, continuous)
 
@@ -218,18 +217,14 @@ def convergence_stiffness(e_max: np.ndarray | float, params: FICAxisParams) -> n
     return _convergence_stiffness_ufunc(np.asarray(e_max, dtype=np.float64), *_args(params))
 
 
-def convergence_force(
-    e: np.ndarray | float, e_max: np.ndarray | float, params: FICAxisParams, variant: str = "energy"
-) -> np.ndarray:
+def convergence_force(e: np.ndarray | float, e_max: np.ndarray | float, params: FICAxisParams, variant: str = "energy") -> np.ndarray:
     """Convergence-phase force (N or N m) at error ``e`` after an excursion to ``e_max``.
 
     ``variant="energy"`` is the paper's ``K_conv (e - e_max/2)``; ``"continuous"`` is the
     later published ``F_d(e_max)/e_max (2e - e_max)``.
     """
     continuous = convergence_variant_is_continuous(variant)
-    return _convergence_force_ufunc(
-        np.asarray(e, dtype=np.float64), np.asarray(e_max, dtype=np.float64), *_args(params), continuous
-    )
+    return _convergence_force_ufunc(np.asarray(e, dtype=np.float64), np.asarray(e_max, dtype=np.float64), *_args(params), continuous)
 
 
 def convergence_variant_is_continuous(variant: str) -> bool:

@@ -17,9 +17,9 @@ two arms are two independent controllers that happen to run in one call.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from controllers.compiled import kernel
 from controllers.fic import DIVERGENCE, fic_axis_update
 from controllers.params import (
     AXIS_BETA,
@@ -52,7 +52,7 @@ LAW_FIC = 1
 JJT_REGULARISATION = 1e-8
 
 
-@numba.njit(cache=True)
+@kernel
 def _solve_spd_6(A: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """Solve A out = b for a symmetric positive-definite 6x6 A (Cholesky, in place on A)."""
     n = 6
@@ -87,7 +87,7 @@ SCALAR_LAW, SCALAR_CONTINUOUS, SCALAR_NULL_KP, SCALAR_NULL_KD, SCALAR_MAX_TORQUE
 JOINT_POSTURE, JOINT_TORQUE_LIMIT, N_JOINT_ROWS = range(3)
 
 
-@numba.njit(cache=True)
+@kernel
 def task_space_torque_kernel(
     qpos: np.ndarray,
     qvel: np.ndarray,
@@ -345,9 +345,7 @@ CONTROLLERS: dict[str, type[TaskSpaceImpedanceController]] = {
 }
 
 
-def make_controller(
-    name: str, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001
-) -> TaskSpaceImpedanceController:
+def make_controller(name: str, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001) -> TaskSpaceImpedanceController:
     """Build a controller by name ("fic" or "ic")."""
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}")

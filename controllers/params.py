@@ -69,9 +69,7 @@ class TaskSpaceGains:
         _check_vector("TaskSpaceGains.error_deadband", self.error_deadband, 6)
         _check_vector("TaskSpaceGains.rate_deadband", self.rate_deadband, 6)
         if self.convergence not in CONVERGENCE_VARIANTS:
-            raise ValueError(
-                f"unknown FIC convergence variant {self.convergence!r}; choose one of {CONVERGENCE_VARIANTS}"
-            )
+            raise ValueError(f"unknown FIC convergence variant {self.convergence!r}; choose one of {CONVERGENCE_VARIANTS}")
 
     def packed_axes(self) -> np.ndarray:
         """The per-axis parameters as one contiguous (N_AXIS_ROWS, 6) array, rows ``AXIS_*``:

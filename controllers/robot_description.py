@@ -112,7 +112,7 @@ def panda_urdf(with_hand: bool) -> str:
 def disabled_collision_pairs() -> tuple[tuple[str, str], ...]:
     """Self-collision pairs the Panda SRDF disables (adjacent links and never-colliding)."""
     srdf = ET.parse(panda_description_dir() / "srdf" / "panda.srdf").getroot()
-    return tuple((e.get("link1"), e.get("link2")) for e in srdf.findall("disable_collisions"))
+    return tuple((e.attrib["link1"], e.attrib["link2"]) for e in srdf.findall("disable_collisions"))
 
 
 @dataclass(frozen=True)

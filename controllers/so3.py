@@ -6,13 +6,15 @@ Rotation vectors are axis * angle in radians, expressed in the frame the rotatio
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+from numpy.typing import ArrayLike
+
+from controllers.compiled import kernel
 
 _SMALL_ANGLE = 1e-9  # rad; below it the first-order expansions are exact to float64
 
 
-@numba.njit(cache=True, fastmath=False)
+@kernel
 def rotvec_to_matrix_into(r: np.ndarray, out: np.ndarray) -> None:
     """Rodrigues' formula: write exp([r]x) into ``out`` (3x3)."""
     theta = np.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
@@ -34,7 +36,7 @@ def rotvec_to_matrix_into(r: np.ndarray, out: np.ndarray) -> None:
     out[2, 2] = 1.0 - b * (x * x + y * y)
 
 
-@numba.njit(cache=True, fastmath=False)
+@kernel
 def matrix_to_rotvec_into(R: np.ndarray, out: np.ndarray) -> None:
     """Logarithm of a rotation matrix: write the rotation vector (rad) into ``out`` (3,).
 
@@ -78,7 +80,7 @@ def matrix_to_rotvec_into(R: np.ndarray, out: np.ndarray) -> None:
         out[0], out[1], out[2] = theta * u0, theta * u1, theta * u2
 
 
-@numba.njit(cache=True, fastmath=False)
+@kernel
 def orientation_error_into(R_desired: np.ndarray, R: np.ndarray, out: np.ndarray) -> None:
     """World-frame rotation-vector error ``log(R_d R^T)`` (rad) written into ``out``."""
     E = np.empty((3, 3))
@@ -88,7 +90,7 @@ def orientation_error_into(R_desired: np.ndarray, R: np.ndarray, out: np.ndarray
     matrix_to_rotvec_into(E, out)
 
 
-def rotvec_to_matrix(r: np.ndarray) -> np.ndarray:
+def rotvec_to_matrix(r: ArrayLike) -> np.ndarray:
     """exp([r]x) for a rotation vector ``r`` (rad, shape (3,))."""
     out = np.empty((3, 3))
     rotvec_to_matrix_into(np.ascontiguousarray(r, dtype=np.float64), out)
@@ -105,7 +107,5 @@ def matrix_to_rotvec(R: np.ndarray) -> np.ndarray:
 def orientation_error(R_desired: np.ndarray, R: np.ndarray) -> np.ndarray:
     """World-frame rotation-vector error ``log(R_d R^T)`` (rad, shape (3,))."""
     out = np.empty(3)
-    orientation_error_into(
-        np.ascontiguousarray(R_desired, dtype=np.float64), np.ascontiguousarray(R, dtype=np.float64), out
-    )
+    orientation_error_into(np.ascontiguousarray(R_desired, dtype=np.float64), np.ascontiguousarray(R, dtype=np.float64), out)
     return out

@@ -64,9 +64,7 @@ class RobotState:
                 raise ValueError(f"{name} out of range (size {size}): {index}")
         # The three index arrays side by side, (n_arms, 15), for the compiled kernel
         # (columns INDEX_QPOS, INDEX_DOF, INDEX_SITE).
-        self.packed_index = np.ascontiguousarray(
-            np.hstack([self.qpos_index, self.dof_index, self.site_index[:, None]]), dtype=np.int64
-        )
+        self.packed_index = np.ascontiguousarray(np.hstack([self.qpos_index, self.dof_index, self.site_index[:, None]]), dtype=np.int64)
 
     @property
     def n_arms(self) -> int:

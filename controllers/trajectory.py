@@ -17,9 +17,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from controllers.compiled import kernel
 from controllers.so3 import matrix_to_rotvec_into, rotvec_to_matrix_into
 from controllers.state import TaskReference
 
@@ -49,7 +49,7 @@ class TrajectoryLimits:
                 raise ValueError(f"TrajectoryLimits.{name} must be finite and > 0, got {value}")
 
 
-@numba.njit(cache=True)
+@kernel
 def _left_jacobian_times(phi: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = J_l(phi) v: the angular velocity of exp(phi(t)) R_0 for dphi/dt = v."""
     theta = np.sqrt(phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2])
@@ -69,7 +69,7 @@ def _left_jacobian_times(phi: np.ndarray, v: np.ndarray, out: np.ndarray) -> Non
     out[2] = v[2] + a * c2 + b * cc2
 
 
-@numba.njit(cache=True)
+@kernel
 def _evaluate_kernel(
     t: float,
     t0: float,
@@ -150,7 +150,10 @@ class ViaPointTrajectory:
         """
         position = np.asarray(position, dtype=np.float64)
         rotation = np.asarray(rotation, dtype=np.float64)
-        if np.max(np.abs(position - self.goal_position)) < SAME_SET_POINT and np.max(np.abs(rotation - self.goal_rotation)) < SAME_SET_POINT:
+        if (
+            np.max(np.abs(position - self.goal_position)) < SAME_SET_POINT
+            and np.max(np.abs(rotation - self.goal_rotation)) < SAME_SET_POINT
+        ):
             return max(0.0, self._t0 + self._duration - t)
         self.evaluate(t)
         self._start_pos[:] = self.reference.position

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+from collections.abc import Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -18,6 +20,7 @@ import numpy as np
 import telecoop_envs  # noqa: F401  (registers the environments)
 from learned_operators.policy_operator import ALGORITHMS, PolicyOperator, algorithm_class
 from scripted_operators import DrillingOperator, ViaPointReachOperator
+from telecoop_envs.teleop.operator_view import Operator
 
 SCRIPTED = {
     "TeleCoop/ViaPointReach-v0": ViaPointReachOperator,
@@ -27,7 +30,7 @@ SCRIPTED = {
 }
 
 
-def evaluate(env_id: str, env_kwargs: dict, make_operator, episodes: int) -> float:
+def evaluate(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.Env], Operator], episodes: int) -> float:
     """Mean undiscounted return over seeds 1000..1000+episodes-1."""
     returns = []
     for seed in range(1000, 1000 + episodes):
@@ -37,7 +40,7 @@ def evaluate(env_id: str, env_kwargs: dict, make_operator, episodes: int) -> flo
         total, done = 0.0, False
         while not done:
             obs, reward, terminated, truncated, _ = env.step(operator.act(obs))
-            total += reward
+            total += float(reward)
             done = terminated or truncated
         env.close()
         returns.append(total)

@@ -145,7 +145,6 @@ class DrillingOperator:
         return self._action_map.encode(positions, rotations, tools, goal_pos, goal_rot)
 
 
-
 class PadSecuring:
     """The pad arm's part of a drilling command: the pad first goes ``approach_height``
     above the securing point, then presses ``press_depth`` into it. The point is chosen

@@ -146,7 +146,7 @@ class HapticDrillingOperator:
         via = self._action_map.encode(pad_position[None], pad_rotation[None], np.zeros(1))
         return np.clip(np.concatenate([haptic, via]), -1.0, 1.0).astype(np.float32)
 
-    def _goal(self, seen, target: np.ndarray, axis: np.ndarray, tip: np.ndarray) -> np.ndarray:
+    def _goal(self, seen: Observation, target: np.ndarray, axis: np.ndarray, tip: np.ndarray) -> np.ndarray:
         """Where the tool should go now (world), and the phase logic on what was seen."""
         c = self.command
         approach = target - axis * c.approach_height

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from telecoop_envs.core import TeleCoopEnv
+from telecoop_envs.core import TeleCoopEnv, unwrap
 from telecoop_envs.tasks import DrillingEnv, ViaPointReachEnv
 
 # id -> (entry point, episode length in steps, default kwargs)
@@ -30,4 +30,4 @@ for _env_id, (_entry_point, _steps, _kwargs) in ENVIRONMENTS.items():
     if _env_id not in gym.registry:
         gym.register(id=_env_id, entry_point=_entry_point, max_episode_steps=_steps, kwargs=_kwargs)
 
-__all__ = ["ENVIRONMENTS", "DrillingEnv", "TeleCoopEnv", "ViaPointReachEnv"]
+__all__ = ["ENVIRONMENTS", "DrillingEnv", "TeleCoopEnv", "ViaPointReachEnv", "unwrap"]

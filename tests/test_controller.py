@@ -13,6 +13,7 @@ from controllers.params import PANDA_HOME, PANDA_TORQUE_LIMITS
 from controllers.robot_model import PandaModel
 from controllers.so3 import orientation_error, rotvec_to_matrix
 from controllers.state import TaskReference
+from telecoop_envs import TeleCoopEnv, unwrap
 
 Q = np.array([0.2, -0.6, 0.1, -2.2, 0.15, 1.7, 0.6])
 DQ = np.array([0.1, -0.2, 0.05, 0.3, -0.1, 0.2, 0.1])
@@ -100,15 +101,15 @@ def test_unknown_controller_and_bad_params_raise() -> None:
     with pytest.raises(ValueError, match="unknown controller 'pid'"):
         make_controller("pid")
     with pytest.raises(TypeError, match="ControllerParams"):
-        make_controller("fic", params={"k": 1})
-    with pytest.raises(ValueError, match="TorqueLimits.torque"):
+        make_controller("fic", params={"k": 1})  # type: ignore[arg-type]  # the wrong type is the point
+    with pytest.raises(ValueError, match=r"TorqueLimits\.torque"):
         TorqueLimits(torque=(1.0,) * 6)
     with pytest.raises(ValueError, match="initial_torque"):
         make_controller("ic", n_arms=2).reset(np.zeros((1, 7)))
 
 
 def _run_steps(env, n: int, left_goal=None, right_goal=None):
-    u = env.unwrapped
+    u = unwrap(env, TeleCoopEnv)
     position = u.trajectory.goal_position.copy()
     if left_goal is not None:
         position[0] = left_goal
@@ -122,7 +123,7 @@ def _run_steps(env, n: int, left_goal=None, right_goal=None):
 @pytest.mark.parametrize("controller", ["fic", "ic"])
 def test_both_arms_respond_independently(controller: str) -> None:
     env = gym.make("TeleCoop/ViaPointReach-v0", controller=controller, reset_noise_scale=0.0)
-    u = env.unwrapped
+    u = unwrap(env, TeleCoopEnv)
     env.reset(seed=0)
     _run_steps(env, 10)  # settle on the reset pose
     start = [u.tool_pose(i)[0] for i in range(2)]

@@ -10,9 +10,12 @@ from benchmarks.drilling_exp1 import ENV_KWARGS as EXP1_KWARGS
 from benchmarks.drilling_exp1 import summarise as summarise_exp1
 from benchmarks.drilling_runs import run_drilling_episode
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
+from telecoop_envs import DrillingEnv, unwrap
 
 
-@pytest.mark.parametrize(("env_id", "depth"), [("TeleCoop/DrillWood-v0", 0.01), ("TeleCoop/DrillPLA-v0", 0.01), ("TeleCoop/DrillCarton-v0", 0.003)])
+@pytest.mark.parametrize(
+    ("env_id", "depth"), [("TeleCoop/DrillWood-v0", 0.01), ("TeleCoop/DrillPLA-v0", 0.01), ("TeleCoop/DrillCarton-v0", 0.003)]
+)
 def test_scripted_operator_drills_a_hole_under_fic(env_id: str, depth: float) -> None:
     record = run_drilling_episode(env_id, "fic", seed=0, env_kwargs={"targets": (3,), "target_depth": depth})
     assert record.failure is None
@@ -27,14 +30,15 @@ def _drill_until_hole(env, steps: int = 200):
     obs, _ = env.reset(seed=1)
     for _ in range(steps):
         obs, *_ = env.step(operator.act(obs))
-        if env.unwrapped.drilling.hole_count and env.unwrapped.drilling.holes[0].depth > 0.002:
+        drilling = unwrap(env, DrillingEnv).drilling
+        if drilling.hole_count and drilling.holes[0].depth > 0.002:
             return obs
     raise AssertionError("no hole drilled")
 
 
 def test_hole_state_survives_set_state_and_is_restored_from_a_snapshot() -> None:
     env = gym.make("TeleCoop/DrillWood-v0")
-    task = env.unwrapped
+    task = unwrap(env, DrillingEnv)
     obs = _drill_until_hole(env)
     snapshot = task.get_state()
     holes = task.drilling.holes
@@ -72,7 +76,7 @@ def test_the_drilled_workpiece_feels_the_drill() -> None:
     down with the thrust it pushes the bit back with (equal and opposite wrenches)."""
     env = gym.make("TeleCoop/DrillWood-v0")
     _drill_until_hole(env)
-    task = env.unwrapped
+    task = unwrap(env, DrillingEnv)
     thrust = task.drilling.step_statistics["mean_thrust"]
     assert thrust > 1.0
     wrench = task.data.xfrc_applied[task.workpiece_body, :3]

@@ -82,8 +82,8 @@ def test_feed_increases_with_thrust_and_matches_the_feed_law() -> None:
     assert rates[0] < rates[1] < rates[2]
     # v = n (F - F_th - k_flute d) / (K_t r): at 15 N and ~5 mm depth
     depth = 0.75 * rates[2]  # mid-interval depth, m
-    expected = BIT.revolutions_per_second * (15.0 - WOOD.thrust_threshold - WOOD.flute_resistance * depth) / (
-        WOOD.specific_thrust * BIT.radius
+    expected = (
+        BIT.revolutions_per_second * (15.0 - WOOD.thrust_threshold - WOOD.flute_resistance * depth) / (WOOD.specific_thrust * BIT.radius)
     )
     assert rates[2] == pytest.approx(expected, rel=0.15)
 

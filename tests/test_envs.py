@@ -9,6 +9,7 @@ from gymnasium.utils.env_checker import check_env
 
 from controllers import ControllerParams, FICAxisParams, TaskSpaceGains
 from scripted_operators import ViaPointReachOperator
+from telecoop_envs import ViaPointReachEnv, unwrap
 
 
 @pytest.mark.parametrize("obs_mode", ["flat", "dict"])
@@ -47,8 +48,9 @@ def test_same_seed_same_rollout(env_id: str, target_mode: str) -> None:
 def test_make_vec_runs(env_id: str) -> None:
     envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="sync", controller="ic")
     obs, _ = envs.reset(seed=3)
-    assert obs.shape == (2, *envs.single_observation_space.shape)
-    obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
+    shape = envs.single_observation_space.shape
+    assert shape is not None and obs.shape == (2, *shape)
+    obs, reward, _terminated, _truncated, _info = envs.step(envs.action_space.sample())
     assert reward.shape == (2,) and np.all(np.isfinite(reward))
     envs.close()
 
@@ -93,12 +95,12 @@ def test_impossible_fic_parameters_raise_at_construction() -> None:
 
 
 def test_divergence_truncates_with_a_reason(reach_env) -> None:
-    u = reach_env.unwrapped
+    u = unwrap(reach_env, ViaPointReachEnv)
     reach_env.reset(seed=0)
     qvel = np.zeros(u.model.nv)
     qvel[u.arms[1].dof_index[3]] = 50.0  # rad/s: far past the 2.175 rad/s limit
     u.set_state(u.data.qpos.copy(), qvel)
-    obs, reward, terminated, truncated, info = reach_env.step(np.zeros(14))
+    obs, _reward, terminated, truncated, info = reach_env.step(np.zeros(14))
     assert truncated and not terminated
     assert "failure" in info and "right joint" in info["failure"]
     assert np.all(np.isfinite(obs))
@@ -109,7 +111,7 @@ def test_divergence_truncates_with_a_reason(reach_env) -> None:
 
 
 def test_non_finite_state_is_reported_not_returned(reach_env) -> None:
-    u = reach_env.unwrapped
+    u = unwrap(reach_env, ViaPointReachEnv)
     reach_env.reset(seed=0)
     u.data.qacc_warmstart[:] = 0.0
     u.data.qvel[2] = np.nan  # corrupt the physics state directly, as a bad plugin would
@@ -119,7 +121,7 @@ def test_non_finite_state_is_reported_not_returned(reach_env) -> None:
 
 
 def test_set_state_validates(reach_env) -> None:
-    u = reach_env.unwrapped
+    u = unwrap(reach_env, ViaPointReachEnv)
     reach_env.reset(seed=0)
     with pytest.raises(ValueError, match="set_state needs"):
         u.set_state(np.zeros(3), np.zeros(u.model.nv))
@@ -139,7 +141,7 @@ def test_info_reports_tracking_wrench_phase_torque(reach_env) -> None:
 
 def test_free_tool_wrench_is_near_zero_at_rest(reach_env) -> None:
     """The tared F/T reading of a tool touching nothing is ~0 once the arm settles."""
-    u = reach_env.unwrapped
+    u = unwrap(reach_env, ViaPointReachEnv)
     reach_env.reset(seed=0)
     hold = u.action_map.encode(u.trajectory.goal_position, u.trajectory.goal_rotation, u.tool_command)
     for _ in range(20):

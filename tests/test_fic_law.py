@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -80,7 +81,7 @@ def _release_from(e0: float, p: FICAxisParams, continuous: bool, mass: float = 2
     """
     e_max, phase = 0.0, DIVERGENCE
     pulled = np.linspace(0.0, e0, 400)
-    for prev, e in zip(pulled[:-1], pulled[1:], strict=True):
+    for prev, e in itertools.pairwise(pulled):
         _, e_max, phase = fic_axis_update(e, (e - prev) / dt, e_max, phase, p.k_zeta, p.x_b, p.f_max, p.beta, 1e-4, 1e-3, continuous)
     stored = float(fic.stored_energy(e0, p))
     e, v = e0, 0.0  # e = x_d - x; the mass moves with x, so de/dt = -v

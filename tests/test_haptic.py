@@ -10,9 +10,10 @@ from gymnasium.utils.env_checker import check_env
 
 from controllers.state import TaskReference
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
+from telecoop_envs import TeleCoopEnv, unwrap
 from telecoop_envs.teleop.channel import ChannelConfig
-from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams
 from telecoop_envs.teleop.haptic_coupling import HapticConfig, HapticTeleoperation
+from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams
 from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 BOX = WorkspaceBounds(low=(0.2, -0.3, 0.7), high=(0.8, 0.3, 1.3))
@@ -49,8 +50,8 @@ def test_a_replica_wrench_step_reaches_the_master_exactly_delay_later(delay: flo
         wrench = np.array([0.0, 0.0, 10.0 if k >= step_at else 0.0, 0.0, 0.0, 0.0])
         teleop.tick(k, wrench, reference)
         seen.append(teleop.received_wrench[2])
-    seen = np.array(seen)
-    assert np.all(seen[: step_at + d] == 0.0) and np.all(seen[step_at + d :] == 10.0)
+    received = np.array(seen)
+    assert np.all(received[: step_at + d] == 0.0) and np.all(received[step_at + d :] == 10.0)
 
 
 def _haptic_env(**kwargs) -> gym.Env:
@@ -59,7 +60,7 @@ def _haptic_env(**kwargs) -> gym.Env:
 
 def test_grasp_switching_is_continuous_in_set_point_and_torque() -> None:
     env = _haptic_env(delay=0.05, bandwidth=100.0)
-    task = env.unwrapped
+    task = unwrap(env, TeleCoopEnv)
     env.reset(seed=0)
     hold = task.action_map.encode(task.trajectory.goal_position[[1]], task.trajectory.goal_rotation[[1]], np.zeros(1))
     torques, setpoints = [], []
@@ -70,12 +71,12 @@ def test_grasp_switching_is_continuous_in_set_point_and_torque() -> None:
         env.step(np.concatenate([hand, hold]))
         torques.append(task.controller.torque[0].copy())
         setpoints.append(task.link.setpoint(0)[0].copy())
-    torques, setpoints = np.array(torques), np.array(setpoints)
+    torque_trace, setpoint_trace = np.array(torques), np.array(setpoints)
     # per 10 ms step the torque changes at most by the Panda's rate limit (1000 N m/s)
-    assert np.max(np.abs(np.diff(torques, axis=0))) <= 1000.0 * task.dt + 1e-9
+    assert np.max(np.abs(np.diff(torque_trace, axis=0))) <= 1000.0 * task.dt + 1e-9
     # the set-point never jumps: pressing anchors the mapping (a clutch), releasing holds it;
     # it moves only with the hand (here at most ~0.35 m/s x 10 ms)
-    steps = np.linalg.norm(np.diff(setpoints, axis=0), axis=1)
+    steps = np.linalg.norm(np.diff(setpoint_trace, axis=0), axis=1)
     assert np.max(steps) < 0.005
     assert np.all(steps[160:218] < 1e-9)  # released (grasp opening + 50 ms channel): held still
     env.close()
@@ -105,7 +106,7 @@ def test_via_point_commands_and_observations_cross_the_delayed_channel() -> None
     true observation of 3 steps before."""
     delay_steps = 3
     env = gym.make("TeleCoop/ViaPointReach-v0", delay=0.1 * delay_steps, max_episode_steps=None)
-    task = env.unwrapped
+    task = unwrap(env, TeleCoopEnv)
     obs, _ = env.reset(seed=0)
     goal0 = task.trajectory.goal_position.copy()
     truths, observations = [task._replica_flat_observation()], [obs]
@@ -123,12 +124,12 @@ def test_via_point_commands_and_observations_cross_the_delayed_channel() -> None
 
 def test_fic_teleoperation_stays_bounded_under_1s_delay_at_20hz() -> None:
     env = _haptic_env(controller="fic", delay=1.0, bandwidth=20.0, targets=(2,))
-    task = env.unwrapped
+    task = unwrap(env, TeleCoopEnv)
     operator = HapticDrillingOperator(env)
     obs, info = env.reset(seed=0)
     peak_speed = 0.0
     for _ in range(2000):  # 20 s
-        obs, _, terminated, truncated, info = env.step(operator.act(obs))
+        obs, _, terminated, _truncated, info = env.step(operator.act(obs))
         assert "failure" not in info, info.get("failure")
         peak_speed = max(peak_speed, float(np.max(np.abs(task.data.qvel[task.arms[0].dof_index]))))
         if terminated:

@@ -7,11 +7,11 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-import gymnasium as gym  # noqa: E402
+import gymnasium as gym
 
-from learned_operators import PolicyOperator  # noqa: E402
-from learned_operators.policy_operator import algorithm_class  # noqa: E402
-from learned_operators.train import train  # noqa: E402
+from learned_operators import PolicyOperator
+from learned_operators.policy_operator import algorithm_class
+from learned_operators.train import train
 
 
 def test_train_save_load_act(tmp_path) -> None:

@@ -3,7 +3,7 @@ monitor, observation layout and the tick-model contract."""
 
 from telecoop_envs.core.divergence import DivergenceDetector
 from telecoop_envs.core.energy_monitor import ArmPortInputs, EnergyMonitor
-from telecoop_envs.core.env import EnvState, TeleCoopEnv, default_workspace
+from telecoop_envs.core.env import EnvState, TeleCoopEnv, default_workspace, unwrap
 from telecoop_envs.core.ft_sensors import FlangeWrenchSensors
 from telecoop_envs.core.observations import Observation, ObservationField, ObservationLayout
 from telecoop_envs.core.robot_state import MujocoRobotState
@@ -29,4 +29,5 @@ __all__ = [
     "TickModel",
     "build_scene",
     "default_workspace",
+    "unwrap",
 ]

@@ -24,8 +24,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import NamedTuple
 
-import numba
 import numpy as np
+
+from controllers.compiled import kernel
 
 
 class ArmPortInputs(NamedTuple):
@@ -85,7 +86,7 @@ class EnergyMonitor:
         }
 
 
-@numba.njit(cache=True)
+@kernel
 def _integrate(energy, power, dt):  # type: ignore[no-untyped-def]
     for i in range(power.shape[0]):
         if power[i] >= 0.0:
@@ -94,7 +95,7 @@ def _integrate(energy, power, dt):  # type: ignore[no-untyped-def]
             energy[i, 1] -= power[i] * dt
 
 
-@numba.njit(cache=True)
+@kernel
 def integrate_arm_ports(jacobian, qvel, dof_index, site_xpos, sites, commanded, environment, out, energy, dt):  # type: ignore[no-untyped-def]
     """:func:`arm_port_powers` into the first ``2 n_arms`` entries of ``out``, then one tick
     of every entry of ``out`` (W) into ``energy`` (one compiled call per tick)."""
@@ -102,7 +103,7 @@ def integrate_arm_ports(jacobian, qvel, dof_index, site_xpos, sites, commanded, 
     _integrate(energy, out, dt)
 
 
-@numba.njit(cache=True)
+@kernel
 def arm_port_powers(jacobian, qvel, dof_index, site_xpos, sites, commanded, environment, out):  # type: ignore[no-untyped-def]
     """Per arm (W): the controller's wrench on the TCP twist ``J qdot``, and the
     environment's wrench (at the F/T site) on the F/T site's twist. ``sites`` rows:

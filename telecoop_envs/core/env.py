@@ -32,7 +32,7 @@ after ``super().__init__()`` and registered with :meth:`TeleCoopEnv.add_tick_mod
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, SupportsFloat
+from typing import Any, SupportsFloat, TypeVar
 
 import gymnasium as gym
 import mujoco
@@ -77,9 +77,19 @@ def default_workspace(base_position: np.ndarray) -> WorkspaceBounds:
     through a singular or folded-to-the-limit arm.
     """
     x, y, _ = base_position
-    return WorkspaceBounds(
-        low=(x + 0.30, y - 0.30, TABLE_TOP_HEIGHT + 0.05), high=(x + 0.65, y + 0.30, TABLE_TOP_HEIGHT + 0.55)
-    )
+    return WorkspaceBounds(low=(x + 0.30, y - 0.30, TABLE_TOP_HEIGHT + 0.05), high=(x + 0.65, y + 0.30, TABLE_TOP_HEIGHT + 0.55))
+
+
+EnvT = TypeVar("EnvT", bound="TeleCoopEnv")
+
+
+def unwrap(env: gym.Env, kind: type[EnvT]) -> EnvT:
+    """The TeleCoop env under ``env``'s wrappers, checked to be a ``kind`` (a typed
+    ``env.unwrapped``)."""
+    task = env.unwrapped
+    if not isinstance(task, kind):
+        raise TypeError(f"expected a {kind.__name__} under the wrappers, got {type(task).__name__}")
+    return task
 
 
 def _copy_observation(observation: Observation) -> Observation:
@@ -321,7 +331,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                 ObservationField(f"{n}/tcp_rot", 3, "TCP orientation as rotation vector from nominal, world frame, rad"),
                 ObservationField(f"{n}/setpoint_pos", 3, "current via-point set-point, world frame, m"),
                 ObservationField(f"{n}/setpoint_rot", 3, "set-point orientation from nominal, rad"),
-                ObservationField(f"{n}/flange_wrench", 6, "wrench on the tool from the environment at the F/T sensor, world axes, N and N m"),
+                ObservationField(
+                    f"{n}/flange_wrench", 6, "wrench on the tool from the environment at the F/T sensor, world axes, N and N m"
+                ),
                 ObservationField(f"{n}/tool_command", 1, "last tool command in [-1, 1]"),
             ]
         return fields
@@ -552,7 +564,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         info.update(self.task_info())
         return info
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:

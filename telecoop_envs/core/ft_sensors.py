@@ -12,13 +12,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import mujoco
-import numba
 import numpy as np
 
+from controllers.compiled import kernel
 from telecoop_envs.core.scene import ArmHandles
 
 
-@numba.njit(cache=True)
+@kernel
 def _flange_wrench_kernel(sensordata, site_xmat, site_xpos, subtree_com, index, tool_weight, out):  # type: ignore[no-untyped-def]
     """index rows: force adr, torque adr, F/T site, tool body; tool_weight (n, 3) N."""
     for a in range(index.shape[0]):
@@ -46,9 +46,7 @@ class FlangeWrenchSensors:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, arms: Sequence[ArmHandles]) -> None:
         self.data = data
-        self._index = np.array(
-            [[a.force_sensor_adr, a.torque_sensor_adr, a.ft_site, a.tool_body] for a in arms], dtype=np.int64
-        )
+        self._index = np.array([[a.force_sensor_adr, a.torque_sensor_adr, a.ft_site, a.tool_body] for a in arms], dtype=np.int64)
         self._weight = np.stack([model.body_subtreemass[a.tool_body] * model.opt.gravity for a in arms])
         self.wrench = np.zeros((len(arms), 6))
 

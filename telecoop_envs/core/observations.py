@@ -49,9 +49,7 @@ class ObservationLayout:
     def space(self) -> gym.Space:
         if self.mode == "flat":
             return gym.spaces.Box(-np.inf, np.inf, shape=(self.size,), dtype=np.float64)
-        return gym.spaces.Dict(
-            {f.name: gym.spaces.Box(-np.inf, np.inf, shape=(f.size,), dtype=np.float64) for f in self.fields}
-        )
+        return gym.spaces.Dict({f.name: gym.spaces.Box(-np.inf, np.inf, shape=(f.size,), dtype=np.float64) for f in self.fields})
 
     def build(self, values: dict[str, np.ndarray]) -> Observation:
         """Assemble an observation from per-field values (any array-likes of the right size)."""
@@ -64,9 +62,7 @@ class ObservationLayout:
 
     def describe(self) -> str:
         """One line per field: flat indices, name, size and meaning."""
-        return "\n".join(
-            f"{self.slices[f.name].start:3d}-{self.slices[f.name].stop - 1:3d}  {f.name}: {f.doc}" for f in self.fields
-        )
+        return "\n".join(f"{self.slices[f.name].start:3d}-{self.slices[f.name].stop - 1:3d}  {f.name}: {f.doc}" for f in self.fields)
 
     def unpack(self, flat: np.ndarray) -> dict[str, np.ndarray]:
         """Per-field views of a flat observation vector."""

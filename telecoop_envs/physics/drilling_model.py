@@ -35,9 +35,9 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import mujoco
-import numba
 import numpy as np
 
+from controllers.compiled import kernel
 from telecoop_envs.physics.materials import DrillingMaterial
 
 # Highest spindle speed the 1 ms loop represents: 30,000 rpm is 500 Hz, the Nyquist rate.
@@ -324,39 +324,41 @@ def _pack_params(material: DrillingMaterial, bit: DrillBit, workpiece_mass: floa
     return params
 
 
-@numba.njit(cache=True)
+@kernel
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
-@numba.njit(cache=True)
+@kernel
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@numba.njit(cache=True)
+@kernel
 def _rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``R v`` for a 3x3 rotation (numba's ``@`` would need a BLAS)."""
     return np.array([_dot(R[0], v), _dot(R[1], v), _dot(R[2], v)])
 
 
-@numba.njit(cache=True)
+@kernel
 def _rotate_back(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     """``R^T v``."""
-    return np.array([
-        R[0, 0] * v[0] + R[1, 0] * v[1] + R[2, 0] * v[2],
-        R[0, 1] * v[0] + R[1, 1] * v[1] + R[2, 1] * v[2],
-        R[0, 2] * v[0] + R[1, 2] * v[1] + R[2, 2] * v[2],
-    ])
+    return np.array(
+        [
+            R[0, 0] * v[0] + R[1, 0] * v[1] + R[2, 0] * v[2],
+            R[0, 1] * v[0] + R[1, 1] * v[1] + R[2, 1] * v[2],
+            R[0, 2] * v[0] + R[1, 2] * v[1] + R[2, 2] * v[2],
+        ]
+    )
 
 
-@numba.njit(cache=True)
+@kernel
 def _point_velocity(cvel: np.ndarray, subtree_com: np.ndarray, body: int, root: int, point: np.ndarray) -> np.ndarray:
     """World velocity of a point fixed to ``body`` (cvel is given at the root's subtree CoM)."""
     return cvel[body, 3:6] + _cross(cvel[body, 0:3], point - subtree_com[root])
 
 
-@numba.njit(cache=True)
+@kernel
 def _relative_velocity(R: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray, ids: np.ndarray, point: np.ndarray) -> np.ndarray:
     """Velocity of the tool point over the coincident workpiece point, workpiece frame."""
     v_tool = _point_velocity(cvel, subtree_com, ids[ID_TOOL], ids[ID_TOOL_ROOT], point)
@@ -364,7 +366,7 @@ def _relative_velocity(R: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray,
     return _rotate_back(R, v_tool - v_workpiece)
 
 
-@numba.njit(cache=True)
+@kernel
 def _apply_pair(xfrc: np.ndarray, xipos: np.ndarray, ids: np.ndarray, force: np.ndarray, point: np.ndarray) -> None:
     """Force (world) on the tool at ``point``, its opposite on the workpiece."""
     tool, workpiece = ids[ID_TOOL], ids[ID_WORKPIECE]
@@ -374,7 +376,7 @@ def _apply_pair(xfrc: np.ndarray, xipos: np.ndarray, ids: np.ndarray, force: np.
     xfrc[workpiece, 3:6] -= _cross(point - xipos[workpiece], force)
 
 
-@numba.njit(cache=True)
+@kernel
 def _advance_noise(params: np.ndarray, state: np.ndarray, noise: np.ndarray) -> None:
     """With the spindle on: the runout's phase turns, the walking direction wanders (OU)."""
     dt = params[P_DT]
@@ -384,7 +386,7 @@ def _advance_noise(params: np.ndarray, state: np.ndarray, noise: np.ndarray) -> 
     state[S_WALK_Y] += -state[S_WALK_Y] * dt / tau + np.sqrt(2.0 * dt / tau) * noise[1]
 
 
-@numba.njit(cache=True)
+@kernel
 def _engaged_hole(params: np.ndarray, state: np.ndarray, holes: np.ndarray, tip: np.ndarray) -> int:
     """The hole the bit tip is in (-1 none). The bit stays in its hole until the tip rises
     above the entry; otherwise it enters a hole whose mouth it is within."""
@@ -403,7 +405,7 @@ def _engaged_hole(params: np.ndarray, state: np.ndarray, holes: np.ndarray, tip:
     return k
 
 
-@numba.njit(cache=True)
+@kernel
 def _rub_on_face(
     params: np.ndarray,
     state: np.ndarray,
@@ -450,7 +452,7 @@ def _rub_on_face(
     return thrust, lateral
 
 
-@numba.njit(cache=True)
+@kernel
 def _maybe_start_hole(
     params: np.ndarray, state: np.ndarray, holes: np.ndarray, tip: np.ndarray, axis: np.ndarray, normal: float, penetration: float
 ) -> None:
@@ -468,7 +470,7 @@ def _maybe_start_hole(
         state[S_ENGAGED_HOLE] = n_holes
 
 
-@numba.njit(cache=True)
+@kernel
 def _cut_in_hole(
     params: np.ndarray,
     state: np.ndarray,
@@ -512,7 +514,7 @@ def _cut_in_hole(
     return thrust, lateral
 
 
-@numba.njit(cache=True)
+@kernel
 def _feed(params: np.ndarray, state: np.ndarray, holes: np.ndarray, k: int, spindle_on: bool, thrust: float, wall: float) -> None:
     """The hole bottom advances at ``v = (F - F_resist) * feed compliance``, with
     ``F_resist = threshold + k_flute depth + smearing``; the bit's length bounds the depth
@@ -531,7 +533,7 @@ def _feed(params: np.ndarray, state: np.ndarray, holes: np.ndarray, k: int, spin
     holes[k, H_DEPTH] = depth
 
 
-@numba.njit(cache=True)
+@kernel
 def _guide_bit(
     params: np.ndarray,
     entry: np.ndarray,
@@ -578,7 +580,7 @@ def _guide_bit(
     return lateral
 
 
-@numba.njit(cache=True)
+@kernel
 def drilling_tick(
     params: np.ndarray,
     state: np.ndarray,

@@ -55,9 +55,7 @@ class WorkpieceGeometry:
         if not (np.isfinite(self.friction) and self.friction > 0.0):
             raise ValueError(f"WorkpieceGeometry.friction must be > 0, got {self.friction}")
         if self.wall_thickness is not None and not (0.0 < self.wall_thickness < 0.5 * float(np.min(size))):
-            raise ValueError(
-                f"WorkpieceGeometry.wall_thickness must be in (0, half the smallest extent), got {self.wall_thickness}"
-            )
+            raise ValueError(f"WorkpieceGeometry.wall_thickness must be in (0, half the smallest extent), got {self.wall_thickness}")
 
     @property
     def drillable_thickness(self) -> float:

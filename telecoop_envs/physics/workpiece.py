@@ -52,9 +52,7 @@ class WorkpiecePlacement:
             raise ValueError("the hole pattern needs at least one point")
 
 
-def add_workpiece(
-    spec: mujoco.MjSpec, material: DrillingMaterial, placement: WorkpiecePlacement, table_height: float
-) -> None:
+def add_workpiece(spec: mujoco.MjSpec, material: DrillingMaterial, placement: WorkpiecePlacement, table_height: float) -> None:
     """Add the workpiece body, its geoms and marker sites to ``spec``."""
     geometry = material.geometry
     hx, hy, hz = (0.5 * s for s in geometry.size)

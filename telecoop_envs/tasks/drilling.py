@@ -34,12 +34,11 @@ import numpy as np
 from controllers.so3 import matrix_to_rotvec
 from controllers.validation import checked_positive
 from telecoop_envs.core.env import TeleCoopEnv
+from telecoop_envs.core.observations import ObservationField
+from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig
 from telecoop_envs.physics.drilling_model import DrillBit, DrillingModel, DrillingState, Hole
 from telecoop_envs.physics.materials import DrillingMaterial
 from telecoop_envs.physics.materials import material as material_preset
-from telecoop_envs.core.observations import ObservationField
-from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig
-from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 from telecoop_envs.physics.workpiece import (
     WORKPIECE_BODY,
     WorkpiecePlacement,
@@ -47,6 +46,7 @@ from telecoop_envs.physics.workpiece import (
     hole_marker_sites,
     update_hole_markers,
 )
+from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 DRILL_ARM, SECURE_ARM = 0, 1  # left holds the Dremel, right the pad
 WORKPIECE_CENTRE_XY = (0.50, 0.0)  # m, world: between the arms, 0.5 m in front of them
@@ -130,7 +130,7 @@ class DrillingEnv(TeleCoopEnv):
         self.material = material if isinstance(material, DrillingMaterial) else material_preset(material)
         self.placement = WorkpiecePlacement(WORKPIECE_CENTRE_XY, fixture, HOLE_PATTERN, MAX_HOLES)
         self._target_spec = _validated_targets(targets)
-        if not (np.isfinite(target_depth) and 0.0 < target_depth):
+        if not (np.isfinite(target_depth) and target_depth > 0.0):
             raise ValueError(f"target_depth must be > 0 m, got {target_depth}")
         if not (np.isfinite(lateral_tolerance) and lateral_tolerance > 0.0):
             raise ValueError(f"lateral_tolerance must be > 0 m, got {lateral_tolerance}")
@@ -181,10 +181,7 @@ class DrillingEnv(TeleCoopEnv):
         """A box over the workpiece: the drill arm's half (+y) or the pad arm's half (-y),
         from ``SETPOINT_BELOW_TABLE`` under the table top (pushing set-points) to 30 cm above."""
         x, y = WORKPIECE_CENTRE_XY
-        if arm.name == "left":
-            y_range = (y - 0.02, y + 0.16)
-        else:
-            y_range = (y - 0.16, y + 0.02)
+        y_range = (y - 0.02, y + 0.16) if arm.name == "left" else (y - 0.16, y + 0.02)
         return WorkspaceBounds(
             low=(x - 0.12, y_range[0], TABLE_TOP_HEIGHT - SETPOINT_BELOW_TABLE),
             high=(x + 0.12, y_range[1], TABLE_TOP_HEIGHT + 0.30),
@@ -233,7 +230,8 @@ class DrillingEnv(TeleCoopEnv):
     def after_step(self) -> None:
         self._sync_markers()
         if self.target_index < len(self.targets) and self._target_hole_depth() >= self.target_depth and self._bit_out():
-            self._done.append((self._target_hole_depth(), *(float(e) for e in self.hole_position_error())))
+            error_x, error_y = (float(e) for e in self.hole_position_error())
+            self._done.append((self._target_hole_depth(), error_x, error_y))
             self.target_index += 1
             self._last_target_depth = self._target_hole_depth()
         depth = self._target_hole_depth()

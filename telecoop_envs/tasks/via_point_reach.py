@@ -101,7 +101,7 @@ class ViaPointReachEnv(TeleCoopEnv):
                 ObservationField(f"{arm.name}/target_pos", 3, "target TCP position, world frame, m"),
                 ObservationField(f"{arm.name}/target_rot", 3, "target orientation from nominal, rotation vector, rad"),
             ]
-        return fields + [ObservationField("time_to_switch", 1, "time until the next targets, s")]
+        return [*fields, ObservationField("time_to_switch", 1, "time until the next targets, s")]
 
     def task_observation(self) -> dict[str, np.ndarray]:
         values: dict[str, np.ndarray] = {}

@@ -5,7 +5,7 @@ from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_coupling import HapticConfig, HapticMapping, HapticTeleoperation
 from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
 from telecoop_envs.teleop.operator_link import ACTION_MODES, OperatorLink
-from telecoop_envs.teleop.operator_view import HapticView, OperatorView
+from telecoop_envs.teleop.operator_view import HapticView, Operator, OperatorView
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
 
 __all__ = [
@@ -20,6 +20,7 @@ __all__ = [
     "HapticView",
     "HumanHandParams",
     "MasterControlParams",
+    "Operator",
     "OperatorLink",
     "OperatorView",
     "ViaPointActionConfig",

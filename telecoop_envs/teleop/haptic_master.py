@@ -23,10 +23,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 
 from controllers.cartesian_fic import CartesianFIC, cartesian_fic_kernel
+from controllers.compiled import kernel
 from controllers.fic import FICAxisParams
 from controllers.params import TaskSpaceGains
 from controllers.validation import require_positive
@@ -166,7 +166,7 @@ ROW_POSITION, ROW_VELOCITY, N_STATE_ROWS = range(3)
 W_HAND, W_MOTOR, W_SHE, W_FEEDBACK, N_WRENCH_ROWS = range(5)
 
 
-@numba.njit(cache=True)
+@kernel
 def _secant_tanh(v: float) -> float:
     """``tanh(|v|/v_s)/|v|`` (1/v_s at rest): Coulomb friction written as a damping."""
     speed = abs(v)
@@ -175,7 +175,7 @@ def _secant_tanh(v: float) -> float:
     return np.tanh(speed / FRICTION_SLIP_SPEED) / speed
 
 
-@numba.njit(cache=True)
+@kernel
 def _motor_wrench(
     state: np.ndarray, replica_wrench: np.ndarray, params: np.ndarray, scalars: np.ndarray,
     she_axis: np.ndarray, she_continuous: bool, she_state: np.ndarray, out: np.ndarray,
@@ -203,7 +203,7 @@ def _motor_wrench(
         out[W_MOTOR, i] = out[W_SHE, i] + out[W_FEEDBACK, i]
 
 
-@numba.njit(cache=True)
+@kernel
 def _apply_stops(state: np.ndarray, params: np.ndarray, radius: float) -> None:
     """Mechanical stops: the handle stays in the workspace; velocity into a stop is lost."""
     radial = np.sqrt(state[ROW_POSITION, 0] ** 2 + state[ROW_POSITION, 1] ** 2)
@@ -220,7 +220,7 @@ def _apply_stops(state: np.ndarray, params: np.ndarray, radius: float) -> None:
             state[ROW_VELOCITY, i] = 0.0
 
 
-@numba.njit(cache=True)
+@kernel
 def _grasp_tick(state: np.ndarray, squeeze: bool, params: np.ndarray, scalars: np.ndarray) -> None:
     """The grasp DoF: the finger closes it (squeeze) or rests; the motor renders a return
     spring, saturated at the grasp force limit."""
@@ -236,7 +236,7 @@ def _grasp_tick(state: np.ndarray, squeeze: bool, params: np.ndarray, scalars: n
         state[ROW_VELOCITY, GRASP] = 0.0
 
 
-@numba.njit(cache=True)
+@kernel
 def device_tick(
     state: np.ndarray, hand_target: np.ndarray, squeeze: bool, replica_wrench: np.ndarray, params: np.ndarray,
     scalars: np.ndarray, she_axis: np.ndarray, she_continuous: bool, she_state: np.ndarray, out: np.ndarray,
@@ -302,7 +302,11 @@ class HapticDevice:
         self._params = params
         scalars = np.zeros(N_SCALARS)
         scalars[SC_DT] = dt
-        scalars[SC_FORCE_LIMIT], scalars[SC_TORQUE_LIMIT], scalars[SC_GRASP_FORCE_LIMIT] = d.force_limit, d.torque_limit, d.grasp_force_limit
+        scalars[SC_FORCE_LIMIT], scalars[SC_TORQUE_LIMIT], scalars[SC_GRASP_FORCE_LIMIT] = (
+            d.force_limit,
+            d.torque_limit,
+            d.grasp_force_limit,
+        )
         scalars[SC_GRASP_SPRING], scalars[SC_WORKSPACE_RADIUS] = d.grasp_spring, d.workspace_radius
         scalars[SC_FINGER_STIFFNESS], scalars[SC_FINGER_DAMPING] = h.finger_stiffness, h.finger_damping
         self._scalars = scalars
@@ -345,6 +349,4 @@ class HapticDevice:
         """
         self._hand_target[ROW_POSITION] = hand_pose
         self._hand_target[ROW_VELOCITY] = hand_velocity
-        device_tick(
-            self._state, self._hand_target, squeeze, replica_wrench, self._params, self._scalars, *self.she.arrays, self._wrenches
-        )
+        device_tick(self._state, self._hand_target, squeeze, replica_wrench, self._params, self._scalars, *self.she.arrays, self._wrenches)

@@ -28,8 +28,8 @@ import numpy as np
 
 from controllers.state import TaskReference
 from controllers.trajectory import ViaPointTrajectory
-from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 from telecoop_envs.core.observations import ObservationField, ObservationLayout
+from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_coupling import ENERGY_PORTS, HAPTIC_ARM_ACTION_SIZE, HapticConfig, HapticTeleoperation
 from telecoop_envs.teleop.operator_view import HapticView, OperatorView
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
@@ -123,7 +123,9 @@ class OperatorLink:
         """The operator side's entries of the env's info (``"master"`` in haptic mode)."""
         return {} if self.haptic is None else {"master": self.haptic.info()}
 
-    def operator_view(self, observation_layout: ObservationLayout, nominal_rotations: np.ndarray, step_time: float, task: Any) -> OperatorView:
+    def operator_view(
+        self, observation_layout: ObservationLayout, nominal_rotations: np.ndarray, step_time: float, task: Any
+    ) -> OperatorView:
         """What an operator may read about this link and the env besides its observations."""
         haptic = None
         if self.haptic is not None:
@@ -160,9 +162,7 @@ class OperatorLink:
         if self._feedback is not None:
             self._feedback.reset(replica_observation, tick)
 
-    def begin_step(
-        self, action: np.ndarray, step: int, time: float, tick: int, n_ticks: int, np_random: np.random.Generator
-    ) -> None:
+    def begin_step(self, action: np.ndarray, step: int, time: float, tick: int, n_ticks: int, np_random: np.random.Generator) -> None:
         """Take the step's (validated) action at ``time`` (s), ``tick``; with an ideal
         channel the via-points apply now."""
         if self.haptic is not None:
@@ -211,6 +211,9 @@ class OperatorLink:
         return self._feedback is not None and self._feedback.due(tick)
 
     def send_feedback(self, tick: int, replica_observation: np.ndarray) -> None:
+        """Send the replica's observation now (at a tick :meth:`feedback_due` allows)."""
+        if self._feedback is None:
+            raise RuntimeError("the channel is ideal: the operator sees the replica directly, nothing is sent")
         self._feedback.send(tick, replica_observation)
 
     def delivered_observation(self, tick: int, replica_observation: np.ndarray) -> np.ndarray:

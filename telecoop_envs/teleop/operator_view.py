@@ -11,11 +11,11 @@ handed out by ``env.unwrapped.operator_view()``; operators read nothing else of 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
-from telecoop_envs.core.observations import ObservationLayout
+from telecoop_envs.core.observations import Observation, ObservationLayout
 from telecoop_envs.teleop.channel import ChannelConfig
 from telecoop_envs.teleop.via_point_actions import ViaPointActionMap
 
@@ -60,3 +60,11 @@ class OperatorView:
     channel: ChannelConfig
     haptic: HapticView | None
     task: Any
+
+
+class Operator(Protocol):
+    """An agent at the operator's station (scripted or learned)."""
+
+    def act(self, observation: Observation) -> np.ndarray:
+        """The action for ``observation``, in the env's action space."""
+        ...

@@ -94,9 +94,7 @@ class ViaPointActionMap:
         """World-frame rotation vector of ``rotation`` relative to the nominal, rad."""
         return orientation_error(rotation, self.nominal_rotations[arm])
 
-    def decode(
-        self, action: np.ndarray, goal_position: np.ndarray, goal_rotation: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def decode(self, action: np.ndarray, goal_position: np.ndarray, goal_rotation: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Set-points (n_arms, 3) m, (n_arms, 3, 3) and tool commands (n_arms,) in [-1, 1].
 
         ``action`` must already be validated (shape, finite); it is clipped to [-1, 1].
