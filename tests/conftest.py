@@ -1,6 +1,14 @@
-"""Shared fixtures. Tests run on the CPU; no rendering is needed."""
+"""Shared fixtures. Tests run on the CPU.
+
+Under CI (the ``CI`` environment variable set, as ``.ci/run`` does) a skipped test is a
+failure: CI installs every optional dependency (the train extra, the OSMesa renderer), so
+a skip there means an install step broke, not that a feature is absent.
+"""
 
 from __future__ import annotations
+
+import os
+from collections.abc import Generator, Iterator
 
 import gymnasium as gym
 import pytest
@@ -10,11 +18,21 @@ import telecoop_envs
 
 @pytest.fixture(params=sorted(telecoop_envs.ENVIRONMENTS))
 def env_id(request: pytest.FixtureRequest) -> str:
-    return request.param
+    return str(request.param)
 
 
 @pytest.fixture
-def reach_env():
+def reach_env() -> Iterator[gym.Env]:
     env = gym.make("TeleCoop/ViaPointReach-v0")
     yield env
     env.close()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Generator[None, None, None]:
+    outcome = yield
+    report = outcome.get_result()  # type: ignore[attr-defined]
+    if report.skipped and os.environ.get("CI") and not hasattr(report, "wasxfail"):
+        reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        report.outcome = "failed"
+        report.longrepr = f"skipped under CI, where every dependency is installed: {reason}"

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 from controllers import ControllerParams, TorqueLimits, make_controller
-from controllers.fic import divergence_force
+from controllers.fic import CONVERGENCE, DIVERGENCE, FICAxisParams, convergence_force, divergence_force
 from controllers.impedance import JJT_REGULARISATION
-from controllers.params import PANDA_HOME, PANDA_TORQUE_LIMITS
+from controllers.params import PANDA_TORQUE_LIMITS, TaskSpaceGains
+from controllers.robot_description import panda_description_dir
 from controllers.robot_model import PandaModel
 from controllers.so3 import orientation_error, rotvec_to_matrix
 from controllers.state import TaskReference
@@ -59,6 +62,60 @@ def test_kernel_matches_the_equation(name: str) -> None:
     else:  # first tick from rest: every axis diverges, F = K_d(e) e
         law = lambda e: np.array([divergence_force(ei, a) for ei, a in zip(e, axes, strict=True)])  # noqa: E731
     np.testing.assert_allclose(tau[0], _numpy_torque(pm, ref, law, params), rtol=1e-9, atol=1e-9)
+
+
+def _plain_fic_axis(e: float, rate: float, e_max: float, phase: int, p: FICAxisParams, gains: TaskSpaceGains, i: int):
+    """The stateful per-axis law (paper eq. 1-2, the authors' phase rule) in plain Python:
+    diverge while |e| grows, converge toward e_max/2 while it shrinks, with dead-bands."""
+    if e * e_max < 0.0 or abs(e) > abs(e_max):
+        phase = DIVERGENCE
+    elif abs(rate) > gains.rate_deadband[i] and not (phase == DIVERGENCE and abs(e) <= gains.error_deadband[i]):
+        phase = DIVERGENCE if e * rate > 0.0 else CONVERGENCE
+    if phase == DIVERGENCE:
+        return float(divergence_force(e, p)), e, phase
+    return float(convergence_force(e, e_max, p, gains.convergence)), e_max, phase
+
+
+@pytest.mark.parametrize("variant", ["energy", "continuous"])
+def test_kernel_matches_the_stateful_law_along_a_moving_reference(variant: str) -> None:
+    """Tick by tick along a reference that moves with a desired twist while the arm moves:
+    the error rate (desired twist - J qdot) sets the phases, both phases occur, and every
+    tick's torque equals paper eq. 4 with the stateful FIC law computed in plain Python."""
+    pm = PandaModel("dremel")
+    gains = TaskSpaceGains(convergence=variant)
+    params = ControllerParams(gains=gains, limits=TorqueLimits(rate=1e12))
+    controller = make_controller("fic", params)
+    controller.reset(np.zeros((1, 7)))
+    x0, R0 = pm.tool_pose(Q)
+    dt, omega = 0.001, 2.0 * np.pi
+    amplitude = np.array([0.04, 0.07, 0.03])  # m: inside and beyond x_b = 5 cm
+    e_max, phase = np.zeros(6), np.full(6, DIVERGENCE)
+    phases_seen = set()
+    for k in range(1500):
+        t = k * dt
+        q = Q + 0.05 * np.sin(omega * t + np.arange(7))
+        dq = 0.05 * omega * np.cos(omega * t + np.arange(7))
+        ref = TaskReference.zeros(1)
+        ref.position[0] = x0 + amplitude * np.sin(omega * t * np.array([1.0, 1.3, 0.7]))
+        ref.twist[0, :3] = amplitude * omega * np.array([1.0, 1.3, 0.7]) * np.cos(omega * t * np.array([1.0, 1.3, 0.7]))
+        ref.rotation[0] = rotvec_to_matrix(np.array([0.2, -0.1, 0.3]) * np.sin(omega * t)) @ R0
+        tau = controller.compute(pm.robot_state(q, dq), ref)[0]
+        position, rotation = pm.tool_pose(q)
+        J = pm.jacobian(q)
+        e = np.concatenate([ref.position[0] - position, orientation_error(ref.rotation[0], rotation)])
+        rate = ref.twist[0] - J @ dq
+        force = np.empty(6)
+        for i, axis in enumerate(gains.axes):
+            force[i], e_max[i], phase[i] = _plain_fic_axis(e[i], rate[i], e_max[i], phase[i], axis, gains, i)
+        phases_seen.update(int(p) for p in phase)
+        np.testing.assert_array_equal(controller.phase[0], phase)
+        wrench = force - np.array(gains.damping) * (J @ dq)
+        ns = params.null_space
+        projector = np.eye(7) - J.T @ np.linalg.solve(J @ J.T + JJT_REGULARISATION * np.eye(6), J)
+        expected = J.T @ wrench + pm.nonlinear_effects(q, dq) + projector @ (ns.kp * (np.array(ns.posture) - q) - ns.kd * dq)
+        limits = np.array(params.limits.torque)
+        np.testing.assert_allclose(tau, np.clip(expected, -limits, limits), rtol=1e-9, atol=1e-9)
+    assert phases_seen == {DIVERGENCE, CONVERGENCE}
 
 
 def test_fic_and_ic_differ_only_beyond_small_errors() -> None:
@@ -140,7 +197,13 @@ def test_both_arms_respond_independently(controller: str) -> None:
 
 
 def test_posture_default_is_the_panda_home() -> None:
-    assert ControllerParams().null_space.posture == PANDA_HOME
+    """The null-space posture is the "default" state of the Panda SRDF shipped with the
+    robot description (the home pose franka_ros uses)."""
+    srdf = ET.parse(panda_description_dir() / "srdf" / "panda.srdf").getroot()
+    state = next(s for s in srdf.iter("group_state") if s.get("name") == "default")
+    values = {j.attrib["name"]: float(j.attrib["value"]) for j in state.iter("joint")}
+    home = [values[f"panda_joint{i}"] for i in range(1, 8)]
+    np.testing.assert_allclose(ControllerParams().null_space.posture, home, atol=1e-12)
 
 
 def test_mismatched_inputs_raise_instead_of_reading_out_of_bounds() -> None:

@@ -11,6 +11,8 @@ from benchmarks.drilling_exp1 import summarise as summarise_exp1
 from benchmarks.drilling_runs import run_drilling_episode
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
 from telecoop_envs import DrillingEnv, unwrap
+from telecoop_envs.physics.drilling_model import Hole
+from telecoop_envs.physics.workpiece import hole_marker_sites, update_hole_markers
 
 
 @pytest.mark.parametrize(
@@ -56,10 +58,27 @@ def test_hole_state_survives_set_state_and_is_restored_from_a_snapshot() -> None
     assert restored[0].depth == holes[0].depth
     observation = task._observation()
     assert layout.get(observation, "hole_depth")[0] == pytest.approx(layout.get(obs, "hole_depth")[0])
-    # the hole is rendered: its marker is visible and as long as the hole is deep
+    # the hole is rendered: its marker is visible and reaches the hole's bottom
     marker = task.model.site("workpiece/hole0").id
     assert task.model.site_rgba[marker][3] == 1.0
-    assert task.model.site_size[marker][1] == pytest.approx(0.5 * holes[0].depth, abs=1e-3)
+    bottom = task.model.site_pos[marker] + task.model.site_size[marker][1] * holes[0].axis
+    np.testing.assert_allclose(bottom, holes[0].entry + holes[0].depth * holes[0].axis, atol=1e-12)
+    env.close()
+
+
+def test_hole_markers_grow_with_depth_and_hide_when_unused() -> None:
+    env = gym.make("TeleCoop/DrillWood-v0")
+    task = unwrap(env, DrillingEnv)
+    axis = np.array([0.0, 0.0, -1.0])
+    holes = [Hole(entry=np.array([0.0, 0.03, 0.025]), axis=axis, depth=d, through=False) for d in (0.002, 0.008)]
+    sites = hole_marker_sites(task.model, 3)
+    update_hole_markers(task.model, sites, holes, bit_radius=0.0016)
+    lengths = [2.0 * task.model.site_size[s][1] for s in sites[:2]]
+    assert lengths[1] - lengths[0] == pytest.approx(0.006, abs=1e-12)  # one marker per hole, as deep as it
+    for site, hole in zip(sites[:2], holes, strict=True):
+        bottom = task.model.site_pos[site] + task.model.site_size[site][1] * axis
+        np.testing.assert_allclose(bottom, hole.entry + hole.depth * axis, atol=1e-12)
+    assert task.model.site_rgba[sites[2]][3] == 0.0  # no third hole: hidden
     env.close()
 
 

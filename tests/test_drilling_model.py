@@ -153,3 +153,31 @@ def test_parameters_are_validated() -> None:
         DrillBit(radius=0.0016, length=0.035, spindle_speed_rpm=35_000.0)
     with pytest.raises(ValueError, match="unknown material 'steel'"):
         material("steel")
+
+
+def test_flute_resistance_stalls_the_feed_where_it_balances_the_thrust() -> None:
+    """Under a constant thrust F the hole deepens until k_flute d = F - F_threshold (the feed
+    law's resistance grows with depth), so the depth settles at (F - F_th) / k_flute."""
+    flute = DrillingMaterial(**{**WOOD.__dict__, "flute_resistance": 1500.0, "name": "stiff-flute"})  # N/m
+    rig = Rig(flute)
+    force = 6.0
+    rig.push(force, 5.0)  # time constant K_t r / (n k_flute) = 0.64 s: about 8 of them
+    stall = (force - flute.thrust_threshold) / flute.flute_resistance
+    assert rig.drilling.holes[0].depth == pytest.approx(stall, rel=0.02)
+    rig.push(force, 1.0)
+    assert rig.drilling.holes[0].depth == pytest.approx(stall, rel=0.01)  # stalled, not creeping
+
+
+def test_reaction_torque_is_the_cutting_torque_ratio_times_thrust_and_diameter() -> None:
+    """While cutting straight down, the torque about the bit axis on the workpiece is
+    M = c F D (c = torque_ratio) plus the hole wall's friction, which is small here."""
+    rig = Rig(WOOD)
+    rig.push(12.0, 0.6)
+    rig.push(12.0, 0.1)  # steady: the ramp is over
+    thrust = rig.drilling.step_statistics["mean_thrust"]
+    torque = -rig.data.xfrc_applied[rig.workpiece, 5]  # about -z (the bit axis points down)
+    assert thrust == pytest.approx(12.0, rel=0.05)
+    assert torque == pytest.approx(WOOD.torque_ratio * 12.0 * 2.0 * BIT.radius, rel=0.1)
+    # the tool takes the opposite torque (equal and opposite wrenches; the lever arms of the
+    # tiny lateral guide forces about each body's centre of mass differ)
+    assert rig.data.xfrc_applied[rig.tool, 5] == pytest.approx(-rig.data.xfrc_applied[rig.workpiece, 5], rel=1e-3)

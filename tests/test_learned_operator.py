@@ -2,18 +2,20 @@
 
 from __future__ import annotations
 
-import numpy as np
-import pytest
-
-pytest.importorskip("stable_baselines3")
+import importlib.util
 
 import gymnasium as gym
+import numpy as np
+import pytest
 
 from learned_operators import PolicyOperator
 from learned_operators.policy_operator import algorithm_class
 from learned_operators.train import train
 
+needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None, reason="the train extra is not installed")
 
+
+@needs_sb3
 def test_train_save_load_act(tmp_path) -> None:
     path = train("TeleCoop/ViaPointReach-v0", "fic", "ppo", timesteps=128, out=tmp_path)
     operator = PolicyOperator.load(path, "ppo")
