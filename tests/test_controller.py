@@ -90,7 +90,7 @@ def test_kernel_matches_the_stateful_law_along_a_moving_reference(variant: str) 
     dt, omega = 0.001, 2.0 * np.pi
     amplitude = np.array([0.04, 0.07, 0.03])  # m: inside and beyond x_b = 5 cm
     e_max, phase = np.zeros(6), np.full(6, DIVERGENCE)
-    phases_seen = set()
+    phases_seen: set[int] = set()
     for k in range(1500):
         t = k * dt
         q = Q + 0.05 * np.sin(omega * t + np.arange(7))

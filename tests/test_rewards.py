@@ -16,7 +16,7 @@ def test_reach_reward_is_minus_distance_and_weighted_angle() -> None:
     task = unwrap(env, ViaPointReachEnv)
     operator = ViaPointReachOperator(env)
     obs, _ = env.reset(seed=4)
-    rewards = []
+    rewards: list[float] = []
     for _ in range(30):
         obs, reward, _, _, info = env.step(operator.act(obs))
         distance = angle = 0.0
@@ -27,7 +27,7 @@ def test_reach_reward_is_minus_distance_and_weighted_angle() -> None:
         assert reward == pytest.approx(-(distance + 0.1 * angle), rel=1e-12, abs=1e-12)
         assert info["reward_position"] == pytest.approx(-distance, rel=1e-12)
         assert info["reward_rotation"] == pytest.approx(-0.1 * angle, rel=1e-12)
-        rewards.append(reward)
+        rewards.append(float(reward))
     # tracking the targets pays: the reward rises as the arms arrive
     assert rewards[-1] > rewards[0] and rewards[-1] < 0.0
     env.close()
