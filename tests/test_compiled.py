@@ -32,6 +32,7 @@ def test_files_without_kernels_do_not_move_the_cache(tmp_path: pathlib.Path) -> 
 
 
 def test_numba_caches_into_the_folder_of_the_current_sources(monkeypatch) -> None:
-    assert str(compiled.cache_directory()) == numba.config.CACHE_DIR
+    configured = numba.config.CACHE_DIR  # type: ignore[attr-defined]  # numba.config is filled at run time
+    assert str(compiled.cache_directory()) == configured
     monkeypatch.setenv(compiled.CACHE_ENVIRONMENT_VARIABLE, "/somewhere/else")
     assert compiled.cache_directory() == pathlib.Path("/somewhere/else") / compiled.kernel_sources_digest()
