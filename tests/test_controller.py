@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from controllers import ControllerParams, TorqueLimits, make_controller
-from controllers.fic import CONVERGENCE, DIVERGENCE, FICAxisParams, convergence_force, divergence_force
+from controllers.fic import CONVERGENCE, DIVERGENCE, FICAxisParams, divergence_force
 from controllers.impedance import JJT_REGULARISATION
 from controllers.params import PANDA_TORQUE_LIMITS, TaskSpaceGains
 from controllers.robot_description import panda_description_dir
@@ -64,6 +64,22 @@ def test_kernel_matches_the_equation(name: str) -> None:
     np.testing.assert_allclose(tau[0], _numpy_torque(pm, ref, law, params), rtol=1e-9, atol=1e-9)
 
 
+def _plain_divergence_force(e: float, p: FICAxisParams) -> float:
+    """F = (K_zeta + exp(beta e^2)) e inside x_b, F_max sign(e) beyond (paper eq. 2)."""
+    return p.f_max * np.sign(e) if abs(e) > p.x_b else (p.k_zeta + np.exp(p.beta * e * e)) * e
+
+
+def _plain_convergence_force(e: float, e_max: float, p: FICAxisParams, variant: str) -> float:
+    """Energy form 4 E(e_max)/e_max^2 (e - e_max/2) (paper eq. 1), or the continuous form."""
+    if variant == "continuous":
+        return _plain_divergence_force(e_max, p) / e_max * (2.0 * e - e_max) if abs(e_max) >= 1e-12 else 0.0
+    a = abs(e_max)
+    inside = min(a, p.x_b)
+    energy = 0.5 * p.k_zeta * inside**2 + (np.exp(p.beta * inside**2) - 1.0) / (2.0 * p.beta) + p.f_max * max(0.0, a - p.x_b)
+    stiffness = 2.0 * (p.k_zeta + 1.0) if a < 1e-9 else 4.0 * energy / (a * a)
+    return stiffness * (e - 0.5 * e_max)
+
+
 def _plain_fic_axis(e: float, rate: float, e_max: float, phase: int, p: FICAxisParams, gains: TaskSpaceGains, i: int):
     """The stateful per-axis law (paper eq. 1-2, the authors' phase rule) in plain Python:
     diverge while |e| grows, converge toward e_max/2 while it shrinks, with dead-bands."""
@@ -72,8 +88,8 @@ def _plain_fic_axis(e: float, rate: float, e_max: float, phase: int, p: FICAxisP
     elif abs(rate) > gains.rate_deadband[i] and not (phase == DIVERGENCE and abs(e) <= gains.error_deadband[i]):
         phase = DIVERGENCE if e * rate > 0.0 else CONVERGENCE
     if phase == DIVERGENCE:
-        return float(divergence_force(e, p)), e, phase
-    return float(convergence_force(e, e_max, p, gains.convergence)), e_max, phase
+        return _plain_divergence_force(e, p), e, phase
+    return _plain_convergence_force(e, e_max, p, gains.convergence), e_max, phase
 
 
 @pytest.mark.parametrize("variant", ["energy", "continuous"])
