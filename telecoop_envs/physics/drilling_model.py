@@ -31,6 +31,7 @@ The hole table (entry point, axis, depth, through flag per hole) is the model's 
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -88,6 +89,12 @@ H_ENTRY, H_AXIS, H_DEPTH, H_THROUGH, N_HOLE_COLUMNS = 0, 3, 6, 7, 8
 ST_THRUST_SUM, ST_THRUST_PEAK, ST_LATERAL_SUM, ST_CONTACT_TICKS, ST_TICKS, ST_LATERAL_PEAK, N_STATS = range(7)
 # Body and site ids: tool, workpiece, tip site, and the tool's and workpiece's root bodies.
 ID_TOOL, ID_WORKPIECE, ID_TIP_SITE, ID_TOOL_ROOT, ID_WORKPIECE_ROOT, N_IDS = range(6)
+
+
+# Inside the tick: where the bit is (the workpiece frame R, origin (world); the tip and the
+# bit axis in that frame; the tip in the world) and the two bodies the wrenches act on.
+BitPose = namedtuple("BitPose", ["R", "origin", "tip", "axis", "tip_world"])
+BodyPair = namedtuple("BodyPair", ["cvel", "subtree_com", "xipos", "ids", "xfrc"])
 
 
 class BodyKinematics(NamedTuple):
@@ -359,21 +366,30 @@ def _point_velocity(cvel: np.ndarray, subtree_com: np.ndarray, body: int, root: 
 
 
 @kernel
-def _relative_velocity(R: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray, ids: np.ndarray, point: np.ndarray) -> np.ndarray:
+def _relative_velocity(pose: BitPose, bodies: BodyPair, point: np.ndarray) -> np.ndarray:
     """Velocity of the tool point over the coincident workpiece point, workpiece frame."""
-    v_tool = _point_velocity(cvel, subtree_com, ids[ID_TOOL], ids[ID_TOOL_ROOT], point)
-    v_workpiece = _point_velocity(cvel, subtree_com, ids[ID_WORKPIECE], ids[ID_WORKPIECE_ROOT], point)
-    return _rotate_back(R, v_tool - v_workpiece)
+    ids = bodies.ids
+    v_tool = _point_velocity(bodies.cvel, bodies.subtree_com, ids[ID_TOOL], ids[ID_TOOL_ROOT], point)
+    v_workpiece = _point_velocity(bodies.cvel, bodies.subtree_com, ids[ID_WORKPIECE], ids[ID_WORKPIECE_ROOT], point)
+    return _rotate_back(pose.R, v_tool - v_workpiece)
 
 
 @kernel
-def _apply_pair(xfrc: np.ndarray, xipos: np.ndarray, ids: np.ndarray, force: np.ndarray, point: np.ndarray) -> None:
+def _apply_pair(bodies: BodyPair, force: np.ndarray, point: np.ndarray) -> None:
     """Force (world) on the tool at ``point``, its opposite on the workpiece."""
-    tool, workpiece = ids[ID_TOOL], ids[ID_WORKPIECE]
+    xfrc, xipos = bodies.xfrc, bodies.xipos
+    tool, workpiece = bodies.ids[ID_TOOL], bodies.ids[ID_WORKPIECE]
     xfrc[tool, 0:3] += force
     xfrc[tool, 3:6] += _cross(point - xipos[tool], force)
     xfrc[workpiece, 0:3] -= force
     xfrc[workpiece, 3:6] -= _cross(point - xipos[workpiece], force)
+
+
+@kernel
+def _apply_spindle_torque(bodies: BodyPair, torque: np.ndarray) -> None:
+    """The spindle's torque (world) on the workpiece, its reaction on the tool."""
+    bodies.xfrc[bodies.ids[ID_TOOL], 3:6] -= torque
+    bodies.xfrc[bodies.ids[ID_WORKPIECE], 3:6] += torque
 
 
 @kernel
@@ -407,27 +423,16 @@ def _engaged_hole(params: np.ndarray, state: np.ndarray, holes: np.ndarray, tip:
 
 @kernel
 def _rub_on_face(
-    params: np.ndarray,
-    state: np.ndarray,
-    holes: np.ndarray,
-    spindle_on: bool,
-    tip: np.ndarray,
-    axis: np.ndarray,
-    tip_world: np.ndarray,
-    R: np.ndarray,
-    cvel: np.ndarray,
-    subtree_com: np.ndarray,
-    xipos: np.ndarray,
-    ids: np.ndarray,
-    xfrc: np.ndarray,
+    params: np.ndarray, state: np.ndarray, holes: np.ndarray, spindle_on: bool, pose: BitPose, bodies: BodyPair
 ) -> tuple[float, float]:
     """The bit on the face outside any hole: normal spring-damper, Coulomb friction,
     runout and walking forces, the lips' friction torque, and the start of a hole when the
     thrust passes the threshold. Returns (thrust, lateral force), N."""
+    tip, axis, R = pose.tip, pose.axis, pose.R
     thrust, lateral = 0.0, 0.0
     penetration = params[P_TOP_HEIGHT] - tip[2]
     if penetration > 0.0 and abs(tip[0]) <= params[P_HALF_X] and abs(tip[1]) <= params[P_HALF_Y]:
-        v = _relative_velocity(R, cvel, subtree_com, ids, tip_world)
+        v = _relative_velocity(pose, bodies, pose.tip_world)
         normal = params[P_SURFACE_STIFFNESS] * penetration - params[P_SURFACE_DAMPING] * v[2]
         if normal > 0.0:
             mu = params[P_RUB_FRICTION]
@@ -441,11 +446,9 @@ def _rub_on_face(
                 f[0] += normal * (runout * np.cos(state[S_SPINDLE_PHASE]) + params[P_WALK_RATIO] * state[S_WALK_X])
                 f[1] += normal * (runout * np.sin(state[S_SPINDLE_PHASE]) + params[P_WALK_RATIO] * state[S_WALK_Y])
                 # friction torque of the rotating lips on the face (flat disc: 2/3 mu F r)
-                torque = (2.0 / 3.0) * mu * normal * params[P_BIT_RADIUS] * _rotate(R, axis)
-                xfrc[ids[ID_TOOL], 3:6] -= torque
-                xfrc[ids[ID_WORKPIECE], 3:6] += torque
+                _apply_spindle_torque(bodies, (2.0 / 3.0) * mu * normal * params[P_BIT_RADIUS] * _rotate(R, axis))
                 _maybe_start_hole(params, state, holes, tip, axis, normal, penetration)
-            _apply_pair(xfrc, xipos, ids, _rotate(R, f), tip_world)
+            _apply_pair(bodies, _rotate(R, f), pose.tip_world)
             thrust = normal
             lateral = np.sqrt(f[0] * f[0] + f[1] * f[1])
     state[S_MEAN_FEED] += -state[S_MEAN_FEED] * params[P_DT] / params[P_THERMAL_TIME]
@@ -472,21 +475,7 @@ def _maybe_start_hole(
 
 @kernel
 def _cut_in_hole(
-    params: np.ndarray,
-    state: np.ndarray,
-    holes: np.ndarray,
-    k: int,
-    spindle_on: bool,
-    tip: np.ndarray,
-    axis: np.ndarray,
-    tip_world: np.ndarray,
-    R: np.ndarray,
-    origin: np.ndarray,
-    cvel: np.ndarray,
-    subtree_com: np.ndarray,
-    xipos: np.ndarray,
-    ids: np.ndarray,
-    xfrc: np.ndarray,
+    params: np.ndarray, state: np.ndarray, holes: np.ndarray, k: int, spindle_on: bool, pose: BitPose, bodies: BodyPair
 ) -> tuple[float, float]:
     """The bit in hole ``k``: thrust on the bottom, feed, guidance, axial friction and
     the reaction torque. Returns (thrust, lateral force), N."""
@@ -494,8 +483,8 @@ def _cut_in_hole(
     u = holes[k, H_AXIS : H_AXIS + 3]
     depth = holes[k, H_DEPTH]
     through = holes[k, H_THROUGH] > 0.5
-    z = _dot(tip - entry, u)
-    v_tip = _relative_velocity(R, cvel, subtree_com, ids, tip_world)
+    z = _dot(pose.tip - entry, u)
+    v_tip = _relative_velocity(pose, bodies, pose.tip_world)
     z_rate = _dot(v_tip, u)
     wall = params[P_THICKNESS] / max(-u[2], MIN_ENTRY_COSINE)  # wall length along this axis
     thrust = 0.0
@@ -503,14 +492,13 @@ def _cut_in_hole(
         thrust = max(0.0, params[P_SURFACE_STIFFNESS] * (z - depth) + params[P_SURFACE_DAMPING] * z_rate)
     _feed(params, state, holes, k, spindle_on, thrust, wall)
     material_end = wall if holes[k, H_THROUGH] > 0.5 else holes[k, H_DEPTH]
-    lateral = _guide_bit(params, entry, u, z, material_end, tip, axis, R, origin, cvel, subtree_com, xipos, ids, xfrc)
+    lateral = _guide_bit(params, entry, u, z, material_end, pose, bodies)
     axial = -thrust - params[P_HOLE_FRICTION] * lateral * np.tanh(z_rate / params[P_SLIP_SPEED])
-    _apply_pair(xfrc, xipos, ids, _rotate(R, axial * u), tip_world)
+    _apply_pair(bodies, _rotate(pose.R, axial * u), pose.tip_world)
     if spindle_on:
         radius = params[P_BIT_RADIUS]
-        torque = (params[P_TORQUE_RATIO] * thrust * 2.0 * radius + params[P_HOLE_FRICTION] * lateral * radius) * _rotate(R, u)
-        xfrc[ids[ID_TOOL], 3:6] -= torque
-        xfrc[ids[ID_WORKPIECE], 3:6] += torque
+        torque = (params[P_TORQUE_RATIO] * thrust * 2.0 * radius + params[P_HOLE_FRICTION] * lateral * radius) * _rotate(pose.R, u)
+        _apply_spindle_torque(bodies, torque)
     return thrust, lateral
 
 
@@ -535,20 +523,7 @@ def _feed(params: np.ndarray, state: np.ndarray, holes: np.ndarray, k: int, spin
 
 @kernel
 def _guide_bit(
-    params: np.ndarray,
-    entry: np.ndarray,
-    u: np.ndarray,
-    z: float,
-    material_end: float,
-    tip: np.ndarray,
-    axis: np.ndarray,
-    R: np.ndarray,
-    origin: np.ndarray,
-    cvel: np.ndarray,
-    subtree_com: np.ndarray,
-    xipos: np.ndarray,
-    ids: np.ndarray,
-    xfrc: np.ndarray,
+    params: np.ndarray, entry: np.ndarray, u: np.ndarray, z: float, material_end: float, pose: BitPose, bodies: BodyPair
 ) -> float:
     """Two lateral spring-dampers at the ends of the bit's engaged section ``[s0, s1]``
     along the hole hold it on the axis (lateral and tilt stiffness), each capped at the
@@ -564,11 +539,11 @@ def _guide_bit(
         c_lat = 0.5 * params[P_HOLE_LATERAL_DAMPING] * np.sqrt(guide)
         cap = 0.5 * params[P_CRUSH_STRENGTH] * 2.0 * params[P_BIT_RADIUS] * engaged
         for s in (s0, s1):
-            point = tip - axis * (z - s)
+            point = pose.tip - pose.axis * (z - s)
             rel = point - entry
             offset = rel - _dot(rel, u) * u
-            point_world = origin + _rotate(R, point)
-            v = _relative_velocity(R, cvel, subtree_com, ids, point_world)
+            point_world = pose.origin + _rotate(pose.R, point)
+            v = _relative_velocity(pose, bodies, point_world)
             v_perp = v - _dot(v, u) * u
             f = -k_lat * offset - c_lat * v_perp
             magnitude = np.sqrt(_dot(f, f))
@@ -576,7 +551,7 @@ def _guide_bit(
                 f *= cap / magnitude
                 magnitude = cap
             lateral += magnitude
-            _apply_pair(xfrc, xipos, ids, _rotate(R, f), point_world)
+            _apply_pair(bodies, _rotate(pose.R, f), point_world)
     return lateral
 
 
@@ -615,18 +590,17 @@ def drilling_tick(
     tip_world = site_xpos[site]
     axis_world = site_xmat[site].reshape(3, 3)[:, 2].copy()
     tip = _rotate_back(R, tip_world - origin)
-    axis = _rotate_back(R, axis_world)
+    pose = BitPose(R, origin, tip, _rotate_back(R, axis_world), tip_world)
+    bodies = BodyPair(cvel, subtree_com, xipos, ids, xfrc)
     if spindle_on:
         _advance_noise(params, state, noise)
     k = _engaged_hole(params, state, holes, tip)
     state[S_ENGAGED_HOLE] = k
     stats[ST_TICKS] += 1.0
     if k < 0:
-        thrust, lateral = _rub_on_face(params, state, holes, spindle_on, tip, axis, tip_world, R, cvel, subtree_com, xipos, ids, xfrc)
+        thrust, lateral = _rub_on_face(params, state, holes, spindle_on, pose, bodies)
     else:
-        thrust, lateral = _cut_in_hole(
-            params, state, holes, k, spindle_on, tip, axis, tip_world, R, origin, cvel, subtree_com, xipos, ids, xfrc
-        )
+        thrust, lateral = _cut_in_hole(params, state, holes, k, spindle_on, pose, bodies)
     if thrust > 0.0:
         stats[ST_CONTACT_TICKS] += 1.0
     stats[ST_THRUST_SUM] += thrust
