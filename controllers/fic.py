@@ -169,22 +169,22 @@ _SIG = ["float64(float64, float64, float64, float64, float64)"]
 
 
 @ufunc(_SIG)
-def _divergence_force_ufunc(e, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
+def _divergence_force_ufunc(e: float, k: float, xb: float, fmax: float, beta: float) -> float:
     return _divergence_force(e, k, xb, fmax, beta)
 
 
 @ufunc(_SIG)
-def _stored_energy_ufunc(e_max, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
+def _stored_energy_ufunc(e_max: float, k: float, xb: float, fmax: float, beta: float) -> float:
     return _stored_energy(e_max, k, xb, fmax, beta)
 
 
 @ufunc(_SIG)
-def _convergence_stiffness_ufunc(e_max, k, xb, fmax, beta):  # type: ignore[no-untyped-def]
+def _convergence_stiffness_ufunc(e_max: float, k: float, xb: float, fmax: float, beta: float) -> float:
     return _convergence_stiffness(e_max, k, xb, fmax, beta)
 
 
 @ufunc(["float64(float64, float64, float64, float64, float64, float64, boolean)"])
-def _convergence_force_ufunc(e, e_max, k, xb, fmax, beta, continuous):  # type: ignore[no-untyped-def]
+def _convergence_force_ufunc(e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool) -> float:
     return _convergence_force(e, e_max, k, xb, fmax, beta, continuous)
 
 

@@ -28,6 +28,9 @@ import numpy as np
 
 from controllers.compiled import kernel
 
+# Columns of ArmPortInputs.sites (n_arms, 2).
+SITE_TCP, SITE_FT = 0, 1
+
 
 class ArmPortInputs(NamedTuple):
     """The arrays the arm ports' powers are computed from (views, refreshed in place).
@@ -87,7 +90,7 @@ class EnergyMonitor:
 
 
 @kernel
-def _integrate(energy, power, dt):  # type: ignore[no-untyped-def]
+def _integrate(energy: np.ndarray, power: np.ndarray, dt: float) -> None:
     for i in range(power.shape[0]):
         if power[i] >= 0.0:
             energy[i, 0] += power[i] * dt
@@ -96,7 +99,10 @@ def _integrate(energy, power, dt):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def integrate_arm_ports(jacobian, qvel, dof_index, site_xpos, sites, commanded, environment, out, energy, dt):  # type: ignore[no-untyped-def]
+def integrate_arm_ports(
+    jacobian: np.ndarray, qvel: np.ndarray, dof_index: np.ndarray, site_xpos: np.ndarray, sites: np.ndarray,
+    commanded: np.ndarray, environment: np.ndarray, out: np.ndarray, energy: np.ndarray, dt: float,
+) -> None:  # fmt: skip
     """:func:`arm_port_powers` into the first ``2 n_arms`` entries of ``out``, then one tick
     of every entry of ``out`` (W) into ``energy`` (one compiled call per tick)."""
     arm_port_powers(jacobian, qvel, dof_index, site_xpos, sites, commanded, environment, out)
@@ -104,7 +110,10 @@ def integrate_arm_ports(jacobian, qvel, dof_index, site_xpos, sites, commanded, 
 
 
 @kernel
-def arm_port_powers(jacobian, qvel, dof_index, site_xpos, sites, commanded, environment, out):  # type: ignore[no-untyped-def]
+def arm_port_powers(
+    jacobian: np.ndarray, qvel: np.ndarray, dof_index: np.ndarray, site_xpos: np.ndarray, sites: np.ndarray,
+    commanded: np.ndarray, environment: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
     """Per arm (W): the controller's wrench on the TCP twist ``J qdot``, and the
     environment's wrench (at the F/T site) on the F/T site's twist. ``sites`` rows:
     (TCP site, F/T site); ``out`` is flat: (controller, environment) per arm, in arm order."""
@@ -119,9 +128,10 @@ def arm_port_powers(jacobian, qvel, dof_index, site_xpos, sites, commanded, envi
         for r in range(6):
             p_ctrl += commanded[a, r] * twist[r]
         # F/T site velocity: v_ft = v_tcp + w x (p_ft - p_tcp)
-        dx = site_xpos[sites[a, 1], 0] - site_xpos[sites[a, 0], 0]
-        dy = site_xpos[sites[a, 1], 1] - site_xpos[sites[a, 0], 1]
-        dz = site_xpos[sites[a, 1], 2] - site_xpos[sites[a, 0], 2]
+        tcp, ft = sites[a, SITE_TCP], sites[a, SITE_FT]
+        dx = site_xpos[ft, 0] - site_xpos[tcp, 0]
+        dy = site_xpos[ft, 1] - site_xpos[tcp, 1]
+        dz = site_xpos[ft, 2] - site_xpos[tcp, 2]
         wx, wy, wz = twist[3], twist[4], twist[5]
         vx = twist[0] + wy * dz - wz * dy
         vy = twist[1] + wz * dx - wx * dz

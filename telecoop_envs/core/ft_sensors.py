@@ -17,12 +17,18 @@ import numpy as np
 from controllers.compiled import kernel
 from telecoop_envs.core.scene import ArmHandles
 
+# Columns of the per-arm index array (n_arms, 4).
+IX_FORCE_ADR, IX_TORQUE_ADR, IX_FT_SITE, IX_TOOL_BODY = range(4)
+
 
 @kernel
-def _flange_wrench_kernel(sensordata, site_xmat, site_xpos, subtree_com, index, tool_weight, out):  # type: ignore[no-untyped-def]
+def _flange_wrench_kernel(
+    sensordata: np.ndarray, site_xmat: np.ndarray, site_xpos: np.ndarray, subtree_com: np.ndarray,
+    index: np.ndarray, tool_weight: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
     """index rows: force adr, torque adr, F/T site, tool body; tool_weight (n, 3) N."""
     for a in range(index.shape[0]):
-        f_adr, t_adr, site, body = index[a, 0], index[a, 1], index[a, 2], index[a, 3]
+        f_adr, t_adr, site, body = index[a, IX_FORCE_ADR], index[a, IX_TORQUE_ADR], index[a, IX_FT_SITE], index[a, IX_TOOL_BODY]
         for r in range(3):
             f = 0.0
             t = 0.0
