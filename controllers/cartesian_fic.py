@@ -36,17 +36,19 @@ class CartesianFICArrays(NamedTuple):
     Attributes:
         axis: (N_AXIS_ROWS, 6) per-axis parameters, rows ``controllers.params.AXIS_*``.
         continuous: the continuous-at-switch convergence variant.
+        passive: the passive law (:mod:`controllers.fic`).
         state: (N_STATE_ROWS, 6) e_max and phase per axis, updated in place.
     """
 
     axis: np.ndarray
     continuous: bool
+    passive: bool
     state: np.ndarray
 
 
 @kernel
 def cartesian_fic_kernel(
-    error: np.ndarray, velocity: np.ndarray, axis: np.ndarray, continuous: bool, state: np.ndarray, wrench: np.ndarray
+    error: np.ndarray, velocity: np.ndarray, axis: np.ndarray, continuous: bool, passive: bool, state: np.ndarray, wrench: np.ndarray
 ) -> None:
     """Wrench for one tick into ``wrench`` (6), N and N m, from the pose ``error`` (6)
     and the device ``velocity`` (6); see :class:`CartesianFICArrays` for the rest."""
@@ -63,6 +65,7 @@ def cartesian_fic_kernel(
             axis[AXIS_ERROR_DB, i],
             axis[AXIS_RATE_DB, i],
             continuous,
+            passive,
         )
         state[STATE_E_MAX, i] = e_max
         state[STATE_PHASE, i] = phase
@@ -78,7 +81,9 @@ class CartesianFIC:
 
     def __init__(self, gains: TaskSpaceGains) -> None:
         self.gains = gains
-        self.arrays = CartesianFICArrays(axis=gains.packed_axes(), continuous=gains.continuous, state=np.zeros((N_STATE_ROWS, 6)))
+        self.arrays = CartesianFICArrays(
+            axis=gains.packed_axes(), continuous=gains.continuous, passive=gains.passive, state=np.zeros((N_STATE_ROWS, 6))
+        )
         self.wrench = np.zeros(6)
         self.reset()
 

@@ -25,6 +25,31 @@ interest. The integral has the closed form used in :func:`stored_energy`. The la
 published variant ``F = F_d(e_max)/e_max (2e - e_max)`` is continuous at the switch and
 has the same zero-work property; it is available as ``convergence="continuous"``.
 
+Passivity. Taken as printed, the law is passive for a release from rest but not along
+every error path. When the error grows again during a convergence without crossing zero,
+the printed rule switches back to divergence. The divergence field then assumes the energy
+``E(e)`` of a fresh excursion, more than the convergence left in the account, so partial
+cycles hand energy back: about +0.18 J per 0.15 <-> 0.20 m cycle with the authors'
+translation gains. The energy form's force at the switch, ``2 E(e_max)/e_max``, also
+exceeds ``F_max`` once ``e_max`` passes about 8 cm. ``law="passive"`` (the default) makes
+two changes:
+
+- a growing error re-enters divergence only where the axis holds at least the divergence
+  field's energy ``E(e)`` (:func:`convergence_account`: ``E(e_max)`` plus what the
+  convergence field has absorbed since). The excess is dissipated. Elsewhere the
+  convergence keeps its field, one conservative spring about ``e_max/2``, until the error
+  crosses zero or passes the held ``e_max``. At ``|e| = e_max`` that field holds exactly
+  ``E(e_max)``, the divergence field's energy there, so the switch keeps the account.
+  Near the target (below ``e_max/2``) the account always covers it, so the law settles
+  as the paper's does;
+- the energy form's force is saturated at ``F_max``, symmetrically about ``e_max/2``. A
+  mass released from rest at ``e_max`` still stops exactly at the target (the saturated
+  field is still odd about ``e_max/2``).
+
+Every excursion then returns at most what it stored. Over any closed error path from rest
+the law's net work on the robot is <= 0, and ``|F| <= F_max`` in every phase.
+``law="paper"`` keeps the law as printed, for comparison.
+
 The scalar kernels are compiled with numba and called from the 1 kHz torque loop; the
 public functions are numpy ufuncs built from the very same kernels.
 """
@@ -41,6 +66,7 @@ from controllers.compiled import kernel, ufunc
 DIVERGENCE = 1
 CONVERGENCE = 0
 CONVERGENCE_VARIANTS = ("energy", "continuous")
+LAWS = ("passive", "paper")
 
 
 @dataclass(frozen=True)
@@ -115,12 +141,50 @@ def _convergence_stiffness(e_max: float, k: float, xb: float, fmax: float, beta:
 
 
 @kernel
-def _convergence_force(e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool) -> float:
+def _convergence_force(e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool, saturated: bool) -> float:
+    """The convergence field; ``saturated`` bounds the energy form at ``F_max`` (the
+    continuous form is bounded by construction: ``|F| <= |F_d(e_max)| <= F_max``)."""
     if continuous:
         if abs(e_max) < 1e-12:
             return 0.0
         return _divergence_force(e_max, k, xb, fmax, beta) / e_max * (2.0 * e - e_max)
-    return _convergence_stiffness(e_max, k, xb, fmax, beta) * (e - 0.5 * e_max)
+    f = _convergence_stiffness(e_max, k, xb, fmax, beta) * (e - 0.5 * e_max)
+    if saturated:
+        return min(max(f, -fmax), fmax)
+    return f
+
+
+@kernel
+def _convergence_potential(u: float, stiffness: float, fmax: float, saturated: bool) -> float:
+    """Energy absorbed by the convergence field ``clip(K u, -F_max, F_max)`` as the error
+    moves from the attractor (``u = e - e_max/2 = 0``) to ``u`` (J)."""
+    a = abs(u)
+    if saturated and stiffness * a > fmax:
+        return fmax * a - 0.5 * fmax * fmax / stiffness
+    return 0.5 * stiffness * a * a
+
+
+@kernel
+def convergence_account(e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool, saturated: bool) -> float:
+    """The energy the axis holds at error ``e`` during a convergence from ``e_max`` (J):
+    what the divergence stored, ``E(e_max)``, plus what the convergence field has absorbed
+    since (negative while it has returned energy). The field is conservative, so this
+    depends on ``e`` only."""
+    a, c = abs(e), 0.5 * abs(e_max)
+    if continuous:
+        stiffness = 0.0 if c < 1e-12 else abs(_divergence_force(e_max, k, xb, fmax, beta)) / c
+    else:
+        stiffness = _convergence_stiffness(e_max, k, xb, fmax, beta)
+    moved = _convergence_potential(a - c, stiffness, fmax, saturated) - _convergence_potential(c, stiffness, fmax, saturated)
+    return _stored_energy(e_max, k, xb, fmax, beta) + moved
+
+
+@kernel
+def _divergence_affordable(e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool) -> bool:
+    """Whether a convergence may restart a divergence at ``e`` (same sign as ``e_max``,
+    smaller): only when the axis holds at least the divergence field's energy there,
+    ``E(e)``; the excess is dissipated."""
+    return _stored_energy(e, k, xb, fmax, beta) <= convergence_account(e, e_max, k, xb, fmax, beta, continuous, True)
 
 
 @kernel
@@ -136,6 +200,7 @@ def fic_axis_update(
     error_deadband: float,
     rate_deadband: float,
     continuous: bool,
+    passive: bool,
 ) -> tuple[float, float, int]:
     """One control tick of the stateful FIC law on one axis.
 
@@ -148,6 +213,11 @@ def fic_axis_update(
     drop the braking force and let the remaining speed overshoot the target. ``e_max``
     follows ``e`` during divergence and is held during convergence.
 
+    With ``passive`` (the module docstring), a growing error inside ``e_max`` re-enters
+    divergence only where the axis's energy account covers the divergence field's energy,
+    and the energy form is saturated at ``F_max``. Without it, the law is as printed: a
+    growing error always re-enters divergence.
+
     Returns:
         (force, e_max, phase): the axis force (N or N m), the updated signed largest
         error of the current excursion, and DIVERGENCE or CONVERGENCE.
@@ -155,10 +225,13 @@ def fic_axis_update(
     if e * e_max < 0.0 or abs(e) > abs(e_max):
         phase = DIVERGENCE
     elif abs(e_rate) > rate_deadband and not (phase == DIVERGENCE and abs(e) <= error_deadband):
-        phase = DIVERGENCE if e * e_rate > 0.0 else CONVERGENCE
+        if e * e_rate <= 0.0:
+            phase = CONVERGENCE
+        elif not passive or _divergence_affordable(e, e_max, k, xb, fmax, beta, continuous):
+            phase = DIVERGENCE
     if phase == DIVERGENCE:
         return _divergence_force(e, k, xb, fmax, beta), e, phase
-    return _convergence_force(e, e_max, k, xb, fmax, beta, continuous), e_max, phase
+    return _convergence_force(e, e_max, k, xb, fmax, beta, continuous, passive), e_max, phase
 
 
 # ---------------------------------------------------------------------------------------
@@ -183,9 +256,11 @@ def _convergence_stiffness_ufunc(e_max: float, k: float, xb: float, fmax: float,
     return _convergence_stiffness(e_max, k, xb, fmax, beta)
 
 
-@ufunc(["float64(float64, float64, float64, float64, float64, float64, boolean)"])
-def _convergence_force_ufunc(e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool) -> float:
-    return _convergence_force(e, e_max, k, xb, fmax, beta, continuous)
+@ufunc(["float64(float64, float64, float64, float64, float64, float64, boolean, boolean)"])
+def _convergence_force_ufunc(
+    e: float, e_max: float, k: float, xb: float, fmax: float, beta: float, continuous: bool, saturated: bool
+) -> float:
+    return _convergence_force(e, e_max, k, xb, fmax, beta, continuous, saturated)
 
 
 def _args(params: FICAxisParams) -> tuple[float, float, float, float]:
@@ -217,14 +292,26 @@ def convergence_stiffness(e_max: np.ndarray | float, params: FICAxisParams) -> n
     return _convergence_stiffness_ufunc(np.asarray(e_max, dtype=np.float64), *_args(params))
 
 
-def convergence_force(e: np.ndarray | float, e_max: np.ndarray | float, params: FICAxisParams, variant: str = "energy") -> np.ndarray:
+def convergence_force(
+    e: np.ndarray | float, e_max: np.ndarray | float, params: FICAxisParams, variant: str = "energy", law: str = "passive"
+) -> np.ndarray:
     """Convergence-phase force (N or N m) at error ``e`` after an excursion to ``e_max``.
 
-    ``variant="energy"`` is the paper's ``K_conv (e - e_max/2)``; ``"continuous"`` is the
-    later published ``F_d(e_max)/e_max (2e - e_max)``.
+    ``variant="energy"`` is the paper's ``K_conv (e - e_max/2)``, saturated at ``F_max``
+    under ``law="passive"``; ``"continuous"`` is the later published
+    ``F_d(e_max)/e_max (2e - e_max)``.
     """
     continuous = convergence_variant_is_continuous(variant)
-    return _convergence_force_ufunc(np.asarray(e, dtype=np.float64), np.asarray(e_max, dtype=np.float64), *_args(params), continuous)
+    saturated = law_is_passive(law)
+    e_array, e_max_array = np.asarray(e, dtype=np.float64), np.asarray(e_max, dtype=np.float64)
+    return _convergence_force_ufunc(e_array, e_max_array, *_args(params), continuous, saturated)
+
+
+def law_is_passive(law: str) -> bool:
+    """Validate a law name; True for the passive law (see the module docstring)."""
+    if law not in LAWS:
+        raise ValueError(f"unknown FIC law {law!r}; choose one of {LAWS}")
+    return law == "passive"
 
 
 def convergence_variant_is_continuous(variant: str) -> bool:

@@ -82,7 +82,7 @@ def _solve_spd_6(A: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
 # Rows of the per-axis state (n_arms, N_STATE_ROWS, 6).
 STATE_E_MAX, STATE_PHASE, STATE_ERROR, STATE_WRENCH, N_STATE_ROWS = range(5)
 # Entries of the packed scalar array.
-SCALAR_LAW, SCALAR_CONTINUOUS, SCALAR_NULL_KP, SCALAR_NULL_KD, SCALAR_MAX_TORQUE_STEP, N_SCALARS = range(6)
+SCALAR_LAW, SCALAR_CONTINUOUS, SCALAR_NULL_KP, SCALAR_NULL_KD, SCALAR_MAX_TORQUE_STEP, SCALAR_PASSIVE, N_SCALARS = range(7)
 # Rows of the per-arm joint array (n_arms, N_JOINT_ROWS, 7).
 JOINT_POSTURE, JOINT_TORQUE_LIMIT, N_JOINT_ROWS = range(3)
 
@@ -117,7 +117,7 @@ def task_space_torque_kernel(
         axis: (N_AXIS_ROWS, 6) per-axis parameters, rows ``AXIS_*``
             (:meth:`controllers.params.TaskSpaceGains.packed_axes`).
         scalars: (N_SCALARS,) entries ``SCALAR_*``: law, continuous (0/1), null-space kp,
-            kd, torque step per tick.
+            kd, torque step per tick, passive FIC law (0/1).
         joint: (n, N_JOINT_ROWS, 7) rows ``JOINT_*``: posture q0 and torque limit per arm.
         axis_state: (n, N_STATE_ROWS, 6) rows ``STATE_*``: e_max, phase, error, wrench per
             arm; updated.
@@ -127,6 +127,7 @@ def task_space_torque_kernel(
     """
     law = int(scalars[SCALAR_LAW])
     continuous = scalars[SCALAR_CONTINUOUS] != 0.0
+    passive = scalars[SCALAR_PASSIVE] != 0.0
     null_kp = scalars[SCALAR_NULL_KP]
     null_kd = scalars[SCALAR_NULL_KD]
     max_step = scalars[SCALAR_MAX_TORQUE_STEP]
@@ -180,6 +181,7 @@ def task_space_torque_kernel(
                     axis[AXIS_ERROR_DB, i],
                     axis[AXIS_RATE_DB, i],
                     continuous,
+                    passive,
                 )
                 axis_state[a, STATE_E_MAX, i] = e_max
                 axis_state[a, STATE_PHASE, i] = phase
@@ -243,6 +245,7 @@ class TaskSpaceImpedanceController:
         self._scalars[SCALAR_NULL_KP] = params.null_space.kp
         self._scalars[SCALAR_NULL_KD] = params.null_space.kd
         self._scalars[SCALAR_MAX_TORQUE_STEP] = params.limits.rate * dt
+        self._scalars[SCALAR_PASSIVE] = 1.0 if params.gains.passive else 0.0
         self._joint = np.empty((n_arms, N_JOINT_ROWS, ARM_DOF))
         self._joint[:, JOINT_POSTURE] = params.null_space.posture
         self._joint[:, JOINT_TORQUE_LIMIT] = params.limits.torque

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.fic import CONVERGENCE_VARIANTS, FICAxisParams
+from controllers.fic import CONVERGENCE_VARIANTS, FICAxisParams, law_is_passive
 
 # Panda facts (Franka data sheet; also the URDF's effort limits).
 PANDA_TORQUE_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)  # N m, joints 1-7
@@ -54,6 +54,9 @@ class TaskSpaceGains:
             The authors' code uses 0.01 in mixed units; 1 mm / 0.01 rad is the SI reading.
         rate_deadband: |de/dt| below which the phase is held (m/s, rad/s).
         convergence: "energy" (paper eq. 1, default) or "continuous" (later variant).
+        law: "passive" (default: a growing error inside ``e_max`` keeps the convergence
+            field, and the energy form saturates at ``F_max``; see :mod:`controllers.fic`)
+            or "paper" (the law as printed, which can return more energy than it stored).
     """
 
     axes: tuple[FICAxisParams, ...] = field(default_factory=_default_axes)
@@ -61,6 +64,7 @@ class TaskSpaceGains:
     error_deadband: tuple[float, ...] = (1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2)
     rate_deadband: tuple[float, ...] = (1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2)
     convergence: str = "energy"
+    law: str = "passive"
 
     def __post_init__(self) -> None:
         if len(self.axes) != 6 or not all(isinstance(a, FICAxisParams) for a in self.axes):
@@ -70,6 +74,7 @@ class TaskSpaceGains:
         _check_vector("TaskSpaceGains.rate_deadband", self.rate_deadband, 6)
         if self.convergence not in CONVERGENCE_VARIANTS:
             raise ValueError(f"unknown FIC convergence variant {self.convergence!r}; choose one of {CONVERGENCE_VARIANTS}")
+        law_is_passive(self.law)
 
     def packed_axes(self) -> np.ndarray:
         """The per-axis parameters as one contiguous (N_AXIS_ROWS, 6) array, rows ``AXIS_*``:
@@ -88,6 +93,11 @@ class TaskSpaceGains:
     def continuous(self) -> bool:
         """Whether the continuous-at-switch convergence variant is selected."""
         return self.convergence == "continuous"
+
+    @property
+    def passive(self) -> bool:
+        """Whether the passive law is selected (else the paper's law as printed)."""
+        return self.law == "passive"
 
 
 @dataclass(frozen=True)

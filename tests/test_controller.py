@@ -7,9 +7,10 @@ import xml.etree.ElementTree as ET
 import gymnasium as gym
 import numpy as np
 import pytest
+from fic_reference import axis_update
 
 from controllers import ControllerParams, TorqueLimits, make_controller
-from controllers.fic import CONVERGENCE, DIVERGENCE, FICAxisParams, divergence_force
+from controllers.fic import CONVERGENCE, DIVERGENCE, divergence_force
 from controllers.impedance import JJT_REGULARISATION
 from controllers.params import PANDA_TORQUE_LIMITS, TaskSpaceGains
 from controllers.robot_description import panda_description_dir
@@ -64,41 +65,14 @@ def test_kernel_matches_the_equation(name: str) -> None:
     np.testing.assert_allclose(tau[0], _numpy_torque(pm, ref, law, params), rtol=1e-9, atol=1e-9)
 
 
-def _plain_divergence_force(e: float, p: FICAxisParams) -> float:
-    """F = (K_zeta + exp(beta e^2)) e inside x_b, F_max sign(e) beyond (paper eq. 2)."""
-    return p.f_max * np.sign(e) if abs(e) > p.x_b else (p.k_zeta + np.exp(p.beta * e * e)) * e
-
-
-def _plain_convergence_force(e: float, e_max: float, p: FICAxisParams, variant: str) -> float:
-    """Energy form 4 E(e_max)/e_max^2 (e - e_max/2) (paper eq. 1), or the continuous form."""
-    if variant == "continuous":
-        return _plain_divergence_force(e_max, p) / e_max * (2.0 * e - e_max) if abs(e_max) >= 1e-12 else 0.0
-    a = abs(e_max)
-    inside = min(a, p.x_b)
-    energy = 0.5 * p.k_zeta * inside**2 + (np.exp(p.beta * inside**2) - 1.0) / (2.0 * p.beta) + p.f_max * max(0.0, a - p.x_b)
-    stiffness = 2.0 * (p.k_zeta + 1.0) if a < 1e-9 else 4.0 * energy / (a * a)
-    return stiffness * (e - 0.5 * e_max)
-
-
-def _plain_fic_axis(e: float, rate: float, e_max: float, phase: int, p: FICAxisParams, gains: TaskSpaceGains, i: int):
-    """The stateful per-axis law (paper eq. 1-2, the authors' phase rule) in plain Python:
-    diverge while |e| grows, converge toward e_max/2 while it shrinks, with dead-bands."""
-    if e * e_max < 0.0 or abs(e) > abs(e_max):
-        phase = DIVERGENCE
-    elif abs(rate) > gains.rate_deadband[i] and not (phase == DIVERGENCE and abs(e) <= gains.error_deadband[i]):
-        phase = DIVERGENCE if e * rate > 0.0 else CONVERGENCE
-    if phase == DIVERGENCE:
-        return _plain_divergence_force(e, p), e, phase
-    return _plain_convergence_force(e, e_max, p, gains.convergence), e_max, phase
-
-
+@pytest.mark.parametrize("law", ["passive", "paper"])
 @pytest.mark.parametrize("variant", ["energy", "continuous"])
-def test_kernel_matches_the_stateful_law_along_a_moving_reference(variant: str) -> None:
+def test_kernel_matches_the_stateful_law_along_a_moving_reference(variant: str, law: str) -> None:
     """Tick by tick along a reference that moves with a desired twist while the arm moves:
     the error rate (desired twist - J qdot) sets the phases, both phases occur, and every
     tick's torque equals paper eq. 4 with the stateful FIC law computed in plain Python."""
     pm = PandaModel("dremel")
-    gains = TaskSpaceGains(convergence=variant)
+    gains = TaskSpaceGains(convergence=variant, law=law)
     params = ControllerParams(gains=gains, limits=TorqueLimits(rate=1e12))
     controller = make_controller("fic", params)
     controller.reset(np.zeros((1, 7)))
@@ -122,7 +96,7 @@ def test_kernel_matches_the_stateful_law_along_a_moving_reference(variant: str) 
         rate = ref.twist[0] - J @ dq
         force = np.empty(6)
         for i, axis in enumerate(gains.axes):
-            force[i], e_max[i], phase[i] = _plain_fic_axis(e[i], rate[i], e_max[i], phase[i], axis, gains, i)
+            force[i], e_max[i], phase[i] = axis_update(e[i], rate[i], e_max[i], phase[i], axis, gains, i)
         phases_seen.update(int(p) for p in phase)
         np.testing.assert_array_equal(controller.phase[0], phase)
         wrench = force - np.array(gains.damping) * (J @ dq)

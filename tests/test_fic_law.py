@@ -82,12 +82,12 @@ def _release_from(e0: float, p: FICAxisParams, continuous: bool, mass: float = 2
     e_max, phase = 0.0, DIVERGENCE
     pulled = np.linspace(0.0, e0, 400)
     for prev, e in itertools.pairwise(pulled):
-        _, e_max, phase = fic_axis_update(e, (e - prev) / dt, e_max, phase, p.k_zeta, p.x_b, p.f_max, p.beta, 1e-4, 1e-3, continuous)
+        _, e_max, phase = fic_axis_update(e, (e - prev) / dt, e_max, phase, p.k_zeta, p.x_b, p.f_max, p.beta, 1e-4, 1e-3, continuous, True)
     stored = float(fic.stored_energy(e0, p))
     e, v = e0, 0.0  # e = x_d - x; the mass moves with x, so de/dt = -v
     history, kinetic_max = [e], 0.0
     for _ in range(200_000):
-        f, e_max, phase = fic_axis_update(e, -v, e_max, phase, p.k_zeta, p.x_b, p.f_max, p.beta, 1e-4, 1e-3, continuous)
+        f, e_max, phase = fic_axis_update(e, -v, e_max, phase, p.k_zeta, p.x_b, p.f_max, p.beta, 1e-4, 1e-3, continuous, True)
         v += f / mass * dt  # semi-implicit Euler, force along +x
         e -= v * dt
         history.append(e)
@@ -110,7 +110,7 @@ def test_undamped_mass_released_at_e_max_stops_at_target(continuous: bool, e0: f
 
 def test_fic_axis_phase_rules() -> None:
     p = TRANSLATION
-    args = (p.k_zeta, p.x_b, p.f_max, p.beta, 1e-3, 1e-3, False)
+    args = (p.k_zeta, p.x_b, p.f_max, p.beta, 1e-3, 1e-3, False, True)
     f, e_max, phase = fic_axis_update(0.02, 0.1, 0.0, DIVERGENCE, *args)
     assert phase == DIVERGENCE and e_max == 0.02 and f == pytest.approx(fic.divergence_force(0.02, p))
     f, e_max, phase = fic_axis_update(0.015, -0.1, 0.02, DIVERGENCE, *args)

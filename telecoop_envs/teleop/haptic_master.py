@@ -178,7 +178,7 @@ def _secant_tanh(v: float) -> float:
 @kernel
 def _motor_wrench(
     state: np.ndarray, replica_wrench: np.ndarray, params: np.ndarray, scalars: np.ndarray,
-    she_axis: np.ndarray, she_continuous: bool, she_state: np.ndarray, out: np.ndarray,
+    she_axis: np.ndarray, she_continuous: bool, she_passive: bool, she_state: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """``F_M = FIC_SHE + K_A F_FB``, saturated at the motor limits, into ``out`` rows
     ``W_MOTOR`` (total), ``W_SHE`` and ``W_FEEDBACK`` (its two scaled shares)."""
@@ -188,7 +188,7 @@ def _motor_wrench(
     for i in range(6):
         error[i] = -state[ROW_POSITION, i]
         velocity[i] = state[ROW_VELOCITY, i]
-    cartesian_fic_kernel(error, velocity, she_axis, she_continuous, she_state, she)
+    cartesian_fic_kernel(error, velocity, she_axis, she_continuous, she_passive, she_state, she)
     total = np.empty(6)
     for i in range(6):
         total[i] = she[i] + params[DOF_FEEDBACK, i] * replica_wrench[i]
@@ -239,7 +239,7 @@ def _grasp_tick(state: np.ndarray, squeeze: bool, params: np.ndarray, scalars: n
 @kernel
 def device_tick(
     state: np.ndarray, hand_target: np.ndarray, squeeze: bool, replica_wrench: np.ndarray, params: np.ndarray,
-    scalars: np.ndarray, she_axis: np.ndarray, she_continuous: bool, she_state: np.ndarray, out: np.ndarray,
+    scalars: np.ndarray, she_axis: np.ndarray, she_continuous: bool, she_passive: bool, she_state: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
     """One tick of the handle and grasp under hand, FIC_SHE and fed-back wrench.
 
@@ -250,11 +250,11 @@ def device_tick(
         replica_wrench: (6) the wrench received from the replica, N and N m.
         params: (N_DOF_ROWS, 7) per-DoF parameters, rows ``DOF_*``.
         scalars: (N_SCALARS,) entries ``SC_*``.
-        she_axis, she_continuous, she_state: FIC_SHE (:class:`CartesianFICArrays`).
+        she_axis, she_continuous, she_passive, she_state: FIC_SHE (:class:`CartesianFICArrays`).
         out: (N_WRENCH_ROWS, 6) hand, motor, SHE share and feedback share wrenches.
     """
     dt = scalars[SC_DT]
-    _motor_wrench(state, replica_wrench, params, scalars, she_axis, she_continuous, she_state, out)
+    _motor_wrench(state, replica_wrench, params, scalars, she_axis, she_continuous, she_passive, she_state, out)
     for i in range(6):
         hand = params[DOF_HAND_K, i] * (hand_target[ROW_POSITION, i] - state[ROW_POSITION, i]) + params[DOF_HAND_D, i] * (
             hand_target[ROW_VELOCITY, i] - state[ROW_VELOCITY, i]
