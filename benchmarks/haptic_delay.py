@@ -5,7 +5,7 @@ drills one hole in the pad-secured pine brick through the simulated Sigma.7 mast
 every one-way delay x bandwidth x controller of the grid (the same delay and rate in both
 directions; 100 Hz hand commands, ``frame_skip=10``; at most ``--time`` seconds per
 episode). Reported per cell: stability (no divergence; peak joint speed; the
-controller's injected energy), whether the hole was finished (10 mm deep within 2 mm) and
+passivity observer's energy and running minimum per port), whether the hole was finished (10 mm deep within 2 mm) and
 how long it took, the hole's position error and depth, and the mean thrust while the bit
 touched the wood. The paper claims FIC stays stable up to 1 s and 20 Hz.
 
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -35,7 +36,7 @@ FRAME_SKIP = 10  # 100 Hz hand commands
 TARGET = 2  # pattern point
 
 
-def run_cell(controller: str, delay: float, bandwidth: float, seconds: float, seed: int = 0) -> dict[str, float]:
+def run_cell(controller: str, delay: float, bandwidth: float, seconds: float, seed: int = 0) -> dict[str, Any]:
     env = gym.make(
         ENV_ID, controller=controller, action_mode="haptic", frame_skip=FRAME_SKIP, delay=delay, bandwidth=bandwidth,
         targets=(TARGET,), max_episode_steps=int(round(seconds * 1000 / FRAME_SKIP)),
@@ -66,7 +67,7 @@ def run_cell(controller: str, delay: float, bandwidth: float, seconds: float, se
         if (holes or hole)
         else float("nan")
     )
-    energy = info.get("energy", {})
+    observed = info.get("passivity", {})
     env.close()
     return {
         "diverged": failure is not None,
@@ -77,10 +78,12 @@ def run_cell(controller: str, delay: float, bandwidth: float, seconds: float, se
         "hole_depth_mm": 1e3 * (holes[0][0] if holes else (hole.depth if hole else 0.0)),
         "mean_thrust_N": thrust_sum / contact if contact else 0.0,
         "peak_joint_speed_rad_s": peak_speed,
-        "controller_energy_in_J": energy.get("controller_left", {}).get("in", float("nan")),
-        "controller_energy_out_J": energy.get("controller_left", {}).get("out", float("nan")),
-        "hand_energy_in_J": energy.get("hand", {}).get("in", float("nan")),
-        "channel_master_energy_in_J": energy.get("channel_master", {}).get("in", float("nan")),
+        # passivity observer, energy into each element (J): its value at the end and its minimum
+        **{
+            f"{port}_{kind}_J": float(observed.get(port, {}).get(kind, float("nan")))
+            for port in ("controller_left", "reference_left", "environment_left", "hand", "master_she", "channel_master")
+            for kind in ("energy", "minimum")
+        },
     }
 
 

@@ -11,6 +11,7 @@ from gymnasium.utils.env_checker import check_env
 from controllers.state import TaskReference
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from telecoop_envs import TeleCoopEnv, unwrap
+from telecoop_envs.core.passivity_observer import ArmPortInputs, PassivityObserver
 from telecoop_envs.teleop.channel import ChannelConfig
 from telecoop_envs.teleop.haptic_coupling import HapticConfig, HapticTeleoperation
 from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams
@@ -123,7 +124,7 @@ def test_via_point_commands_and_observations_cross_the_delayed_channel() -> None
 
 
 def test_fic_teleoperation_stays_bounded_under_1s_delay_at_20hz() -> None:
-    env = _haptic_env(controller="fic", delay=1.0, bandwidth=20.0, targets=(2,))
+    env = _haptic_env(controller="fic", delay=1.0, bandwidth=20.0, targets=(2,), reset_noise_scale=0.0)
     task = unwrap(env, TeleCoopEnv)
     operator = HapticDrillingOperator(env)
     obs, info = env.reset(seed=0)
@@ -135,9 +136,12 @@ def test_fic_teleoperation_stays_bounded_under_1s_delay_at_20hz() -> None:
         if terminated:
             break
     assert peak_speed < 2.0  # rad/s, under the Panda's 2.175-2.61 rad/s ratings
-    energy = info["energy"]
-    assert energy["controller_left"]["in"] < 5.0  # J: the controller returns only what it stored
-    assert energy["channel_master"]["in"] < energy["hand"]["in"]  # the channel adds less than the hand put in
+    observed = info["passivity"]
+    # From the home posture (no reset noise: the null-space spring starts unloaded) the
+    # passive elements took in energy and never gave back more than they had taken
+    for port in ("controller_left", "master_she", "environment_left"):
+        assert observed[port]["passive"], (port, observed[port])
+    assert observed["hand"]["energy"] < 0.0  # the operator's hand is the energy source
     env.close()
 
 
@@ -155,20 +159,46 @@ def test_bad_teleoperation_kwargs_raise(kwargs: dict, message: str) -> None:
         gym.make("TeleCoop/ViaPointReach-v0", **kwargs)
 
 
-def test_energy_monitor_reports_every_port() -> None:
-    """Free-space reaching: the controllers inject and absorb energy; the environment ports
-    (F/T wrench on the tool, hands touching nothing) carry only the hand's inertial load, a
-    net of the order of its kinetic energy (0.7 kg at ~0.2 m/s: ~0.01 J)."""
-    env = gym.make("TeleCoop/ViaPointReach-v0")
+def test_passivity_observer_reports_every_port() -> None:
+    """Free-space reaching from the home pose: every port is observed; the controllers took
+    in energy and stayed passive while the operator's set-points (the reference ports)
+    supplied it."""
+    env = gym.make("TeleCoop/ViaPointReach-v0", reset_noise_scale=0.0)
     env.action_space.seed(0)
     env.reset(seed=0)
     for _ in range(30):
         _, _, _, _, info = env.step(env.action_space.sample())
-    energy = info["energy"]
-    assert set(energy) == {"controller_left", "environment_left", "controller_right", "environment_right"}
+    observed = info["passivity"]
+    assert set(observed) == {f"{kind}_{arm}" for kind in ("controller", "reference", "environment") for arm in ("left", "right")}
     for arm in ("left", "right"):
-        ctrl = energy[f"controller_{arm}"]
-        assert 0.0 < ctrl["in"] < 50.0 and 0.0 < ctrl["out"] < 50.0
-        assert ctrl["net"] == pytest.approx(ctrl["in"] - ctrl["out"])
-        assert abs(energy[f"environment_{arm}"]["net"]) < 0.03
+        assert observed[f"controller_{arm}"]["passive"] and observed[f"controller_{arm}"]["energy"] > 0.0
+        assert observed[f"reference_{arm}"]["energy"] < 0.0  # the operator moved the set-points
+        assert observed[f"reference_{arm}"]["minimum"] <= observed[f"reference_{arm}"]["energy"]
     env.close()
+
+
+def test_the_observer_sees_a_damper_as_passive_and_a_negative_damper_as_active() -> None:
+    dt = 0.001
+    observer = PassivityObserver([], _NO_ARMS, ("damper", "negative_damper"), dt)
+    velocity = 0.3 * np.sin(np.linspace(0.0, 20.0, 4000))
+    for v in velocity:
+        observer.external_power[:] = (2.0 * v * v, -2.0 * v * v)  # into the element: -F v with F = -b v, b = +-2
+        observer.tick(np.zeros((0, 6)))
+    report = observer.report()
+    expected = 2.0 * float(np.sum(velocity**2)) * dt
+    assert report["damper"]["passive"] and report["damper"]["energy"] == pytest.approx(expected)
+    assert not report["negative_damper"]["passive"] and report["negative_damper"]["minimum"] == pytest.approx(-expected)
+
+
+_NO_ARMS = ArmPortInputs(
+    jacobian=np.zeros((0, 6, 1)),
+    qvel=np.zeros(1),
+    bias=np.zeros(1),
+    dof_index=np.zeros((0, 7), dtype=np.int64),
+    site_xpos=np.zeros((1, 3)),
+    sites=np.zeros((0, 2), dtype=np.int64),
+    torque=np.zeros((0, 7)),
+    wrench=np.zeros((0, 6)),
+    damping=np.zeros(6),
+    reference=np.zeros((0, 24)),
+)

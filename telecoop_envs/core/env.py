@@ -5,7 +5,7 @@ constant): each ``step()`` hands one operator action to the operator link
 (:mod:`telecoop_envs.teleop.operator_link`: via-points or a haptic master, across the
 channel), then runs ``frame_skip`` physics ticks of 1 ms, each ``mj_step1`` -> what the
 channel delivers and the references -> both arms' controllers -> tick models (materials,
-co-workers) -> energy monitor -> ``mj_step2``.
+co-workers) -> passivity observer -> ``mj_step2``.
 
 A task subclasses :class:`TeleCoopEnv` and overrides hooks; none is required. Hooks that
 describe the task are queries, called once while the base is constructed, and must not
@@ -45,9 +45,9 @@ from controllers.so3 import orientation_error
 from controllers.state import ARM_DOF
 from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
 from telecoop_envs.core.divergence import DivergenceDetector
-from telecoop_envs.core.energy_monitor import ArmPortInputs, EnergyMonitor
 from telecoop_envs.core.ft_sensors import FlangeWrenchSensors
 from telecoop_envs.core.observations import Observation, ObservationField, ObservationLayout
+from telecoop_envs.core.passivity_observer import ArmPortInputs, PassivityObserver
 from telecoop_envs.core.robot_state import MujocoRobotState
 from telecoop_envs.core.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
 from telecoop_envs.core.tick_model import TickModel
@@ -237,17 +237,21 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self.observation_space = self.observation_layout.space()
 
     def _build_monitors(self) -> None:
-        """F/T sensors, the energy monitor on every port, the divergence detector."""
+        """F/T sensors, the passivity observer on every port, the divergence detector."""
         self.flange_sensors = FlangeWrenchSensors(self.model, self.data, self.arms)
         arm_inputs = ArmPortInputs(
             jacobian=self.robot.state.jacobian,
             qvel=self.data.qvel,
+            bias=self.data.qfrc_bias,
             dof_index=self.robot.state.dof_index,
             site_xpos=self.data.site_xpos,
             sites=np.array([[a.tcp_site, a.ft_site] for a in self.arms], dtype=np.int64),
-            commanded=self.controller.wrench,
+            torque=self.controller.torque,
+            wrench=self.controller.wrench,
+            damping=np.array(self.controller.params.gains.damping, dtype=np.float64),
+            reference=self.trajectory.reference.packed,
         )
-        self.energy = EnergyMonitor([a.name for a in self.arms], arm_inputs, self.link.energy_ports(), self.model.opt.timestep)
+        self.passivity = PassivityObserver([a.name for a in self.arms], arm_inputs, self.link.energy_ports(), self.model.opt.timestep)
         self.divergence = DivergenceDetector(self.data, self.arms)
 
     def add_tick_model(self, model: TickModel) -> None:
@@ -357,7 +361,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._set_physics_state(qpos, np.zeros(self.model.nv))
         self.initialize_episode()
         self._reset_link()
-        self.energy.reset()
+        self.passivity.reset()
         self._failed = False
         return self._observation(), self._info()
 
@@ -449,7 +453,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     def _simulate(self, n_ticks: int) -> None:
         """The 1 kHz loop, ``n_ticks`` times: what the channel delivers, paths, both
-        controllers, tick models, energy monitor, physics; the operator's delayed view of
+        controllers, tick models, passivity observer, physics; the operator's delayed view of
         the replica is sampled at the channel's rate."""
         m, d = self.model, self.data
         robot, trajectory, controller, link = self.robot, self.trajectory, self.controller, self.link
@@ -459,8 +463,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             tick_model.begin_step(n_ticks, self.np_random)
         self.divergence.begin_step()
         direct, feedback, link_ports = link.passes_through, link.has_feedback, bool(link.energy_ports())
-        read_wrench = self.flange_sensors.read
-        energy_tick, link_power = self.energy.tick, self.energy.external_power
+        read_wrench, read_wrench_into = self.flange_sensors.read, self.flange_sensors.read_into
+        observe, link_power, step_wrench = self.passivity.tick, self.passivity.external_power, self.flange_sensors.step_wrench
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
             tick = self._tick
@@ -475,8 +479,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                     tick_model.apply()
             if link_ports:
                 link.write_port_powers(link_power)
-            energy_tick(wrench)
             mujoco.mj_step2(m, d)
+            # the observer after the step: its velocities (the new ones) move each port
+            # over the tick (q' = q + dt v'), and the F/T reading is this step's wrench
+            observe(read_wrench_into(step_wrench))
             self._tick += 1
         mujoco.mj_forward(m, d)  # the step-end sample for the channel is taken by _observation
 
@@ -559,7 +565,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                 "phase": self.controller.phase[i].copy(),
                 "torque": self.controller.torque[i].copy(),
             }
-        info["energy"] = self.energy.report()
+        info["passivity"] = self.passivity.report()
         info.update(self.link.info())
         info.update(self.task_info())
         return info

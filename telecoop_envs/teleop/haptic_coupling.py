@@ -242,13 +242,14 @@ class HapticTeleoperation:
         return self._reach.copy()
 
     def write_port_powers(self, out: np.ndarray) -> None:
-        """This tick's power (W) at :data:`ENERGY_PORTS` into ``out`` (3): the hand on the
-        handle, FIC_SHE on the handle, and the fed-back wrench ``K_A F_FB`` rendered on the
-        handle (the channel's master port)."""
+        """This tick's power (W) into the elements of :data:`ENERGY_PORTS`, written to ``out``
+        (3): the hand, FIC_SHE, and the channel at the master's port (it renders the
+        fed-back wrench ``K_A F_FB`` on the handle); each ``-(its wrench on the handle) .
+        v_master``."""
         master = self.master
-        out[0] = master.hand_wrench @ master.velocity
-        out[1] = master.she_wrench @ master.velocity
-        out[2] = master.feedback_wrench @ master.velocity
+        out[0] = -(master.hand_wrench @ master.velocity)
+        out[1] = -(master.she_wrench @ master.velocity)
+        out[2] = -(master.feedback_wrench @ master.velocity)
 
     def info(self) -> dict[str, Any]:
         """The master's state for the env's ``info["master"]``."""

@@ -1,0 +1,188 @@
+"""Time-domain passivity observer on the loop's ports (Hannaford and Ryu, IEEE T-RO 2002).
+
+Per port the observer integrates, every tick, the power flowing *into* the element named
+by the port, from the efforts actually applied (torques after the controller's clamps)
+and the measured flows: ``E(n) = sum_k P_in(k) dt`` (J since reset). It runs after each
+physics step: the efforts are the step's, held over the tick, and the velocities the
+step's new ones, with which the integrator moves the joints (``q' = q + dt v'``), so each
+term is the work done over the tick. An element that
+starts at rest is passive while ``E(n) >= 0``. It may store energy and give it back, but
+never more than it took in. A negative ``E(n)`` shows where energy is generated. The
+report gives ``E``, its running minimum and whether the port has stayed passive.
+
+Ports, each as "energy into ...":
+
+- ``controller_<arm>``: the arm's impedance controller as a two-port between the robot
+  and its reference. Robot side: ``-(tau - tau_bias - J^T F_ff) . qdot``, the applied
+  joint torque less the gravity and Coriolis compensation (whose work only cancels
+  gravity's) and less the feed-forward wrench. Reference side: ``F_spring . xdot_d``, the
+  stiffness force (``commanded wrench + D J qdot - F_ff``) on the moving set-point;
+- ``reference_<arm>``: whatever drives that set-point (the via-point path, or the
+  channel's replica port in haptic mode): ``-(F_spring . xdot_d + F_ff . J qdot)``. An
+  operator who moves the set-point is an energy source: this port goes negative;
+- ``environment_<arm>``: the world the tool touches, ``-F_env . v`` at the F/T site
+  (``F_env``: the environment's wrench on the tool);
+- in haptic mode ``hand``, ``master_she`` and ``channel_master``: the operator's hand
+  (an energy source), FIC_SHE, and the channel at the master's port (the fed-back wrench
+  rendered on the handle), each ``-(wrench on the handle) . v_master``.
+
+What the robot side leaves out: the dynamics compensation ``tau_bias`` (gravity plus
+Coriolis, MuJoCo's ``qfrc_bias``). Gravity's share only trades with the potential
+energy. The Coriolis share does work, ``qdot . c(q, qdot)``, which grows with the cube of
+the speed: about 10 % of the arms' kinetic energy in fast free-space reaching. The tared
+F/T sensor also sees each tool's own inertia, so in free space the environment port
+carries the tool's kinetic energy.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from controllers.compiled import kernel
+from controllers.state import REF_TWIST, REF_WRENCH
+
+# Columns of ArmPortInputs.sites (n_arms, 2).
+SITE_TCP, SITE_FT = 0, 1
+# The ports of each arm, in this order.
+ARM_PORTS = ("controller", "reference", "environment")
+PORT_CONTROLLER, PORT_REFERENCE, PORT_ENVIRONMENT, N_ARM_PORTS = range(4)
+# A port whose energy dips below this (J) has generated energy (round-off stays far below).
+PASSIVITY_TOLERANCE = 1e-9
+
+
+class ArmPortInputs(NamedTuple):
+    """The arrays the arm ports' powers are computed from (views, refreshed in place).
+
+    Attributes:
+        jacobian: (n_arms, 6, nv) world-aligned TCP Jacobians.
+        qvel: (nv,) joint velocities, rad/s.
+        bias: (nv,) gravity and Coriolis forces the controller compensates, N m.
+        dof_index: (n_arms, 7) each arm's joints in ``qvel`` and the Jacobian.
+        site_xpos: (nsite, 3) site positions, world frame, m.
+        sites: (n_arms, 2) rows of each arm's TCP site and F/T site (``SITE_*``).
+        torque: (n_arms, 7) the torques applied, after the controller's clamps, N m.
+        wrench: (n_arms, 6) each controller's commanded task wrench ``F - D xdot + F_ff``.
+        damping: (6,) the task-space damping D per axis.
+        reference: (n_arms, REFERENCE_SIZE) the references the controllers follow.
+    """
+
+    jacobian: np.ndarray
+    qvel: np.ndarray
+    bias: np.ndarray
+    dof_index: np.ndarray
+    site_xpos: np.ndarray
+    sites: np.ndarray
+    torque: np.ndarray
+    wrench: np.ndarray
+    damping: np.ndarray
+    reference: np.ndarray
+
+
+class PassivityObserver:
+    """Observed energy (J) per named port: three per arm (``ARM_PORTS``), then the ports
+    other elements own (e.g. a haptic master's), whose powers those elements write into
+    :attr:`external_power` every tick.
+
+    Args:
+        arm_names: the arms, in order.
+        arm_inputs: the arrays the arm ports' powers are computed from.
+        external_ports: names of the other ports.
+        dt: tick, s.
+    """
+
+    def __init__(self, arm_names: Sequence[str], arm_inputs: ArmPortInputs, external_ports: Sequence[str], dt: float) -> None:
+        self.dt = float(dt)
+        self.ports = tuple(f"{kind}_{name}" for name in arm_names for kind in ARM_PORTS) + tuple(external_ports)
+        self._arm_inputs = arm_inputs
+        self.energy = np.zeros(len(self.ports))  # into each element since reset, J
+        self.minimum = np.zeros(len(self.ports))  # running minimum of energy, J
+        self.power = np.zeros(len(self.ports))  # this tick's power into each element, W
+        self.external_power = self.power[N_ARM_PORTS * len(arm_names) :]
+
+    def reset(self) -> None:
+        self.energy[:] = 0.0
+        self.minimum[:] = 0.0
+
+    def tick(self, environment: np.ndarray) -> None:
+        """The arm ports' powers from this tick's state and ``environment`` (n_arms, 6), the
+        environment wrench at each F/T sensor, then one tick of every port (the external
+        ports' powers must already be in :attr:`external_power`)."""
+        observe_ports(*self._arm_inputs, environment, self.power, self.energy, self.minimum, self.dt)
+
+    def report(self) -> dict[str, dict[str, float | bool]]:
+        """Per port: ``energy`` into the element since reset and its running ``minimum``
+        (J), and whether it stayed ``passive`` (the minimum never below -1e-9 J)."""
+        return {
+            p: {
+                "energy": float(self.energy[i]),
+                "minimum": float(self.minimum[i]),
+                "passive": bool(self.minimum[i] >= -PASSIVITY_TOLERANCE),
+            }
+            for i, p in enumerate(self.ports)
+        }
+
+
+@kernel
+def integrate_ports(power: np.ndarray, energy: np.ndarray, minimum: np.ndarray, dt: float) -> None:
+    """One tick of the observer: ``E += P dt`` per port, and its running minimum."""
+    for i in range(power.shape[0]):
+        energy[i] += power[i] * dt
+        minimum[i] = min(minimum[i], energy[i])
+
+
+@kernel
+def observe_ports(
+    jacobian: np.ndarray, qvel: np.ndarray, bias: np.ndarray, dof_index: np.ndarray, site_xpos: np.ndarray,
+    sites: np.ndarray, torque: np.ndarray, wrench: np.ndarray, damping: np.ndarray, reference: np.ndarray,
+    environment: np.ndarray, power: np.ndarray, energy: np.ndarray, minimum: np.ndarray, dt: float,
+) -> None:  # fmt: skip
+    """:func:`arm_port_powers` into the arm entries of ``power``, then one tick of every
+    port (one compiled call per tick)."""
+    arm_port_powers(jacobian, qvel, bias, dof_index, site_xpos, sites, torque, wrench, damping, reference, environment, power)
+    integrate_ports(power, energy, minimum, dt)
+
+
+@kernel
+def arm_port_powers(
+    jacobian: np.ndarray, qvel: np.ndarray, bias: np.ndarray, dof_index: np.ndarray, site_xpos: np.ndarray,
+    sites: np.ndarray, torque: np.ndarray, wrench: np.ndarray, damping: np.ndarray, reference: np.ndarray,
+    environment: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """Per arm (W, into each element): controller (robot side and reference side),
+    reference driver and environment, written to ``out`` at ``N_ARM_PORTS * arm +
+    PORT_*`` (see the module docstring)."""
+    twist = np.empty(6)
+    for a in range(dof_index.shape[0]):
+        for r in range(6):
+            v = 0.0
+            for c in range(dof_index.shape[1]):
+                v += jacobian[a, r, dof_index[a, c]] * qvel[dof_index[a, c]]
+            twist[r] = v
+        robot_side = 0.0
+        for c in range(dof_index.shape[1]):
+            dof = dof_index[a, c]
+            robot_side -= (torque[a, c] - bias[dof]) * qvel[dof]
+        feed_forward, setpoint = 0.0, 0.0
+        for r in range(6):
+            f_ff = reference[a, REF_WRENCH + r]
+            spring = wrench[a, r] + damping[r] * twist[r] - f_ff
+            feed_forward += f_ff * twist[r]
+            setpoint += spring * reference[a, REF_TWIST + r]
+        # F/T site velocity: v_ft = v_tcp + w x (p_ft - p_tcp)
+        tcp, ft = sites[a, SITE_TCP], sites[a, SITE_FT]
+        dx = site_xpos[ft, 0] - site_xpos[tcp, 0]
+        dy = site_xpos[ft, 1] - site_xpos[tcp, 1]
+        dz = site_xpos[ft, 2] - site_xpos[tcp, 2]
+        wx, wy, wz = twist[3], twist[4], twist[5]
+        vx = twist[0] + wy * dz - wz * dy
+        vy = twist[1] + wz * dx - wx * dz
+        vz = twist[2] + wx * dy - wy * dx
+        delivered = environment[a, 0] * vx + environment[a, 1] * vy + environment[a, 2] * vz
+        delivered += environment[a, 3] * wx + environment[a, 4] * wy + environment[a, 5] * wz
+        row = N_ARM_PORTS * a
+        out[row + PORT_CONTROLLER] = robot_side + feed_forward + setpoint
+        out[row + PORT_REFERENCE] = -(setpoint + feed_forward)
+        out[row + PORT_ENVIRONMENT] = -delivered
