@@ -18,6 +18,7 @@ Writes ``results/drilling_pattern.json`` and ``results/drilling_pattern.png`` (b
 from __future__ import annotations
 
 import pathlib
+from typing import Any
 
 import numpy as np
 
@@ -31,8 +32,8 @@ CONTROLLERS = ("fic", "ic")
 PAPER_MEAN_THRUST = {"wood": 10.0, "pla": 8.0, "carton": 4.0}  # N, paper Sec. V
 
 
-def run_material(material: str, controller: str, seeds: int) -> list[DrillingRecord]:
-    env_kwargs = {"target_depth": TARGET_DEPTH[material]}
+def run_material(material: str, controller: str, seeds: int, extra_kwargs: dict[str, Any] | None = None) -> list[DrillingRecord]:
+    env_kwargs = {"target_depth": TARGET_DEPTH[material], **(extra_kwargs or {})}
     return [
         run_drilling_episode(MATERIAL_ENVS[material], controller, seed, {**env_kwargs, "targets": (point,)})
         for point in range(len(HOLE_PATTERN))

@@ -31,10 +31,10 @@ ENV_ID = "TeleCoop/ViaPointReach-v0"
 CONTROLLERS = ("fic", "ic")
 
 
-def run_episode(controller: str, seed: int) -> dict[str, Any]:
+def run_episode(controller: str, seed: int, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """One full episode; per-step arrays of shape (steps, 2 arms) and, if the simulation
     diverged, ``failure`` (the env's reason; the episode's samples stop there)."""
-    env = gym.make(ENV_ID, controller=controller)
+    env = gym.make(ENV_ID, controller=controller, **(env_kwargs or {}))
     operator = ViaPointReachOperator(env)
     obs, _ = env.reset(seed=seed)
     u = unwrap(env, ViaPointReachEnv)

@@ -1,0 +1,85 @@
+"""How the FIC's results depend on its phase dead-bands, the evidence behind the defaults.
+
+The FIC switches an axis from divergence to convergence when the error shrinks faster
+than the rate dead-band, and not while the error is inside the error dead-band. The
+authors' Panda code uses 0.01 and 0.25 (mixed units); this suite's defaults are 1 mm and
+1 mm/s on translation. The sweep runs the main job's FIC parts for every pair of
+translational dead-bands below, with the rotational ones at their defaults (IC has no
+phases, so its numbers do not move):
+
+- free-space tracking (ViaPointReach, seeds 0..N-1): mean and settled error, peak force;
+- Exp. 1 (clamped wood, 6 cm command, seed 0): peak thrust while drilling, depth reached,
+  and the impact on the face during the approach;
+- Exp. 2 (pad-secured wood, the six pattern points, seed 0): holes finished, mean hole
+  error, mean thrust.
+
+    python -m benchmarks.deadband_sweep [--seeds 5] [--out results]
+
+Writes ``results/deadband_sweep.json``.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from benchmarks import drilling_exp1, drilling_pattern, fic_vs_ic
+from benchmarks.drilling_runs import run_drilling_episode
+from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
+from controllers import ControllerParams, TaskSpaceGains
+
+ERROR_DEADBANDS = (1e-3, 1e-2)  # m: ours, the authors' 0.01 read as metres
+RATE_DEADBANDS = (1e-3, 1e-2, 0.25)  # m/s: ours, an intermediate, the authors' 0.25 read as m/s
+
+
+def gains(error_deadband: float, rate_deadband: float) -> ControllerParams:
+    """The default gains with the given translational dead-bands."""
+    defaults = TaskSpaceGains()
+    return ControllerParams(
+        gains=TaskSpaceGains(
+            error_deadband=(error_deadband,) * 3 + defaults.error_deadband[3:],
+            rate_deadband=(rate_deadband,) * 3 + defaults.rate_deadband[3:],
+        )
+    )
+
+
+def run_cell(params: ControllerParams, seeds: int) -> dict[str, float]:
+    kwargs = {"controller_params": params}
+    tracking = fic_vs_ic.summarise([fic_vs_ic.run_episode("fic", s, kwargs) for s in range(seeds)])
+    exp1_record = run_drilling_episode(drilling_exp1.ENV_ID, "fic", 0, {**drilling_exp1.ENV_KWARGS, **kwargs})
+    exp1 = drilling_exp1.summarise(exp1_record)
+    pattern = drilling_pattern.summarise(drilling_pattern.run_material("wood", "fic", 1, kwargs))
+    return {
+        "tracking_error_mean_mm": tracking["tracking_error_mean_mm"],
+        "settled_reach_error_mean_mm": tracking["settled_reach_error_mean_mm"],
+        "commanded_force_max_N": tracking["commanded_force_max_N"],
+        "tracking_episodes_diverged": tracking["episodes_diverged"],
+        "exp1_peak_thrust_N": exp1["peak_thrust_N"],
+        "exp1_depth_reached_mm": exp1["depth_reached_mm"],
+        "exp1_approach_impact_N": exp1["approach_peak_thrust_N"],
+        "exp2_wood_holes_finished": float(pattern["holes_finished"]),
+        "exp2_wood_mean_hole_error_mm": pattern["mean_abs_error_mm"],
+        "exp2_wood_mean_thrust_N": pattern["mean_thrust_N"],
+    }
+
+
+def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
+    parser = benchmark_parser(__doc__, 5, "tracking episodes per cell (seeds 0..N-1)")
+    args = parse_benchmark_args(parser, argv)
+    results = {}
+    for error_db, rate_db in itertools.product(ERROR_DEADBANDS, RATE_DEADBANDS):
+        key = f"error {error_db:g} m, rate {rate_db:g} m/s"
+        results[key] = run_cell(gains(error_db, rate_db), args.seeds)
+        print(key, {k: round(v, 2) for k, v in results[key].items()})
+    defaults = TaskSpaceGains()
+    payload = {
+        "controller": "fic",
+        "defaults": {"error_deadband": defaults.error_deadband, "rate_deadband": defaults.rate_deadband},
+        "results": results,
+    }
+    path = write_json(args.out, "deadband_sweep", payload, f"python -m benchmarks.deadband_sweep --seeds {args.seeds}")
+    print(f"wrote {path}")
+    return results
+
+
+if __name__ == "__main__":
+    main()
