@@ -3,6 +3,7 @@
 from controllers.fic import FICAxisParams
 from controllers.impedance import (
     CONTROLLERS,
+    CriticallyDampedImpedanceController,
     FractalImpedanceController,
     ImpedanceController,
     TaskSpaceImpedanceController,
@@ -15,6 +16,7 @@ from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
 __all__ = [
     "CONTROLLERS",
     "ControllerParams",
+    "CriticallyDampedImpedanceController",
     "FICAxisParams",
     "FractalImpedanceController",
     "ImpedanceController",

@@ -17,13 +17,14 @@ two arms are two independent controllers that happen to run in one call.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from controllers.compiled import kernel
 from controllers.fic import DIVERGENCE, fic_axis_update
 from controllers.params import (
     AXIS_BETA,
-    AXIS_DAMPING,
     AXIS_ERROR_DB,
     AXIS_F_MAX,
     AXIS_K_ZETA,
@@ -100,6 +101,7 @@ def task_space_torque_kernel(
     axis: np.ndarray,
     scalars: np.ndarray,
     joint: np.ndarray,
+    damping: np.ndarray,
     axis_state: np.ndarray,
     tau: np.ndarray,
     ctrl: np.ndarray,
@@ -119,6 +121,7 @@ def task_space_torque_kernel(
         scalars: (N_SCALARS,) entries ``SCALAR_*``: law, continuous (0/1), null-space kp,
             kd, torque step per tick, passive FIC law (0/1).
         joint: (n, N_JOINT_ROWS, 7) rows ``JOINT_*``: posture q0 and torque limit per arm.
+        damping: (n, 6) task-space damping D per arm and axis (N s/m, N m s/rad).
         axis_state: (n, N_STATE_ROWS, 6) rows ``STATE_*``: e_max, phase, error, wrench per
             arm; updated.
         tau: (n, 7) previous torque on entry (for the rate clamp), new torque on exit.
@@ -185,7 +188,7 @@ def task_space_torque_kernel(
                 )
                 axis_state[a, STATE_E_MAX, i] = e_max
                 axis_state[a, STATE_PHASE, i] = phase
-            w[i] = f - axis[AXIS_DAMPING, i] * v[i] + reference[a, REF_WRENCH + i]
+            w[i] = f - damping[a, i] * v[i] + reference[a, REF_WRENCH + i]
             axis_state[a, STATE_WRENCH, i] = w[i]
         # Null-space posture torque, projected with I - J^T (J J^T)^-1 J.
         for c in range(ARM_DOF):
@@ -227,7 +230,9 @@ class TaskSpaceImpedanceController:
     name: str = ""
     _law: int = LAW_CONSTANT
 
-    def __init__(self, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001) -> None:
+    def __init__(
+        self, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001, damping: np.ndarray | None = None
+    ) -> None:
         params = ControllerParams() if params is None else params
         if not isinstance(params, ControllerParams):
             raise TypeError(f"params must be a ControllerParams, got {type(params).__name__}")
@@ -249,12 +254,23 @@ class TaskSpaceImpedanceController:
         self._joint = np.empty((n_arms, N_JOINT_ROWS, ARM_DOF))
         self._joint[:, JOINT_POSTURE] = params.null_space.posture
         self._joint[:, JOINT_TORQUE_LIMIT] = params.limits.torque
+        self.damping = self._arm_damping(params, n_arms, damping)
         self._axis_state = np.zeros((n_arms, N_STATE_ROWS, 6))
         self.torque = np.zeros((n_arms, ARM_DOF))
         self._no_ctrl = np.zeros(1)
         self._no_ctrl_index = np.zeros((n_arms, 0), dtype=np.int64)
         self._checked_inputs: tuple[int, ...] = ()
         self.reset(np.zeros((n_arms, ARM_DOF)))
+
+    @staticmethod
+    def _arm_damping(params: ControllerParams, n_arms: int, damping: np.ndarray | None) -> np.ndarray:
+        """(n_arms, 6) task-space damping: ``damping`` when given, else the gains' D."""
+        if damping is None:
+            return np.tile(np.asarray(params.gains.damping, dtype=np.float64), (n_arms, 1))
+        d = np.array(damping, dtype=np.float64)
+        if d.shape != (n_arms, 6) or not np.all(np.isfinite(d)) or np.any(d < 0.0):
+            raise ValueError(f"damping must be ({n_arms}, 6) finite values >= 0, got {d.shape}")
+        return d
 
     @property
     def e_max(self) -> np.ndarray:
@@ -311,6 +327,7 @@ class TaskSpaceImpedanceController:
             self._axis,
             self._scalars,
             self._joint,
+            self.damping,
             self._axis_state,
             self.torque,
             ctrl,
@@ -342,14 +359,48 @@ class ImpedanceController(TaskSpaceImpedanceController):
     _law = LAW_CONSTANT
 
 
+class CriticallyDampedImpedanceController(ImpedanceController):
+    """Classic impedance control with the same stiffness ``K_zeta`` and, per arm and axis,
+    the critical damping ``D_i = 2 sqrt(K_i Lambda_ii)`` from the task-space inertia
+    ``Lambda = (J M^-1 J^T)^-1`` of the arm and its tool at the null-space posture
+    (:func:`critical_damping`): the fair IC baseline. With the authors' 2.5 N s/m on the
+    Panda's few kg of apparent mass the paper's IC has a damping ratio near 0.07."""
+
+    name = "ic_critical"
+
+
+def critical_damping(params: ControllerParams, tools: Sequence[str]) -> np.ndarray:
+    """(len(tools), 6) critical task-space damping ``2 sqrt(K_zeta Lambda_ii)`` of a Panda
+    carrying each tool, at the null-space posture (N s/m, N m s/rad), from pinocchio."""
+    from controllers.robot_model import PandaModel  # pinocchio loads only when asked
+
+    k = np.array([a.k_zeta for a in params.gains.axes])
+    damping = []
+    for tool in tools:
+        model = PandaModel(tool)
+        q = np.zeros(model.nq)  # a hand's fingers (joints 8-9) closed: their mass counts, not their place
+        q[:ARM_DOF] = params.null_space.posture
+        damping.append(2.0 * np.sqrt(k * np.diag(model.task_space_inertia(q))))
+    return np.stack(damping)
+
+
 CONTROLLERS: dict[str, type[TaskSpaceImpedanceController]] = {
     FractalImpedanceController.name: FractalImpedanceController,
     ImpedanceController.name: ImpedanceController,
+    CriticallyDampedImpedanceController.name: CriticallyDampedImpedanceController,
 }
 
 
-def make_controller(name: str, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001) -> TaskSpaceImpedanceController:
-    """Build a controller by name ("fic" or "ic")."""
+def make_controller(
+    name: str, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001, tools: Sequence[str] | None = None
+) -> TaskSpaceImpedanceController:
+    """Build a controller by name ("fic", "ic" or "ic_critical"). The critically damped IC
+    needs the arms' tools (one per arm) to compute its damping."""
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}")
-    return CONTROLLERS[name](params, n_arms=n_arms, dt=dt)
+    damping = None
+    if name == CriticallyDampedImpedanceController.name:
+        if tools is None or len(tools) != n_arms:
+            raise ValueError(f"controller 'ic_critical' needs the tool of each of the {n_arms} arm(s) to compute its damping")
+        damping = critical_damping(ControllerParams() if params is None else params, tools)
+    return CONTROLLERS[name](params, n_arms=n_arms, dt=dt, damping=damping)

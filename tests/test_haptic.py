@@ -199,6 +199,6 @@ _NO_ARMS = ArmPortInputs(
     sites=np.zeros((0, 2), dtype=np.int64),
     torque=np.zeros((0, 7)),
     wrench=np.zeros((0, 6)),
-    damping=np.zeros(6),
+    damping=np.zeros((0, 6)),
     reference=np.zeros((0, 24)),
 )

@@ -51,6 +51,7 @@ from telecoop_envs.core.passivity_observer import ArmPortInputs, PassivityObserv
 from telecoop_envs.core.robot_state import MujocoRobotState
 from telecoop_envs.core.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
 from telecoop_envs.core.tick_model import TickModel
+from telecoop_envs.physics.joint_friction import JointFriction, JointFrictionParams
 from telecoop_envs.teleop.channel import ChannelConfig
 from telecoop_envs.teleop.haptic_coupling import HapticConfig
 from telecoop_envs.teleop.operator_link import OperatorLink
@@ -102,7 +103,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
     """Dual-arm tele-cooperation environment (see the README for every kwarg).
 
     Args:
-        controller: "fic" (Fractal Impedance Control) or "ic" (classic impedance control).
+        controller: "fic" (Fractal Impedance Control), "ic" (classic impedance control with
+            the authors' gains) or "ic_critical" (the same stiffness, critically damped
+            from each arm's task-space inertia).
         controller_params: gains shared by both arms; defaults are the authors' Panda values.
         action_mode: "via_point" (Cartesian set-points for both arms) or "haptic" (a
             simulated haptic master drives ``haptic_arm``; the other arm takes via-points).
@@ -120,6 +123,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             probability.
         haptic_arm: the arm the haptic master drives ("left" or "right").
         haptic_config: master device, hand, master controller and mapping (haptic mode).
+        joint_friction: the Panda's identified joint friction (Gaz et al. 2019) on every arm
+            joint: False (frictionless joints), True (the published values) or a
+            :class:`telecoop_envs.physics.JointFrictionParams`.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -143,6 +149,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         loss: float = 0.0,
         haptic_arm: str = "left",
         haptic_config: HapticConfig | None = None,
+        joint_friction: bool | JointFrictionParams = False,
     ) -> None:
         self._check_options(controller=controller, frame_skip=frame_skip, reset_noise_scale=reset_noise_scale, render_mode=render_mode)
         self.controller_name = controller
@@ -164,6 +171,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._build_spaces(obs_mode)
         self._build_monitors()
         self.tick_models: list[TickModel] = []
+        self._add_joint_friction(joint_friction)
         self._tick = 0
         self._step_count = 0
         self._failed = False
@@ -196,7 +204,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     def _build_control(self, controller: str, params: ControllerParams | None, limits: TrajectoryLimits | None) -> None:
         """Both arms' controllers, their via-point paths, and the controllers' view of data."""
-        self.controller = make_controller(controller, params, n_arms=self.n_arms, dt=self.model.opt.timestep)
+        tools = [arm.tool for arm in self.arms]
+        self.controller = make_controller(controller, params, n_arms=self.n_arms, dt=self.model.opt.timestep, tools=tools)
         self.trajectory = ViaPointTrajectory(self.n_arms, limits)
         self.robot = MujocoRobotState(self.model, self.data, self.arms)
         self._ctrl_index = np.stack([a.actuator_index for a in self.arms])
@@ -248,11 +257,22 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             sites=np.array([[a.tcp_site, a.ft_site] for a in self.arms], dtype=np.int64),
             torque=self.controller.torque,
             wrench=self.controller.wrench,
-            damping=np.array(self.controller.params.gains.damping, dtype=np.float64),
+            damping=self.controller.damping,
             reference=self.trajectory.reference.packed,
         )
         self.passivity = PassivityObserver([a.name for a in self.arms], arm_inputs, self.link.energy_ports(), self.model.opt.timestep)
         self.divergence = DivergenceDetector(self.data, self.arms)
+
+    def _add_joint_friction(self, joint_friction: bool | JointFrictionParams) -> None:
+        if isinstance(joint_friction, JointFrictionParams):
+            params = joint_friction
+        elif isinstance(joint_friction, bool | np.bool_):
+            if not joint_friction:
+                return
+            params = JointFrictionParams()
+        else:
+            raise ValueError(f"joint_friction must be a bool or a JointFrictionParams, got {joint_friction!r}")
+        self.add_tick_model(JointFriction(self.data, [a.dof_index for a in self.arms], params))
 
     def add_tick_model(self, model: TickModel) -> None:
         """Run ``model`` in the 1 kHz loop from now on (after the ones added before it)."""

@@ -65,7 +65,7 @@ class ArmPortInputs(NamedTuple):
         sites: (n_arms, 2) rows of each arm's TCP site and F/T site (``SITE_*``).
         torque: (n_arms, 7) the torques applied, after the controller's clamps, N m.
         wrench: (n_arms, 6) each controller's commanded task wrench ``F - D xdot + F_ff``.
-        damping: (6,) the task-space damping D per axis.
+        damping: (n_arms, 6) the task-space damping D per arm and axis.
         reference: (n_arms, REFERENCE_SIZE) the references the controllers follow.
     """
 
@@ -168,7 +168,7 @@ def arm_port_powers(
         feed_forward, setpoint = 0.0, 0.0
         for r in range(6):
             f_ff = reference[a, REF_WRENCH + r]
-            spring = wrench[a, r] + damping[r] * twist[r] - f_ff
+            spring = wrench[a, r] + damping[a, r] * twist[r] - f_ff
             feed_forward += f_ff * twist[r]
             setpoint += spring * reference[a, REF_TWIST + r]
         # F/T site velocity: v_ft = v_tcp + w x (p_ft - p_tcp)

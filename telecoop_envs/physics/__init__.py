@@ -2,6 +2,7 @@
 on, and the workpiece props (co-worker models join here)."""
 
 from telecoop_envs.physics.drilling_model import DrillBit, DrillingModel, DrillingState, Hole
+from telecoop_envs.physics.joint_friction import JointFriction, JointFrictionParams
 from telecoop_envs.physics.materials import CARTON, PLA, WOOD, DrillingMaterial, WorkpieceGeometry, material
 from telecoop_envs.physics.workpiece import FIXTURES, WorkpiecePlacement, add_workpiece
 
@@ -15,6 +16,8 @@ __all__ = [
     "DrillingModel",
     "DrillingState",
     "Hole",
+    "JointFriction",
+    "JointFrictionParams",
     "WorkpieceGeometry",
     "WorkpiecePlacement",
     "add_workpiece",
