@@ -13,9 +13,9 @@ phases, so its numbers do not move):
 - Exp. 2 (pad-secured wood, the six pattern points, seed 0): holes finished, mean hole
   error, mean thrust.
 
-    python -m benchmarks.deadband_sweep [--seeds 5] [--out results]
+    python -m benchmarks.deadband_sweep [--seeds 5] [--joint-friction] [--out results]
 
-Writes ``results/deadband_sweep.json``.
+Writes ``results/deadband_sweep.json`` (``deadband_sweep_friction.json`` with friction).
 """
 
 from __future__ import annotations
@@ -42,8 +42,8 @@ def gains(error_deadband: float, rate_deadband: float) -> ControllerParams:
     )
 
 
-def run_cell(params: ControllerParams, seeds: int) -> dict[str, float]:
-    kwargs = {"controller_params": params}
+def run_cell(params: ControllerParams, seeds: int, joint_friction: bool = False) -> dict[str, float]:
+    kwargs: dict[str, object] = {"controller_params": params, "joint_friction": joint_friction}
     tracking = fic_vs_ic.summarise([fic_vs_ic.run_episode("fic", s, kwargs) for s in range(seeds)])
     exp1_record = run_drilling_episode(drilling_exp1.ENV_ID, "fic", 0, {**drilling_exp1.ENV_KWARGS, **kwargs})
     exp1 = drilling_exp1.summarise(exp1_record)
@@ -64,19 +64,23 @@ def run_cell(params: ControllerParams, seeds: int) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     parser = benchmark_parser(__doc__, 5, "tracking episodes per cell (seeds 0..N-1)")
+    parser.add_argument("--joint-friction", action="store_true", help="with the Panda's joint friction (Gaz et al. 2019)")
     args = parse_benchmark_args(parser, argv)
     results = {}
     for error_db, rate_db in itertools.product(ERROR_DEADBANDS, RATE_DEADBANDS):
         key = f"error {error_db:g} m, rate {rate_db:g} m/s"
-        results[key] = run_cell(gains(error_db, rate_db), args.seeds)
+        results[key] = run_cell(gains(error_db, rate_db), args.seeds, args.joint_friction)
         print(key, {k: round(v, 2) for k, v in results[key].items()})
     defaults = TaskSpaceGains()
     payload = {
         "controller": "fic",
+        "joint_friction": args.joint_friction,
         "defaults": {"error_deadband": defaults.error_deadband, "rate_deadband": defaults.rate_deadband},
         "results": results,
     }
-    path = write_json(args.out, "deadband_sweep", payload, f"python -m benchmarks.deadband_sweep --seeds {args.seeds}")
+    name = "deadband_sweep_friction" if args.joint_friction else "deadband_sweep"
+    flag = " --joint-friction" if args.joint_friction else ""
+    path = write_json(args.out, name, payload, f"python -m benchmarks.deadband_sweep --seeds {args.seeds}{flag}")
     print(f"wrote {path}")
     return results
 

@@ -34,8 +34,20 @@ HOLD_TIME = 6.0  # s
 
 
 def summarise(record: DrillingRecord) -> dict[str, float]:
+    """Thrust, depth and errors of one episode; NaN where the operator never reached the
+    hold (the tool never settled on the approach point, so drilling never started)."""
     a = record.arrays()
     drilling = np.isin(a["phase"], ("descend", "hold"))
+    if not np.any(a["phase"] == "hold"):
+        nan = float("nan")
+        approach = float(a["thrust"][a["phase"] == "approach"].max()) if np.any(a["phase"] == "approach") else nan
+        return {
+            "peak_thrust_N": nan,
+            "mean_thrust_N": nan,
+            "approach_peak_thrust_N": approach,
+            "depth_reached_mm": 0.0,
+            "final_axial_error_mm": nan,
+        }
     end_of_hold = np.flatnonzero(a["phase"] == "hold")[-1]
     return {
         "peak_thrust_N": float(a["thrust"][drilling].max()),

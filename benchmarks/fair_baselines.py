@@ -6,8 +6,8 @@ mass that is a damping ratio of about 0.05, and on frictionless joints it rings.
 options take that artefact out: ``controller="ic_critical"`` (the same stiffness,
 damping ``2 sqrt(K Lambda_ii)`` from each arm's task-space inertia) and
 ``joint_friction=True`` (Gaz et al. 2019's identified friction on every joint). This
-benchmark runs the main job's parts for FIC, IC and the critically damped IC, each with
-and without friction:
+benchmark runs the main job's parts for FIC (with this suite's dead-bands and with the
+authors'), IC and the critically damped IC, each with and without friction:
 
 - free-space tracking (ViaPointReach, seeds 0..N-1): mean and settled error, peak force;
 - Exp. 1 (clamped wood, 6 cm command, seed 0): peak thrust, depth, approach impact;
@@ -23,15 +23,24 @@ from __future__ import annotations
 import itertools
 
 from benchmarks import drilling_exp1, drilling_pattern, fic_vs_ic
+from benchmarks.deadband_sweep import gains
 from benchmarks.drilling_runs import run_drilling_episode
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
+from controllers import ControllerParams
 
-CONTROLLERS = ("fic", "ic", "ic_critical")
+# (label, controller, controller params): the FIC also with the authors' dead-bands (0.01 m,
+# 0.25 m/s), which decide whether it can settle against friction
+CONTROLLERS = (
+    ("fic", "fic", None),
+    ("fic, authors' dead-bands", "fic", gains(1e-2, 0.25)),
+    ("ic", "ic", None),
+    ("ic_critical", "ic_critical", None),
+)
 FRICTION = (False, True)
 
 
-def run_cell(controller: str, joint_friction: bool, seeds: int) -> dict[str, float]:
-    kwargs = {"joint_friction": joint_friction}
+def run_cell(controller: str, params: ControllerParams | None, joint_friction: bool, seeds: int) -> dict[str, float]:
+    kwargs: dict[str, object] = {"joint_friction": joint_friction, "controller_params": params}
     tracking = fic_vs_ic.summarise([fic_vs_ic.run_episode(controller, s, kwargs) for s in range(seeds)])
     exp1 = drilling_exp1.summarise(run_drilling_episode(drilling_exp1.ENV_ID, controller, 0, {**drilling_exp1.ENV_KWARGS, **kwargs}))
     pattern = drilling_pattern.summarise(drilling_pattern.run_material("wood", controller, 1, kwargs))
@@ -53,9 +62,9 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     parser = benchmark_parser(__doc__, 5, "tracking episodes per cell (seeds 0..N-1)")
     args = parse_benchmark_args(parser, argv)
     results = {}
-    for controller, friction in itertools.product(CONTROLLERS, FRICTION):
-        key = f"{controller}, {'joint friction' if friction else 'frictionless'}"
-        results[key] = run_cell(controller, friction, args.seeds)
+    for (label, controller, params), friction in itertools.product(CONTROLLERS, FRICTION):
+        key = f"{label}, {'joint friction' if friction else 'frictionless'}"
+        results[key] = run_cell(controller, params, friction, args.seeds)
         print(key, {k: round(v, 2) for k, v in results[key].items()})
     path = write_json(args.out, "fair_baselines", {"results": results}, f"python -m benchmarks.fair_baselines --seeds {args.seeds}")
     print(f"wrote {path}")
