@@ -50,9 +50,12 @@ class TaskSpaceGains:
     Attributes:
         axes: six FICAxisParams (x, y, z, rx, ry, rz). IC uses only their ``k_zeta``.
         damping: task-space damping D, N s/m (translation) and N m s/rad (rotation).
-        error_deadband: |e| below which a divergence is not switched to convergence (m, rad).
-            The authors' code uses 0.01 in mixed units; 1 mm / 0.01 rad is the SI reading.
-        rate_deadband: |de/dt| below which the phase is held (m/s, rad/s).
+        error_deadband: |e| below which a divergence is not switched to convergence (m, rad):
+            1 mm and 0.01 rad (the authors' code uses 0.01 in mixed units).
+        rate_deadband: |de/dt| below which the phase is held (m/s, rad/s): the authors' 0.25
+            m/s on translation, 0.01 rad/s on rotation. Against the Panda's joint friction a
+            smaller one lets the FIC stall at the convergence attractor ``e_max/2`` (the
+            evidence: ``benchmarks.deadband_sweep``, docs/fic.md).
         convergence: "energy" (paper eq. 1, default) or "continuous" (later variant).
         law: "passive" (default: a growing error inside ``e_max`` keeps the convergence
             field, and the energy form saturates at ``F_max``; see :mod:`controllers.fic`)
@@ -62,7 +65,7 @@ class TaskSpaceGains:
     axes: tuple[FICAxisParams, ...] = field(default_factory=_default_axes)
     damping: tuple[float, ...] = (2.5, 2.5, 2.5, 1.25, 1.25, 1.25)
     error_deadband: tuple[float, ...] = (1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2)
-    rate_deadband: tuple[float, ...] = (1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2)
+    rate_deadband: tuple[float, ...] = (0.25, 0.25, 0.25, 1e-2, 1e-2, 1e-2)
     convergence: str = "energy"
     law: str = "passive"
 

@@ -63,11 +63,11 @@ def test_critical_damping_is_two_sqrt_k_lambda_per_arm_and_tool() -> None:
 
 
 def test_the_critically_damped_ic_settles_where_the_papers_ic_rings() -> None:
-    """Same stiffness, same targets: after 5 s the critically damped IC sits closer to each
-    target than the lightly damped one (damping ratio ~0.05)."""
+    """Frictionless joints, same stiffness, same targets: after 5 s the critically damped IC
+    sits closer to each target than the lightly damped one (damping ratio ~0.05)."""
     settled = {}
     for name in ("ic", "ic_critical"):
-        env = gym.make("TeleCoop/ViaPointReach-v0", controller=name, reset_noise_scale=0.0)
+        env = gym.make("TeleCoop/ViaPointReach-v0", controller=name, reset_noise_scale=0.0, joint_friction=False)
         operator = ViaPointReachOperator(env)
         obs, _ = env.reset(seed=2)
         for _ in range(49):  # the first target period, to just before the switch

@@ -25,7 +25,10 @@ from fic_reference import convergence_force, divergence_force, energy, stored
 from controllers.fic import CONVERGENCE, DIVERGENCE, FICAxisParams, fic_axis_update
 from controllers.params import TaskSpaceGains
 
-GAINS = TaskSpaceGains()
+# Small rate dead-bands (1 mm/s, 0.01 rad/s), so that every leg of every path switches
+# phases: the law's passivity does not depend on them, and the defaults' 0.25 m/s would hold
+# the phase through most legs.
+GAINS = TaskSpaceGains(rate_deadband=(1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2))
 DT = 0.001  # s
 
 

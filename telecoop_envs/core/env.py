@@ -149,7 +149,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         loss: float = 0.0,
         haptic_arm: str = "left",
         haptic_config: HapticConfig | None = None,
-        joint_friction: bool | JointFrictionParams = False,
+        joint_friction: bool | JointFrictionParams = True,
     ) -> None:
         self._check_options(controller=controller, frame_skip=frame_skip, reset_noise_scale=reset_noise_scale, render_mode=render_mode)
         self.controller_name = controller
