@@ -3,9 +3,10 @@
 The FIC switches an axis from divergence to convergence when the error shrinks faster
 than the rate dead-band, and not while the error is inside the error dead-band. The
 authors' Panda code uses 0.01 and 0.25 (mixed units); this suite's defaults are 1 mm and
-1 mm/s on translation. The sweep runs the main job's FIC parts for every pair of
-translational dead-bands below, with the rotational ones at their defaults (IC has no
-phases, so its numbers do not move):
+0.25 m/s on translation, chosen by this sweep. It runs the main job's FIC parts for every
+pair of translational dead-bands below, with the rotational ones at their defaults, on
+frictionless joints or (``--joint-friction``) with the Panda's joint friction. IC has no
+phases, so its numbers do not move:
 
 - free-space tracking (ViaPointReach, seeds 0..N-1): mean and settled error, peak force;
 - Exp. 1 (clamped wood, 6 cm command, seed 0): peak thrust while drilling, depth reached,
@@ -27,8 +28,8 @@ from benchmarks.drilling_runs import run_drilling_episode
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
 from controllers import ControllerParams, TaskSpaceGains
 
-ERROR_DEADBANDS = (1e-3, 1e-2)  # m: ours, the authors' 0.01 read as metres
-RATE_DEADBANDS = (1e-3, 1e-2, 0.25)  # m/s: ours, an intermediate, the authors' 0.25 read as m/s
+ERROR_DEADBANDS = (1e-3, 1e-2)  # m: the default, the authors' 0.01 read as metres
+RATE_DEADBANDS = (1e-3, 1e-2, 0.25)  # m/s: small, intermediate, the authors' 0.25 (the default)
 
 
 def gains(error_deadband: float, rate_deadband: float) -> ControllerParams:

@@ -6,8 +6,8 @@ mass that is a damping ratio of about 0.05, and on frictionless joints it rings.
 options take that artefact out: ``controller="ic_critical"`` (the same stiffness,
 damping ``2 sqrt(K Lambda_ii)`` from each arm's task-space inertia) and
 ``joint_friction=True`` (Gaz et al. 2019's identified friction on every joint). This
-benchmark runs the main job's parts for FIC (with this suite's dead-bands and with the
-authors'), IC and the critically damped IC, each with and without friction:
+benchmark runs the main job's parts for FIC (with its default 0.25 m/s rate dead-band and
+with 1 mm/s), IC and the critically damped IC, each with and without friction:
 
 - free-space tracking (ViaPointReach, seeds 0..N-1): mean and settled error, peak force;
 - Exp. 1 (clamped wood, 6 cm command, seed 0): peak thrust, depth, approach impact;
@@ -28,11 +28,11 @@ from benchmarks.drilling_runs import run_drilling_episode
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
 from controllers import ControllerParams
 
-# (label, controller, controller params): the FIC also with the authors' dead-bands (0.01 m,
-# 0.25 m/s), which decide whether it can settle against friction
+# (label, controller, controller params): the FIC also with a 1 mm/s rate dead-band (the
+# earlier default), which decides whether it can settle against friction
 CONTROLLERS = (
     ("fic", "fic", None),
-    ("fic, authors' dead-bands", "fic", gains(1e-2, 0.25)),
+    ("fic, 1 mm/s rate dead-band", "fic", gains(1e-3, 1e-3)),
     ("ic", "ic", None),
     ("ic_critical", "ic_critical", None),
 )

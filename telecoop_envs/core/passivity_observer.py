@@ -16,7 +16,9 @@ Ports, each as "energy into ...":
   and its reference. Robot side: ``-(tau - tau_bias - J^T F_ff) . qdot``, the applied
   joint torque less the gravity and Coriolis compensation (whose work only cancels
   gravity's) and less the feed-forward wrench. Reference side: ``F_spring . xdot_d``, the
-  stiffness force (``commanded wrench + D J qdot - F_ff``) on the moving set-point;
+  stiffness force (``commanded wrench + D J qdot - F_ff``) on the moving set-point, with
+  ``xdot_d`` the set-point's actual motion over the tick (its change since the last tick,
+  so a set-point that jumps, as a sampled channel delivers it, is counted too);
 - ``reference_<arm>``: whatever drives that set-point (the via-point path, or the
   channel's replica port in haptic mode): ``-(F_spring . xdot_d + F_ff . J qdot)``. An
   operator who moves the set-point is an energy source: this port goes negative;
@@ -42,7 +44,8 @@ from typing import NamedTuple
 import numpy as np
 
 from controllers.compiled import kernel
-from controllers.state import REF_TWIST, REF_WRENCH
+from controllers.so3 import orientation_error_into
+from controllers.state import REF_POSITION, REF_ROTATION, REF_WRENCH
 
 # Columns of ArmPortInputs.sites (n_arms, 2).
 SITE_TCP, SITE_FT = 0, 1
@@ -101,16 +104,19 @@ class PassivityObserver:
         self.minimum = np.zeros(len(self.ports))  # running minimum of energy, J
         self.power = np.zeros(len(self.ports))  # this tick's power into each element, W
         self.external_power = self.power[N_ARM_PORTS * len(arm_names) :]
+        self._previous_reference = arm_inputs.reference.copy()  # the set-points one tick ago
 
     def reset(self) -> None:
+        """Zero every port's energy; the set-points as they are now start the next tick."""
         self.energy[:] = 0.0
         self.minimum[:] = 0.0
+        self._previous_reference[:] = self._arm_inputs.reference
 
     def tick(self, environment: np.ndarray) -> None:
         """The arm ports' powers from this tick's state and ``environment`` (n_arms, 6), the
         environment wrench at each F/T sensor, then one tick of every port (the external
         ports' powers must already be in :attr:`external_power`)."""
-        observe_ports(*self._arm_inputs, environment, self.power, self.energy, self.minimum, self.dt)
+        observe_ports(*self._arm_inputs, environment, self._previous_reference, self.power, self.energy, self.minimum, self.dt)
 
     def report(self) -> dict[str, dict[str, float | bool]]:
         """Per port: ``energy`` into the element since reset and its running ``minimum``
@@ -137,25 +143,40 @@ def integrate_ports(power: np.ndarray, energy: np.ndarray, minimum: np.ndarray, 
 def observe_ports(
     jacobian: np.ndarray, qvel: np.ndarray, bias: np.ndarray, dof_index: np.ndarray, site_xpos: np.ndarray,
     sites: np.ndarray, torque: np.ndarray, wrench: np.ndarray, damping: np.ndarray, reference: np.ndarray,
-    environment: np.ndarray, power: np.ndarray, energy: np.ndarray, minimum: np.ndarray, dt: float,
+    environment: np.ndarray, previous: np.ndarray, power: np.ndarray, energy: np.ndarray, minimum: np.ndarray, dt: float,
 ) -> None:  # fmt: skip
     """:func:`arm_port_powers` into the arm entries of ``power``, then one tick of every
-    port (one compiled call per tick)."""
-    arm_port_powers(jacobian, qvel, bias, dof_index, site_xpos, sites, torque, wrench, damping, reference, environment, power)
+    port (one compiled call per tick); ``previous`` (the last tick's references) is
+    updated to this tick's."""
+    arm_port_powers(jacobian, qvel, bias, dof_index, site_xpos, sites, torque, wrench, damping, reference, environment, previous, dt, power)
     integrate_ports(power, energy, minimum, dt)
+    previous[:] = reference
 
 
 @kernel
 def arm_port_powers(
     jacobian: np.ndarray, qvel: np.ndarray, bias: np.ndarray, dof_index: np.ndarray, site_xpos: np.ndarray,
     sites: np.ndarray, torque: np.ndarray, wrench: np.ndarray, damping: np.ndarray, reference: np.ndarray,
-    environment: np.ndarray, out: np.ndarray,
+    environment: np.ndarray, previous: np.ndarray, dt: float, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Per arm (W, into each element): controller (robot side and reference side),
     reference driver and environment, written to ``out`` at ``N_ARM_PORTS * arm +
     PORT_*`` (see the module docstring)."""
     twist = np.empty(6)
+    setpoint_rate = np.empty(6)
+    R_d = np.empty((3, 3))
+    R_previous = np.empty((3, 3))
+    turn = np.empty(3)
     for a in range(dof_index.shape[0]):
+        # the set-point's motion over the tick: translation, and the rotation vector of R_d R_prev^T
+        for r in range(3):
+            setpoint_rate[r] = (reference[a, REF_POSITION + r] - previous[a, REF_POSITION + r]) / dt
+            for c in range(3):
+                R_d[r, c] = reference[a, REF_ROTATION + 3 * r + c]
+                R_previous[r, c] = previous[a, REF_ROTATION + 3 * r + c]
+        orientation_error_into(R_d, R_previous, turn)
+        for r in range(3):
+            setpoint_rate[3 + r] = turn[r] / dt
         for r in range(6):
             v = 0.0
             for c in range(dof_index.shape[1]):
@@ -170,7 +191,7 @@ def arm_port_powers(
             f_ff = reference[a, REF_WRENCH + r]
             spring = wrench[a, r] + damping[a, r] * twist[r] - f_ff
             feed_forward += f_ff * twist[r]
-            setpoint += spring * reference[a, REF_TWIST + r]
+            setpoint += spring * setpoint_rate[r]
         # F/T site velocity: v_ft = v_tcp + w x (p_ft - p_tcp)
         tcp, ft = sites[a, SITE_TCP], sites[a, SITE_FT]
         dx = site_xpos[ft, 0] - site_xpos[tcp, 0]

@@ -19,7 +19,8 @@ class TickModel(Protocol):
     - ``apply()`` once per tick, after MuJoCo's position and velocity stages
       (``mj_step1``) and the controllers: it adds its wrenches (world frame, N and N m, at
       each body's centre of mass) to ``data.xfrc_applied``, which the env clears every
-      tick before the first model applies.
+      tick before the first model applies. Joint-space models (the joint friction) set
+      their dofs' entries of ``data.qfrc_applied`` instead.
     """
 
     def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None: ...
