@@ -22,9 +22,8 @@ from __future__ import annotations
 
 import itertools
 
-from benchmarks import drilling_exp1, drilling_pattern, fic_vs_ic
 from benchmarks.deadband_sweep import gains
-from benchmarks.drilling_runs import run_drilling_episode
+from benchmarks.main_job_cell import run_main_job_cell
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
 from controllers import ControllerParams
 
@@ -40,22 +39,8 @@ FRICTION = (False, True)
 
 
 def run_cell(controller: str, params: ControllerParams | None, joint_friction: bool, seeds: int) -> dict[str, float]:
-    kwargs: dict[str, object] = {"joint_friction": joint_friction, "controller_params": params}
-    tracking = fic_vs_ic.summarise([fic_vs_ic.run_episode(controller, s, kwargs) for s in range(seeds)])
-    exp1 = drilling_exp1.summarise(run_drilling_episode(drilling_exp1.ENV_ID, controller, 0, {**drilling_exp1.ENV_KWARGS, **kwargs}))
-    pattern = drilling_pattern.summarise(drilling_pattern.run_material("wood", controller, 1, kwargs))
-    return {
-        "tracking_error_mean_mm": tracking["tracking_error_mean_mm"],
-        "settled_reach_error_mean_mm": tracking["settled_reach_error_mean_mm"],
-        "commanded_force_max_N": tracking["commanded_force_max_N"],
-        "tracking_episodes_diverged": tracking["episodes_diverged"],
-        "exp1_peak_thrust_N": exp1["peak_thrust_N"],
-        "exp1_depth_reached_mm": exp1["depth_reached_mm"],
-        "exp1_approach_impact_N": exp1["approach_peak_thrust_N"],
-        "exp2_wood_holes_finished": float(pattern["holes_finished"]),
-        "exp2_wood_mean_hole_error_mm": pattern["mean_abs_error_mm"],
-        "exp2_wood_mean_thrust_N": pattern["mean_thrust_N"],
-    }
+    """The main job's parts for this controller, gains and joints."""
+    return run_main_job_cell(controller, {"joint_friction": joint_friction, "controller_params": params}, seeds)
 
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
