@@ -2,7 +2,7 @@
 
 The paper's eq. 5 drives the Sigma.7 with ``F_M = K_M(e) e - D_M xdot + K_A F_FB``; this
 module is its first two terms, ``FIC_SHE``: the same per-axis fractal law as the arms'
-(:func:`controllers.fic.fic_axis_update`), applied directly to a device whose pose is
+(:func:`controllers.fic.fic_packed_axis_update`), applied directly to a device whose pose is
 measured in its own frame, so no Jacobian is involved. Errors are ``e = x_0 - x`` from the
 device's rest pose (translation m, rotation vector rad).
 """
@@ -14,17 +14,8 @@ from typing import NamedTuple
 import numpy as np
 
 from controllers.compiled import kernel
-from controllers.fic import DIVERGENCE, fic_axis_update
-from controllers.params import (
-    AXIS_BETA,
-    AXIS_DAMPING,
-    AXIS_ERROR_DB,
-    AXIS_F_MAX,
-    AXIS_K_ZETA,
-    AXIS_RATE_DB,
-    AXIS_X_B,
-    TaskSpaceGains,
-)
+from controllers.fic import AXIS_DAMPING, DIVERGENCE, fic_packed_axis_update
+from controllers.params import TaskSpaceGains
 
 # Rows of the per-axis state (N_STATE_ROWS, 6).
 STATE_E_MAX, STATE_PHASE, N_STATE_ROWS = range(3)
@@ -53,19 +44,8 @@ def cartesian_fic_kernel(
     """Wrench for one tick into ``wrench`` (6), N and N m, from the pose ``error`` (6)
     and the device ``velocity`` (6); see :class:`CartesianFICArrays` for the rest."""
     for i in range(6):
-        f, e_max, phase = fic_axis_update(
-            error[i],
-            -velocity[i],
-            state[STATE_E_MAX, i],
-            int(state[STATE_PHASE, i]),
-            axis[AXIS_K_ZETA, i],
-            axis[AXIS_X_B, i],
-            axis[AXIS_F_MAX, i],
-            axis[AXIS_BETA, i],
-            axis[AXIS_ERROR_DB, i],
-            axis[AXIS_RATE_DB, i],
-            continuous,
-            passive,
+        f, e_max, phase = fic_packed_axis_update(
+            error[i], -velocity[i], state[STATE_E_MAX, i], int(state[STATE_PHASE, i]), axis, i, continuous, passive
         )
         state[STATE_E_MAX, i] = e_max
         state[STATE_PHASE, i] = phase

@@ -67,6 +67,10 @@ DIVERGENCE = 1
 CONVERGENCE = 0
 CONVERGENCE_VARIANTS = ("energy", "continuous")
 LAWS = ("passive", "paper")
+# Rows of the packed per-axis parameter array (N_AXIS_ROWS, 6) that every compiled FIC
+# kernel reads (the arms' torque kernel and the haptic master's Cartesian FIC), filled by
+# :meth:`controllers.params.TaskSpaceGains.packed_axes`.
+AXIS_K_ZETA, AXIS_X_B, AXIS_F_MAX, AXIS_BETA, AXIS_DAMPING, AXIS_ERROR_DB, AXIS_RATE_DB, N_AXIS_ROWS = range(8)
 
 
 @dataclass(frozen=True)
@@ -232,6 +236,27 @@ def fic_axis_update(
     if phase == DIVERGENCE:
         return _divergence_force(e, k, xb, fmax, beta), e, phase
     return _convergence_force(e, e_max, k, xb, fmax, beta, continuous, passive), e_max, phase
+
+
+@kernel
+def fic_packed_axis_update(
+    e: float, e_rate: float, e_max: float, phase: int, axis: np.ndarray, i: int, continuous: bool, passive: bool
+) -> tuple[float, float, int]:
+    """:func:`fic_axis_update` for axis ``i`` of a packed (N_AXIS_ROWS, 6) parameter array."""
+    return fic_axis_update(
+        e,
+        e_rate,
+        e_max,
+        phase,
+        axis[AXIS_K_ZETA, i],
+        axis[AXIS_X_B, i],
+        axis[AXIS_F_MAX, i],
+        axis[AXIS_BETA, i],
+        axis[AXIS_ERROR_DB, i],
+        axis[AXIS_RATE_DB, i],
+        continuous,
+        passive,
+    )
 
 
 # ---------------------------------------------------------------------------------------

@@ -22,16 +22,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from controllers.compiled import kernel
-from controllers.fic import DIVERGENCE, fic_axis_update
-from controllers.params import (
-    AXIS_BETA,
-    AXIS_ERROR_DB,
-    AXIS_F_MAX,
-    AXIS_K_ZETA,
-    AXIS_RATE_DB,
-    AXIS_X_B,
-    ControllerParams,
-)
+from controllers.fic import AXIS_K_ZETA, DIVERGENCE, fic_packed_axis_update
+from controllers.params import ControllerParams
 from controllers.so3 import orientation_error_into
 from controllers.state import (
     ARM_DOF,
@@ -172,20 +164,9 @@ def task_space_torque_kernel(
                 f = axis[AXIS_K_ZETA, i] * e
                 axis_state[a, STATE_PHASE, i] = DIVERGENCE
             else:
-                f, e_max, phase = fic_axis_update(
-                    e,
-                    reference[a, REF_TWIST + i] - v[i],
-                    axis_state[a, STATE_E_MAX, i],
-                    int(axis_state[a, STATE_PHASE, i]),
-                    axis[AXIS_K_ZETA, i],
-                    axis[AXIS_X_B, i],
-                    axis[AXIS_F_MAX, i],
-                    axis[AXIS_BETA, i],
-                    axis[AXIS_ERROR_DB, i],
-                    axis[AXIS_RATE_DB, i],
-                    continuous,
-                    passive,
-                )
+                rate = reference[a, REF_TWIST + i] - v[i]
+                e_max_held, phase_held = axis_state[a, STATE_E_MAX, i], int(axis_state[a, STATE_PHASE, i])
+                f, e_max, phase = fic_packed_axis_update(e, rate, e_max_held, phase_held, axis, i, continuous, passive)
                 axis_state[a, STATE_E_MAX, i] = e_max
                 axis_state[a, STATE_PHASE, i] = phase
             w[i] = f - damping[a, i] * v[i] + reference[a, REF_WRENCH + i]

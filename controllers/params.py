@@ -12,7 +12,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from controllers.fic import CONVERGENCE_VARIANTS, FICAxisParams, law_is_passive
+from controllers.fic import (
+    AXIS_BETA,
+    AXIS_DAMPING,
+    AXIS_ERROR_DB,
+    AXIS_F_MAX,
+    AXIS_K_ZETA,
+    AXIS_RATE_DB,
+    AXIS_X_B,
+    CONVERGENCE_VARIANTS,
+    N_AXIS_ROWS,
+    FICAxisParams,
+    law_is_passive,
+)
 
 # Panda facts (Franka data sheet; also the URDF's effort limits).
 PANDA_TORQUE_LIMITS = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)  # N m, joints 1-7
@@ -23,11 +35,6 @@ PANDA_HOME = (0.0, -0.785398, 0.0, -2.35619, 0.0, 1.5707, 0.785398)
 _TRANSLATION = FICAxisParams(k_zeta=100.0, x_b=0.05, f_max=17.5)  # N/m, m, N
 _ROTATION = FICAxisParams(k_zeta=5.0, x_b=0.785, f_max=20.0)  # N m/rad, rad, N m
 _ROTATION_X = FICAxisParams(k_zeta=5.0, x_b=0.785, f_max=30.0)  # authors: 30 N m about x
-
-
-# Rows of the packed per-axis parameter array (N_AXIS_ROWS, 6) that every compiled FIC
-# kernel reads (the arms' torque kernel and the haptic master's Cartesian FIC).
-AXIS_K_ZETA, AXIS_X_B, AXIS_F_MAX, AXIS_BETA, AXIS_DAMPING, AXIS_ERROR_DB, AXIS_RATE_DB, N_AXIS_ROWS = range(8)
 
 
 def _default_axes() -> tuple[FICAxisParams, ...]:

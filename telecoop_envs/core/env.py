@@ -483,12 +483,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             tick_model.begin_step(n_ticks, self.np_random)
         self.divergence.begin_step()
         direct, feedback, link_ports = link.passes_through, link.has_feedback, bool(link.energy_ports())
-        read_wrench, read_wrench_into = self.flange_sensors.read, self.flange_sensors.read_into
-        observe, link_power, step_wrench = self.passivity.tick, self.passivity.external_power, self.flange_sensors.step_wrench
+        read_wrench = self.flange_sensors.read
+        observe, link_power = self.passivity.tick, self.passivity.external_power
+        wrench = read_wrench()  # F/T sensors as the last physics step left them
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
             tick = self._tick
-            wrench = read_wrench()  # F/T sensors as the last physics step left them
             if feedback and link.feedback_due(tick):  # the replica's state now, for the operator
                 link.send_feedback(tick, self._replica_flat_observation())
             reference = trajectory.evaluate(d.time) if direct else link.reference(tick, d.time, wrench)
@@ -500,9 +500,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             if link_ports:
                 link.write_port_powers(link_power)
             mujoco.mj_step2(m, d)
-            # the observer after the step: its velocities (the new ones) move each port
-            # over the tick (q' = q + dt v'), and the F/T reading is this step's wrench
-            observe(read_wrench_into(step_wrench))
+            # this step's F/T wrench, read once: the observer's (its velocities, the new
+            # ones, move each port over the tick, q' = q + dt v') and the next tick's
+            wrench = read_wrench()
+            observe(wrench)
             self._tick += 1
         mujoco.mj_forward(m, d)  # the step-end sample for the channel is taken by _observation
 

@@ -55,14 +55,9 @@ class FlangeWrenchSensors:
         self._index = np.array([[a.force_sensor_adr, a.torque_sensor_adr, a.ft_site, a.tool_body] for a in arms], dtype=np.int64)
         self._weight = np.stack([model.body_subtreemass[a.tool_body] * model.opt.gravity for a in arms])
         self.wrench = np.zeros((len(arms), 6))
-        self.step_wrench = np.zeros((len(arms), 6))
 
     def read(self) -> np.ndarray:
         """Update and return ``wrench`` (n_arms, 6) from the current sensor data."""
-        return self.read_into(self.wrench)
-
-    def read_into(self, out: np.ndarray) -> np.ndarray:
-        """The same reading into ``out`` (n_arms, 6); returns ``out``."""
         d = self.data
-        _flange_wrench_kernel(d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, out)
-        return out
+        _flange_wrench_kernel(d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, self.wrench)
+        return self.wrench
