@@ -3,9 +3,9 @@
 The scripted carrying operator (:class:`scripted_operators.CarryOperator`, the same
 command for every controller) drives ``TeleCoop/BoxLoading-v0`` for FIC, the paper's IC
 and the critically damped IC, seeds 0..N-1 (the seed draws the loading plan). Reported
-per controller (mean and standard deviation over seeds): success, drops, the tracking
-error of the worse arm across the squeeze axis while carrying, without and with the
-load, against the FIC's ``x_b`` = 5 cm (the paper: FIC keeps its accuracy with the load),
+per controller (mean and standard deviation over seeds): success, drops, each arm's
+tracking error across the squeeze axis while carrying (and the worse arm's), without and
+with the load, against the FIC's ``x_b`` = 5 cm (the paper: FIC keeps its accuracy with the load),
 the pads' squeeze force, the box's slip in the grip and its return error.
 
     python -m benchmarks.box_loading [--seeds 3] [--quick] [--out results]
@@ -24,6 +24,7 @@ import numpy as np
 from benchmarks.coworker_runs import CoworkerRecord, compare_controllers, spread
 from benchmarks.results_io import save_figure
 from scripted_operators import CarryOperator
+from telecoop_envs.core.scene import ARM_NAMES
 
 ENV_ID = "TeleCoop/BoxLoading-v0"
 CONTROLLERS = ("fic", "ic", "ic_critical")
@@ -36,10 +37,11 @@ def sample(task: Any, info: dict[str, Any]) -> dict[str, float]:
             "loaded_mass": info["loaded_mass"], "squeeze": float(np.mean(info["squeeze_force"]))}  # fmt: skip
 
 
-def _loaded(info: dict[str, Any], kind: str) -> float:
-    """The loaded tracking error's mean or max, mm (NaN if the box was never carried loaded)."""
-    loaded = info["tracking_error_loaded"]
-    return 1e3 * loaded[kind] if loaded["steps"] else float("nan")
+def _tracking(info: dict[str, Any], load: str, arm: str, kind: str) -> float:
+    """An arm's (or the worse arm's) tracking error while carrying ``load`` ("empty" or
+    "loaded"), its mean or max, mm (NaN if the box was never carried so)."""
+    errors = info[f"tracking_error_{load}"]
+    return 1e3 * errors[arm][kind] if errors["steps"] else float("nan")
 
 
 def _mean_above(values: list[float], floor: float) -> float:
@@ -53,9 +55,10 @@ def summarise(records: list[CoworkerRecord]) -> dict[str, Any]:
         "episodes": len(records),
         "success": sum(bool(i.get("is_success")) for i in infos),
         "dropped": sum(bool(i.get("dropped")) for i in infos),
-        "tracking_empty_mean_mm": spread([1e3 * i["tracking_error_empty"]["mean"] for i in infos]),
-        "tracking_loaded_mean_mm": spread([_loaded(i, "mean") for i in infos]),
-        "tracking_loaded_max_mm": spread([_loaded(i, "max") for i in infos]),
+        **{
+            f"tracking_{load}_{kind}_mm{'' if arm == 'worse' else '_' + arm}": spread([_tracking(i, load, arm, kind) for i in infos])
+            for load in ("empty", "loaded") for kind in ("mean", "max") for arm in ("worse", *ARM_NAMES)
+        },
         "squeeze_mean_N": spread([_mean_above(r.trace["squeeze"], 1.0) for r in records]),
         "max_slip_mm": spread([1e3 * i["max_slip"] for i in infos]),
         "return_error_mm": spread([1e3 * i["return_error"] for i in infos]),
@@ -93,8 +96,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             r[k]["mean"]
             for k in ("tracking_empty_mean_mm", "tracking_loaded_mean_mm", "tracking_loaded_max_mm", "max_slip_mm", "return_error_mm")
         )
+        per_arm = ", ".join(f"{arm} {r[f'tracking_loaded_mean_mm_{arm}']['mean']:.1f}" for arm in ARM_NAMES)
         print(f"{c:12s} success {r['success']}/{r['episodes']} dropped {r['dropped']} tracking empty {empty:.1f} mm, loaded {loaded:.1f} mm"
-              f" (max {peak:.1f}), slip {slip:.1f} mm, return {back:.1f} mm")  # fmt: skip
+              f" ({per_arm}; max {peak:.1f}), slip {slip:.1f} mm, return {back:.1f} mm")  # fmt: skip
     return results
 
 

@@ -19,7 +19,7 @@ replay runs the model as the episode left it, with the load in.)
   state restored, the controllers' torques of that moment held for the step's ticks);
 - controller per arm: ``MujocoRobotState.refresh`` (two ``mj_jacSite``) plus the compiled
   torque kernel for both arms, divided by two; and the kernel alone;
-- drilling model: one ``DrillingModel.apply`` with the bit in its hole (via-point DrillWood).
+- drilling model: one tick of the drilling model alone with the bit in its hole (via-point DrillWood).
 
 Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out.
 """
@@ -162,7 +162,7 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
 
 
 def _drilling_model_tick(env: gym.Env, task: DrillingEnv, actions: list[np.ndarray], n_calls: int, repeats: int) -> float:
-    """Seconds per ``DrillingModel.apply`` with the bit in its hole."""
+    """Seconds per tick of the drilling model alone (its ``tick_call()``) with the bit in its hole."""
     env.reset(seed=0)
     for a in actions:  # stop where the bit is in its hole
         env.step(a)
@@ -172,8 +172,9 @@ def _drilling_model_tick(env: gym.Env, task: DrillingEnv, actions: list[np.ndarr
 
     def run_drilling() -> None:
         task.drilling.begin_step(n_calls, task.np_random)
+        tick = task.drilling.tick_call()
         for _ in range(n_calls):
-            task.drilling.apply()
+            tick()
 
     return _best(run_drilling, repeats) / n_calls
 
@@ -182,12 +183,17 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=45.0, help="simulated time per timing run, s (every case)")
     parser.add_argument("--repeats", type=int, default=3, help="timing runs; the best is kept")
+    parser.add_argument("--cases", nargs="+", choices=[case.label for case in CASES], metavar="LABEL",
+                        help="measure only these cases (default: all): " + ", ".join(repr(case.label) for case in CASES))  # fmt: skip
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
     args = parser.parse_args(argv)
     if not (args.seconds > 0.0 and args.repeats >= 1):
         parser.error("--seconds must be > 0 and --repeats >= 1")
-    results = {case.label: {c: measure(case, c, args.seconds, args.repeats) for c in ("fic", "ic")} for case in CASES}
+    cases = [case for case in CASES if args.cases is None or case.label in args.cases]
+    results = {case.label: {c: measure(case, c, args.seconds, args.repeats) for c in ("fic", "ic")} for case in cases}
     command = f"python -m benchmarks.speed --seconds {args.seconds:g} --repeats {args.repeats}"
+    if args.cases is not None:
+        command += " --cases " + " ".join(f"'{label}'" for label in args.cases)
     path = write_json(args.out, "speed", {"results": results}, command)
     for label, per_controller in results.items():
         for controller, r in per_controller.items():

@@ -23,6 +23,7 @@ import numpy as np
 
 from controllers.compiled import kernel
 from controllers.fic import AXIS_K_ZETA, DIVERGENCE, fic_packed_axis_update
+from controllers.kernel_call import KernelCall
 from controllers.params import ControllerParams
 from controllers.so3 import orientation_error_into
 from controllers.state import (
@@ -240,7 +241,8 @@ class TaskSpaceImpedanceController:
         self.torque = np.zeros((n_arms, ARM_DOF))
         self._no_ctrl = np.zeros(1)
         self._no_ctrl_index = np.zeros((n_arms, 0), dtype=np.int64)
-        self._checked_inputs: tuple[int, ...] = ()
+        self._call: KernelCall | None = None  # compute()'s call for the inputs it last had (held, so never stale)
+        self._call_inputs: tuple[object, ...] = ()
         self.reset(np.zeros((n_arms, ARM_DOF)))
 
     @staticmethod
@@ -290,31 +292,30 @@ class TaskSpaceImpedanceController:
         ctrl_index: np.ndarray | None = None,
     ) -> np.ndarray:
         """Joint torques (n_arms, 7), N m, for one tick; the returned array is internal state."""
+        inputs = (state, reference, ctrl, ctrl_index)
+        if self._call is None or any(a is not b for a, b in zip(inputs, self._call_inputs, strict=True)):
+            self._call, self._call_inputs = self.tick_call(state, reference, ctrl, ctrl_index), inputs
+        self._call()
+        return self.torque
+
+    def tick_call(
+        self,
+        state: RobotState,
+        reference: TaskReference,
+        ctrl: np.ndarray | None = None,
+        ctrl_index: np.ndarray | None = None,
+    ) -> KernelCall:
+        """The kernel call of one tick of :meth:`compute` for these inputs, which it reads
+        in place each time it runs (the torques land in :attr:`torque` and ``ctrl``)."""
         ctrl = self._no_ctrl if ctrl is None else ctrl
         ctrl_index = self._no_ctrl_index if ctrl_index is None else ctrl_index
-        inputs = (id(state), id(reference), id(ctrl), id(ctrl_index))
-        if inputs != self._checked_inputs:  # the compiled kernel does no bounds checks
-            self._check_inputs(state, reference, ctrl, ctrl_index)
-            self._checked_inputs = inputs
-        task_space_torque_kernel(
-            state.qpos,
-            state.qvel,
-            state.bias,
-            state.site_pos,
-            state.site_mat,
-            state.jacobian,
-            state.packed_index,
-            reference.packed,
-            self._axis,
-            self._scalars,
-            self._joint,
-            self.damping,
-            self._axis_state,
-            self.torque,
-            ctrl,
-            ctrl_index,
-        )
-        return self.torque
+        self._check_inputs(state, reference, ctrl, ctrl_index)  # the compiled kernel does no bounds checks
+        arguments = (
+            state.qpos, state.qvel, state.bias, state.site_pos, state.site_mat, state.jacobian, state.packed_index,
+            reference.packed, self._axis, self._scalars, self._joint, self.damping, self._axis_state, self.torque,
+            ctrl, ctrl_index,
+        )  # fmt: skip
+        return KernelCall(task_space_torque_kernel, arguments)
 
     def _check_inputs(self, state: RobotState, reference: TaskReference, ctrl: np.ndarray, ctrl_index: np.ndarray) -> None:
         n = self.n_arms

@@ -39,7 +39,8 @@ def test_box_loading_carries_2_kg_without_a_drop_and_tracks_within_x_b() -> None
     assert "failure" not in info and not info["dropped"]
     assert info["loaded_mass"] == pytest.approx(2.0)
     assert info["is_success"], info
-    assert info["tracking_error_loaded"]["steps"] > 0 and info["tracking_error_loaded"]["mean"] < x_b
+    loaded = info["tracking_error_loaded"]
+    assert loaded["steps"] > 0 and all(loaded[arm]["mean"] < x_b for arm in ("left", "right", "worse"))
     env.close()
 
 

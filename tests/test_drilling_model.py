@@ -48,7 +48,7 @@ class Rig:
             down, side = self._push + min(1.0, (i + 1) * m.opt.timestep / ramp) * (target - self._push)
             mujoco.mj_step1(m, d)
             d.xfrc_applied[:] = 0.0
-            self.drilling.apply()
+            self.drilling.tick_call()()
             d.xfrc_applied[self.tool, 0] += side
             d.xfrc_applied[self.tool, 2] -= down
             mujoco.mj_step2(m, d)

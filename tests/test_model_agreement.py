@@ -58,3 +58,20 @@ def test_robot_model_rejects_bad_input() -> None:
         pm.tool_pose(np.zeros(9))
     with pytest.raises(ValueError, match="unknown tool"):
         PandaModel("laser")
+
+
+@pytest.mark.parametrize("tools", [("hand", "hand"), ("dremel", "pad")])
+def test_the_jacobian_kernel_equals_mj_jac_site(tools: tuple[str, str]) -> None:
+    """The compiled tool Jacobians are MuJoCo's own (``mj_jacSite``), every dof's column."""
+    scene = build_scene(SceneConfig(tools={"left": tools[0], "right": tools[1]}))
+    model, data = scene.model, mujoco.MjData(scene.model)
+    robot = MujocoRobotState(model, data, scene.arms)
+    rng = np.random.default_rng(3)
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    for _ in range(20):
+        data.qpos[:] = rng.uniform(model.jnt_range[:, 0], model.jnt_range[:, 1])
+        mujoco.mj_forward(model, data)
+        state = robot.refresh()
+        for a, arm in enumerate(scene.arms):
+            mujoco.mj_jacSite(model, data, jacp, jacr, arm.tcp_site)
+            np.testing.assert_allclose(state.jacobian[a], np.vstack([jacp, jacr]), rtol=0.0, atol=1e-14)

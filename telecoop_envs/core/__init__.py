@@ -8,6 +8,7 @@ from telecoop_envs.core.observations import Observation, ObservationField, Obser
 from telecoop_envs.core.passivity_observer import ArmPortInputs, PassivityObserver
 from telecoop_envs.core.robot_state import MujocoRobotState
 from telecoop_envs.core.scene import ARM_NAMES, TABLE_TOP_HEIGHT, ArmHandles, Scene, SceneConfig, build_scene
+from telecoop_envs.core.step_noise import StepNoise
 from telecoop_envs.core.tick_model import TickModel
 
 __all__ = [
@@ -25,6 +26,7 @@ __all__ = [
     "PassivityObserver",
     "Scene",
     "SceneConfig",
+    "StepNoise",
     "TeleCoopEnv",
     "TickModel",
     "build_scene",

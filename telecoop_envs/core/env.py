@@ -39,6 +39,7 @@ import mujoco
 import numpy as np
 
 from controllers.impedance import CONTROLLERS, make_controller
+from controllers.kernel_call import FusedCall, KernelCall, clear, fuse
 from controllers.params import PANDA_HOME, ControllerParams
 from controllers.robot_description import tool_spec
 from controllers.so3 import orientation_error
@@ -174,6 +175,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._build_spaces(obs_mode)
         self._build_monitors()
         self.tick_models: list[TickModel] = []
+        self._fused_calls: dict[tuple[Any, ...], FusedCall] = {}
         self._add_joint_friction(joint_friction)
         self._tick = 0
         self._step_count = 0
@@ -487,36 +489,59 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         controllers, tick models, passivity observer, physics; the operator's delayed view of
         the replica is sampled at the channel's rate."""
         m, d = self.model, self.data
-        robot, trajectory, controller, link = self.robot, self.trajectory, self.controller, self.link
-        ctrl, ctrl_index = d.ctrl, self._ctrl_index
-        tick_models, applied = self.tick_models, d.xfrc_applied
-        for tick_model in tick_models:
-            tick_model.begin_step(n_ticks, self.np_random)
+        trajectory, link = self.trajectory, self.link
+        before_physics, after_physics = self._tick_calls(n_ticks)
         self.divergence.begin_step()
         direct, feedback, link_ports = link.passes_through, link.has_feedback, bool(link.energy_ports())
-        read_wrench = self.flange_sensors.read
-        observe, link_power = self.passivity.tick, self.passivity.external_power
-        wrench = read_wrench()  # F/T sensors as the last physics step left them
+        link_power = self.passivity.external_power
+        wrench = self.flange_sensors.read()  # F/T sensors as the last physics step left them
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
             tick = self._tick
             if feedback and link.feedback_due(tick):  # the replica's state now, for the operator
                 link.send_feedback(tick, self._replica_flat_observation())
-            reference = trajectory.evaluate(d.time) if direct else link.reference(tick, d.time, wrench)
-            controller.compute(robot.refresh(), reference, ctrl, ctrl_index)
-            if tick_models:
-                applied[:] = 0.0
-                for tick_model in tick_models:
-                    tick_model.apply()
+            if direct:  # the references, into trajectory.reference
+                trajectory.evaluate(d.time)
+            else:
+                link.reference(tick, d.time, wrench)
+            before_physics()  # tool Jacobians, both controllers, tick models
             if link_ports:
                 link.write_port_powers(link_power)
             mujoco.mj_step2(m, d)
-            # this step's F/T wrench, read once: the observer's (its velocities, the new
-            # ones, move each port over the tick, q' = q + dt v') and the next tick's
-            wrench = read_wrench()
-            observe(wrench)
+            # this step's F/T wrench, read once into flange_sensors.wrench: the observer's
+            # (its velocities, the new ones, move each port over the tick, q' = q + dt v')
+            # and the next tick's
+            after_physics()
             self._tick += 1
         mujoco.mj_forward(m, d)  # the step-end sample for the channel is taken by _observation
+
+    def _tick_calls(self, n_ticks: int) -> tuple[FusedCall, FusedCall]:
+        """Begin the step of every tick model; the tick's compiled work before ``mj_step2``
+        (tool Jacobians, both arms' controllers into ``ctrl``, then ``xfrc_applied``
+        cleared and the tick models that have work this step) and after it (the F/T
+        sensors, then the passivity observer on their reading), each as one call."""
+        d, state = self.data, self.robot.state
+        before = [self.robot.jacobian_call(), self.controller.tick_call(state, self.trajectory.reference, d.ctrl, self._ctrl_index)]
+        models = []
+        for tick_model in self.tick_models:
+            tick_model.begin_step(n_ticks, self.np_random)
+            call = tick_model.tick_call()
+            if call is not None:
+                models.append(call)
+        if models:
+            before += [KernelCall(clear, (d.xfrc_applied,)), *models]
+        elif self.tick_models:  # none has work this step: nothing adds to xfrc_applied
+            d.xfrc_applied[:] = 0.0
+        after = [self.flange_sensors.read_call(), self.passivity.tick_call(self.flange_sensors.wrench)]
+        return self._fused(before), self._fused(after)
+
+    def _fused(self, calls: list[KernelCall]) -> FusedCall:
+        """:func:`fuse`, kept per env for the arrays it was given (each FusedCall holds
+        its arrays, so their ids stay theirs while it is kept)."""
+        key = tuple((call.kernel, *(id(a) if isinstance(a, np.ndarray) else a for a in call.arguments)) for call in calls)
+        if key not in self._fused_calls:
+            self._fused_calls[key] = fuse(calls)
+        return self._fused_calls[key]
 
     # ------------------------------------------------------------------ readouts
     def tool_pose(self, arm: int) -> tuple[np.ndarray, np.ndarray]:

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
 from telecoop_envs.core.scene import ArmHandles
 
 # Columns of the per-arm index array (n_arms, 4).
@@ -58,6 +59,11 @@ class FlangeWrenchSensors:
 
     def read(self) -> np.ndarray:
         """Update and return ``wrench`` (n_arms, 6) from the current sensor data."""
-        d = self.data
-        _flange_wrench_kernel(d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, self.wrench)
+        self.read_call()()
         return self.wrench
+
+    def read_call(self) -> KernelCall:
+        """The kernel call that updates ``wrench`` in place from the current sensor data."""
+        d = self.data
+        arguments = (d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, self.wrench)
+        return KernelCall(_flange_wrench_kernel, arguments)

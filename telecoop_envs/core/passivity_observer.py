@@ -44,6 +44,7 @@ from typing import NamedTuple
 import numpy as np
 
 from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
 from controllers.so3 import orientation_error_into
 from controllers.state import REF_POSITION, REF_ROTATION, REF_WRENCH
 
@@ -116,7 +117,12 @@ class PassivityObserver:
         """The arm ports' powers from this tick's state and ``environment`` (n_arms, 6), the
         environment wrench at each F/T sensor, then one tick of every port (the external
         ports' powers must already be in :attr:`external_power`)."""
-        observe_ports(*self._arm_inputs, environment, self._previous_reference, self.power, self.energy, self.minimum, self.dt)
+        self.tick_call(environment)()
+
+    def tick_call(self, environment: np.ndarray) -> KernelCall:
+        """The kernel call of :meth:`tick`, reading ``environment`` in place each time."""
+        arguments = (*self._arm_inputs, environment, self._previous_reference, self.power, self.energy, self.minimum, self.dt)
+        return KernelCall(observe_ports, arguments)
 
     def report(self) -> dict[str, dict[str, float | bool]]:
         """Per port: ``energy`` into the element since reset and its running ``minimum``

@@ -1,9 +1,17 @@
 """The MuJoCo backend of :class:`controllers.state.RobotState`.
 
 The state's arrays are views of the MjData buffers (positions, velocities, bias forces,
-site poses), so nothing is copied per tick; only the tool Jacobians are computed, with
-``mj_jacSite``, into a preallocated (n_arms, 6, nv) array. Call :meth:`refresh` after
-MuJoCo's position stage (``mj_step1`` or ``mj_forward``).
+site poses), so nothing is copied per tick; only the tool Jacobians are computed, into a
+preallocated (n_arms, 6, nv) array, by a kernel that does what ``mj_jacSite`` does (a
+test holds them equal): for each dof ``j`` on the chain from the site's body to the world,
+with ``cdof[j] = (w, v)`` its motion axis at the subtree centre of mass ``c`` of the
+chain's root body,
+
+    J_rot[:, j] = w,    J_pos[:, j] = v + w x (p_site - c).
+
+Columns of dofs off the chain stay zero. Call :meth:`refresh` (or run
+:meth:`jacobian_call` in the loop) after MuJoCo's position stage (``mj_step1`` or
+``mj_forward``).
 """
 
 from __future__ import annotations
@@ -13,8 +21,46 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
 from controllers.state import RobotState
 from telecoop_envs.core.scene import ArmHandles
+
+
+@kernel
+def site_jacobians(
+    cdof: np.ndarray, subtree_com: np.ndarray, site_xpos: np.ndarray, sites: np.ndarray, roots: np.ndarray,
+    chains: np.ndarray, chain_length: np.ndarray, jacobian: np.ndarray,
+) -> None:  # fmt: skip
+    """Per arm ``a``: the world-aligned Jacobian (6, nv) of site ``sites[a]`` over the dofs
+    ``chains[a, :chain_length[a]]``, the chain's root body ``roots[a]``."""
+    for a in range(sites.shape[0]):
+        site, root = sites[a], roots[a]
+        ox = site_xpos[site, 0] - subtree_com[root, 0]
+        oy = site_xpos[site, 1] - subtree_com[root, 1]
+        oz = site_xpos[site, 2] - subtree_com[root, 2]
+        for k in range(chain_length[a]):
+            j = chains[a, k]
+            wx, wy, wz = cdof[j, 0], cdof[j, 1], cdof[j, 2]
+            jacobian[a, 0, j] = cdof[j, 3] + wy * oz - wz * oy
+            jacobian[a, 1, j] = cdof[j, 4] + wz * ox - wx * oz
+            jacobian[a, 2, j] = cdof[j, 5] + wx * oy - wy * ox
+            jacobian[a, 3, j] = wx
+            jacobian[a, 4, j] = wy
+            jacobian[a, 5, j] = wz
+
+
+def dof_chain(model: mujoco.MjModel, body: int) -> list[int]:
+    """The dofs that move ``body``: its own and its ancestors', from the body outward."""
+    while body > 0 and model.body_dofnum[body] == 0:  # welded bodies move with their parent
+        body = int(model.body_parentid[body])
+    if body == 0:
+        return []
+    chain, dof = [], int(model.body_dofadr[body] + model.body_dofnum[body] - 1)
+    while dof >= 0:
+        chain.append(dof)
+        dof = int(model.dof_parentid[dof])
+    return chain
 
 
 class MujocoRobotState:
@@ -23,10 +69,14 @@ class MujocoRobotState:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, arms: Sequence[ArmHandles]) -> None:
         self.model = model
         self.data = data
-        self._sites = [a.tcp_site for a in arms]
+        sites = np.array([a.tcp_site for a in arms], dtype=np.int64)
+        chains = [dof_chain(model, int(model.site_bodyid[s])) for s in sites]
+        self._chain_length = np.array([len(c) for c in chains], dtype=np.int64)
+        self._chains = np.full((len(arms), max(1, int(self._chain_length.max(initial=0)))), -1, dtype=np.int64)
+        for i, chain in enumerate(chains):
+            self._chains[i, : len(chain)] = chain
+        self._roots = np.array([model.body_rootid[model.site_bodyid[s]] for s in sites], dtype=np.int64)
         jacobian = np.zeros((len(arms), 6, model.nv))
-        self._jacp = [jacobian[i, :3] for i in range(len(arms))]
-        self._jacr = [jacobian[i, 3:] for i in range(len(arms))]
         self.state = RobotState(
             qpos=data.qpos,
             qvel=data.qvel,
@@ -36,12 +86,16 @@ class MujocoRobotState:
             jacobian=jacobian,
             qpos_index=np.stack([a.qpos_index for a in arms]),
             dof_index=np.stack([a.dof_index for a in arms]),
-            site_index=np.array(self._sites, dtype=np.int64),
+            site_index=sites,
         )
+
+    def jacobian_call(self) -> KernelCall:
+        """The kernel call that recomputes the tool Jacobians in place."""
+        d, state = self.data, self.state
+        arguments = (d.cdof, d.subtree_com, d.site_xpos, state.site_index, self._roots, self._chains, self._chain_length, state.jacobian)
+        return KernelCall(site_jacobians, arguments)
 
     def refresh(self) -> RobotState:
         """Recompute the tool Jacobians for the current kinematics; returns the state."""
-        m, d = self.model, self.data
-        for site, jacp, jacr in zip(self._sites, self._jacp, self._jacr, strict=True):
-            mujoco.mj_jacSite(m, d, jacp, jacr, site)
+        self.jacobian_call()()
         return self.state

@@ -41,6 +41,8 @@ import mujoco
 import numpy as np
 
 from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
+from telecoop_envs.core.step_noise import StepNoise, next_noise_row
 from telecoop_envs.physics.materials import DrillingMaterial
 from telecoop_envs.physics.rigid_body import add_force_at_point, dot, point_velocity, rotate, rotate_back
 
@@ -86,7 +88,7 @@ MIN_ENTRY_COSINE = 0.2  # a bit within ~78 deg of the face normal can start a ho
 # direction (2, an OU process), mean feed (m/s, filtered), number of holes, and whether
 # the tip is over the face having come from above (1), or not (0: in a hole, outside the
 # outline, or inside the part through its side).
-S_ENGAGED_HOLE, S_SPINDLE_PHASE, S_WALK_X, S_WALK_Y, S_MEAN_FEED, S_HOLE_COUNT, S_FROM_ABOVE, N_STATE = range(8)
+S_ENGAGED_HOLE, S_SPINDLE_PHASE, S_WALK_X, S_WALK_Y, S_MEAN_FEED, S_HOLE_COUNT, S_FROM_ABOVE, S_SPINDLE_ON, N_STATE = range(9)
 # Hole table columns (workpiece frame): entry (3, m), axis (3, unit), depth (m), through (0/1).
 H_ENTRY, H_AXIS, H_DEPTH, H_THROUGH, N_HOLE_COLUMNS = 0, 3, 6, 7, 8
 # Step statistics: thrust sum (N), peak thrust (N), lateral force sum (N), ticks with
@@ -150,7 +152,9 @@ class DrillingState:
     """A copy of the drilling model's state (hole table, engagement, noise processes)."""
 
     holes: np.ndarray  # (max_holes, 8) workpiece frame: entry (m), axis, depth (m), through
-    state: np.ndarray  # engaged hole (-1 none), spindle phase (rad), walk direction (2), mean feed (m/s), hole count
+    # engaged hole (-1 none), spindle phase (rad), walk direction (2), mean feed (m/s),
+    # hole count, whether the tip came from above, spindle on
+    state: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -212,9 +216,7 @@ class DrillingModel:
         self._holes = np.zeros((self.max_holes, N_HOLE_COLUMNS))
         self._state = np.zeros(N_STATE)
         self._stats = np.zeros(N_STATS)
-        self._noise = np.zeros((1, 2))
-        self._tick = 0
-        self.spindle_on = False
+        self._noise = StepNoise(2)
         self.top_height = 0.5 * material.geometry.size[2]
         self.reset()
 
@@ -263,27 +265,26 @@ class DrillingModel:
     # ------------------------------------------------------------------ per step / tick
     def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None:
         """Draw this step's noise (from the env's generator) and clear the step's statistics."""
-        self._noise = np_random.standard_normal((n_ticks, 2))
-        self._tick = 0
+        self._noise.draw(n_ticks, np_random)
         self._stats[:] = 0.0
 
-    def apply(self) -> None:
-        """One tick: add the interaction wrenches to ``data.xfrc_applied`` and advance the holes.
+    def tick_call(self) -> KernelCall:
+        """One tick adds the interaction wrenches to ``data.xfrc_applied`` and advances the
+        holes; it runs after MuJoCo's position and velocity stages (``mj_step1``), before
+        ``mj_step2``."""
+        noise = self._noise
+        arguments = (self._params, self._state, self._holes, noise.table, noise.tick, *self._kinematics, self._ids,
+                     self.data.xfrc_applied, self._stats)  # fmt: skip
+        return KernelCall(drilling_tick, arguments)
 
-        Call after MuJoCo's position and velocity stages (``mj_step1``), before ``mj_step2``.
-        """
-        drilling_tick(
-            self._params,
-            self._state,
-            self._holes,
-            self._noise[min(self._tick, len(self._noise) - 1)],
-            self.spindle_on,
-            *self._kinematics,
-            self._ids,
-            self.data.xfrc_applied,
-            self._stats,
-        )
-        self._tick += 1
+    @property
+    def spindle_on(self) -> bool:
+        """Whether the spindle runs (set between steps)."""
+        return bool(self._state[S_SPINDLE_ON])
+
+    @spindle_on.setter
+    def spindle_on(self, on: bool) -> None:
+        self._state[S_SPINDLE_ON] = float(bool(on))
 
     @property
     def step_statistics(self) -> dict[str, float]:
@@ -538,8 +539,8 @@ def drilling_tick(
     params: np.ndarray,
     state: np.ndarray,
     holes: np.ndarray,
-    noise: np.ndarray,
-    spindle_on: bool,
+    noise_table: np.ndarray,
+    noise_tick: np.ndarray,
     xpos: np.ndarray,
     xmat: np.ndarray,
     xipos: np.ndarray,
@@ -556,8 +557,8 @@ def drilling_tick(
     Args:
         params, state, holes, stats: the packed arrays (``P_*``, ``S_*``, ``H_*``, ``ST_*``);
             state, holes and stats are updated.
-        noise: this tick's two standard-normal draws (walking direction).
-        spindle_on: whether the spindle runs.
+        noise_table, noise_tick: the step's :class:`StepNoise` (two standard-normal draws
+            per tick, for the walking direction).
         xpos ... site_xmat: :class:`BodyKinematics`.
         ids: body and site ids (``ID_*``).
         xfrc: ``data.xfrc_applied``; the wrenches are added to it.
@@ -570,6 +571,8 @@ def drilling_tick(
     tip = rotate_back(R, tip_world - origin)
     pose = BitPose(R, origin, tip, rotate_back(R, axis_world), tip_world)
     bodies = BodyPair(cvel, subtree_com, xipos, ids, xfrc)
+    noise = next_noise_row(noise_table, noise_tick)
+    spindle_on = state[S_SPINDLE_ON] > 0.0
     if spindle_on:
         _advance_noise(params, state, noise)
     k = _engaged_hole(params, state, holes, tip)

@@ -31,6 +31,7 @@ import mujoco
 import numpy as np
 
 from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
 from controllers.state import ARM_DOF
 
 
@@ -97,5 +98,5 @@ class JointFriction:
     def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None:
         """Nothing to draw: the model is deterministic."""
 
-    def apply(self) -> None:
-        _apply_friction(self.data.qvel, self._dofs, self._coefficients, self.data.qfrc_applied)
+    def tick_call(self) -> KernelCall:
+        return KernelCall(_apply_friction, (self.data.qvel, self._dofs, self._coefficients, self.data.qfrc_applied))

@@ -54,7 +54,7 @@ import numpy as np
 
 from controllers.validation import checked_positive
 from telecoop_envs.core.observations import ObservationField
-from telecoop_envs.core.scene import TABLE_TOP_HEIGHT
+from telecoop_envs.core.scene import ARM_NAMES, TABLE_TOP_HEIGHT
 from telecoop_envs.physics.coworkers import BoxLoader, LoaderParams
 from telecoop_envs.tasks.bimanual_carry import OBJECT_BODY, PAD_FRICTION, BimanualCarryEnv, CarriedObject
 
@@ -97,8 +97,8 @@ class BoxLoadingEnv(BimanualCarryEnv):
         )  # fmt: skip
         self.add_tick_model(self.loader)
         self._present_time = 0.0
-        self._loaded_tracking: list[float] = []
-        self._empty_tracking: list[float] = []
+        self._loaded_tracking: list[np.ndarray] = []  # per carrying step, each arm's error (m)
+        self._empty_tracking: list[np.ndarray] = []
 
     def _check_load(self) -> None:
         """Refuse a load the grip cannot hold (friction of both pads at the saturation
@@ -141,8 +141,8 @@ class BoxLoadingEnv(BimanualCarryEnv):
         if not self.loader.started and self._present_time >= PRESENT_DWELL:
             self.loader.start()
         if self.lifted and not self.released():
-            error = float(np.max(self.carry_tracking_errors()))
-            (self._loaded_tracking if self.loader.placed else self._empty_tracking).append(error)
+            errors = self.carry_tracking_errors()
+            (self._loaded_tracking if self.loader.placed else self._empty_tracking).append(errors)
 
     # ------------------------------------------------------------------ readouts
     def task_observation_fields(self) -> list[ObservationField]:
@@ -174,17 +174,21 @@ class BoxLoadingEnv(BimanualCarryEnv):
         return self.dropped or self._is_success()
 
     def task_info(self) -> dict[str, Any]:
-        def stats(errors: list[float]) -> dict[str, float]:
-            """Mean and max (m) over the steps so far (0 before any), and their number."""
-            if not errors:
-                return {"mean": 0.0, "max": 0.0, "steps": 0}
-            return {"mean": float(np.mean(errors)), "max": float(np.max(errors)), "steps": len(errors)}
+        def stats(errors: list[np.ndarray]) -> dict[str, Any]:
+            """Per arm and for the worse arm of each step: mean and max (m) over the steps
+            so far (0 before any), and their number."""
+            table = np.asarray(errors).reshape(-1, self.n_arms)
+            columns = {name: table[:, i] for i, name in enumerate(ARM_NAMES)} | {"worse": table.max(axis=1, initial=0.0)}
+            empty = not len(table)
+            return {"steps": len(table)} | {
+                name: {"mean": 0.0 if empty else float(c.mean()), "max": 0.0 if empty else float(c.max())} for name, c in columns.items()
+            }
 
         return {
             **self.grip_info(),
             "loaded_mass": self.loader.loaded_mass,
             "loading_started": self.loader.started,
-            # m, the worse arm, across the squeeze axis, while carrying
+            # m, per arm and the worse arm, across the squeeze axis, while carrying
             "tracking_error_empty": stats(self._empty_tracking),
             "tracking_error_loaded": stats(self._loaded_tracking),
             "return_error": self.return_error(),

@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
 from telecoop_envs.physics.rigid_body import add_force_at_point, rotate
 
 MAX_ITEMS = 16
@@ -248,14 +249,13 @@ class BoxLoader:
     def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None:
         """Nothing to draw per step: the plan is drawn at reset."""
 
-    def apply(self) -> None:
+    def tick_call(self) -> KernelCall | None:
         if not self._state[S_STARTED]:  # set between steps only: nothing to do this whole step
-            return
+            return None
         m, d = self.model, self.data
-        loader_tick(
-            self._params, self._state, self._items, self._stages, self.body, self.load_body, d.xpos, d.xmat, d.xipos,
-            m.body_mass, m.body_subtreemass, m.body_ipos, m.body_inertia, m.body_iquat, d.xfrc_applied,
-        )  # fmt: skip
+        arguments = (self._params, self._state, self._items, self._stages, self.body, self.load_body, d.xpos, d.xmat, d.xipos,
+                     m.body_mass, m.body_subtreemass, m.body_ipos, m.body_inertia, m.body_iquat, d.xfrc_applied)  # fmt: skip
+        return KernelCall(loader_tick, arguments)
 
     def snapshot(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._state.copy(), self._items.copy(), self._stages.copy()

@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 
 from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
 from telecoop_envs.physics.coworkers.hand import HandImpedance, hand_wrench, minimum_jerk, push_profile
 from telecoop_envs.physics.rigid_body import add_force_at_point, dot, point_velocity, rotate, rotate_back
 
@@ -313,12 +314,11 @@ class HandHeldDrill:
         """Draw this step's tremor amplitude (a person's tremor waxes and wanes)."""
         self._state[S_TREMOR_SCALE] = abs(1.0 + 0.3 * np_random.standard_normal())
 
-    def apply(self) -> None:
+    def tick_call(self) -> KernelCall:
         d = self.data
-        hand_drill_tick(
-            self._params, self._impedance, self._plan, self._state, self._stats, self._ids,
-            d.site_xpos, d.xpos, d.xmat, d.xipos, d.cvel, d.subtree_com, d.xfrc_applied,
-        )  # fmt: skip
+        arguments = (self._params, self._impedance, self._plan, self._state, self._stats, self._ids,
+                     d.site_xpos, d.xpos, d.xmat, d.xipos, d.cvel, d.subtree_com, d.xfrc_applied)  # fmt: skip
+        return KernelCall(hand_drill_tick, arguments)
 
     def snapshot(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         return self._plan.copy(), self._state.copy(), self._stats.copy(), self.spindle_on

@@ -31,6 +31,8 @@ import mujoco
 import numpy as np
 
 from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
+from telecoop_envs.core.step_noise import StepNoise, next_noise_row
 from telecoop_envs.physics.coworkers.hand import push_profile
 from telecoop_envs.physics.rigid_body import add_force_at_point, cross, dot, point_velocity
 
@@ -93,7 +95,8 @@ def push_tick(
     params: np.ndarray,
     state: np.ndarray,
     stats: np.ndarray,
-    noise: np.ndarray,
+    noise_table: np.ndarray,
+    noise_tick: np.ndarray,
     body: int,
     root: int,
     grip_site: int,
@@ -103,9 +106,11 @@ def push_tick(
     subtree_com: np.ndarray,
     xfrc: np.ndarray,
 ) -> None:
-    """One tick of the push on ``body`` at its grip site."""
+    """One tick of the push on ``body`` at its grip site (``noise_*``: the step's
+    :class:`StepNoise`, two draws per tick for the push direction)."""
     if state[S_PUSHING] == 0.0:
         return
+    noise = next_noise_row(noise_table, noise_tick)
     dt = params[P_DT]
     state[S_TIME] += dt
     # direction: two OU angles about the axis
@@ -167,8 +172,7 @@ class LinkPusher:
         self._params[P_GRIP_TO_TIP] = float(np.linalg.norm(data.site_xpos[tip_site] - data.site_xpos[grip_site]))
         self._state = np.zeros(N_STATE)
         self._stats = np.zeros(N_STATS)
-        self._noise = np.zeros((1, 2))
-        self._tick = 0
+        self._noise = StepNoise(2)
         self._bias_draw = np.zeros(2)
 
     def reset(self, np_random: np.random.Generator) -> None:
@@ -217,17 +221,15 @@ class LinkPusher:
 
     def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None:
         """Draw this step's noise of the push direction."""
-        self._noise = np_random.standard_normal((n_ticks, 2))
-        self._tick = 0
+        self._noise.draw(n_ticks, np_random)
 
-    def apply(self) -> None:
+    def tick_call(self) -> KernelCall | None:
         if not self._state[S_PUSHING]:  # set between steps only: nothing to do this whole step
-            return
-        d = self.data
-        noise = self._noise[min(self._tick, len(self._noise) - 1)]
-        push_tick(self._params, self._state, self._stats, noise, self._body, self._root, self._grip,
-                  d.site_xpos, d.xipos, d.cvel, d.subtree_com, d.xfrc_applied)  # fmt: skip
-        self._tick += 1
+            return None
+        d, noise = self.data, self._noise
+        arguments = (self._params, self._state, self._stats, noise.table, noise.tick, self._body, self._root, self._grip,
+                     d.site_xpos, d.xipos, d.cvel, d.subtree_com, d.xfrc_applied)  # fmt: skip
+        return KernelCall(push_tick, arguments)
 
     def snapshot(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self._params.copy(), self._state.copy(), self._stats.copy()
