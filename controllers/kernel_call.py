@@ -17,6 +17,7 @@ so a generated function never outlives the kernels it calls.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import os
@@ -57,13 +58,15 @@ def clear(array: np.ndarray) -> None:
 
 
 class FusedCall:
-    """Several kernel calls as one compiled call: ``fused()`` runs each once, in order."""
+    """Several kernel calls as one compiled call: ``fused()`` (or ``fused.run()``, the
+    same without a Python frame around it, for the loop) runs each once, in order."""
 
     def __init__(self, function: Callable[..., None], arguments: tuple[Any, ...]) -> None:
-        self._function, self._arguments = function, arguments
+        self.arguments = arguments
+        self.run = functools.partial(function, *arguments)
 
     def __call__(self) -> None:
-        self._function(*self._arguments)
+        self.run()
 
 
 _compiled: dict[str, Callable[..., None]] = {}

@@ -4,6 +4,7 @@ checkpoint as ``config.json`` so that ``--config`` reruns it."""
 from __future__ import annotations
 
 import json
+import math
 import pathlib
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
@@ -14,7 +15,8 @@ import telecoop_envs
 
 ALGORITHMS = ("ppo", "sac")
 HYPERPARAMS_FILE = pathlib.Path(__file__).with_name("hyperparams.toml")
-RUN_KEYS = ("n_envs", "n_timesteps", "normalize")  # the hyperparameter keys the runner itself reads
+# the hyperparameter keys the runner itself reads (the others go to the algorithm)
+RUN_KEYS = ("n_envs", "n_timesteps", "normalize", "exclude_observations", "residual_scale")
 
 
 @dataclass(frozen=True)
@@ -25,8 +27,12 @@ class TrainConfig:
         env_id: a registered TeleCoop id.
         algo: "ppo" or "sac".
         env_kwargs: the env's constructor kwargs (controller, action mode, delay...).
-        hyperparams: the algorithm's constructor kwargs plus ``n_envs``, ``n_timesteps`` and
-            ``normalize`` (defaults from ``hyperparams.toml``).
+        hyperparams: the algorithm's constructor kwargs plus the runner's keys (defaults
+            from ``hyperparams.toml``): ``n_envs``, ``n_timesteps``, ``normalize``, and what
+            the policy sees and does (:mod:`learned_operators.policy_input`):
+            ``exclude_observations`` (field patterns it does not see) and
+            ``residual_scale`` (> 0: it corrects the scripted operator's action by up to
+            this much per component; 0 or absent: it acts alone).
         seed: seeds the envs (``seed + i`` for env i) and the algorithm.
         eval_freq: env steps between evaluations (the best checkpoint is kept).
         eval_episodes: episodes per evaluation (seeds 1000...).
@@ -49,6 +55,20 @@ class TrainConfig:
             raise ValueError("eval_freq and eval_episodes must be >= 1")
         if int(self.hyperparams.get("n_envs", 1)) < 1 or int(self.hyperparams.get("n_timesteps", 1)) < 1:
             raise ValueError("n_envs and n_timesteps must be >= 1")
+        exclude = self.hyperparams.get("exclude_observations", [])
+        if not (isinstance(exclude, list | tuple) and all(isinstance(p, str) for p in exclude)):
+            raise ValueError(f"exclude_observations must be a list of field patterns, got {exclude!r}")
+        scale = self.hyperparams.get("residual_scale", 0.0)
+        if not (isinstance(scale, int | float) and math.isfinite(scale) and scale >= 0.0):
+            raise ValueError(f"residual_scale must be a finite number >= 0, got {scale!r}")
+
+    @property
+    def exclude_observations(self) -> tuple[str, ...]:
+        return tuple(self.hyperparams.get("exclude_observations", ()))
+
+    @property
+    def residual_scale(self) -> float:
+        return float(self.hyperparams.get("residual_scale", 0.0))
 
     @property
     def algorithm_kwargs(self) -> dict[str, Any]:

@@ -11,7 +11,35 @@ import gymnasium as gym
 import numpy as np
 
 from learned_operators.config import ALGORITHMS, TrainConfig
+from learned_operators.policy_input import PolicyInput
 from telecoop_envs.core.observations import Observation
+
+MODELS_FOLDER = pathlib.Path(__file__).with_name("models")  # the shipped policies, one run folder each
+
+
+def shipped_policies() -> tuple[str, ...]:
+    """Names of the policies shipped with the package (``PolicyOperator.load(name, env)``)."""
+    return tuple(sorted(p.name for p in MODELS_FOLDER.iterdir() if (p / "config.json").is_file())) if MODELS_FOLDER.is_dir() else ()
+
+
+def _run_folder(run: str | pathlib.Path) -> pathlib.Path:
+    """A training run folder, or the shipped policy named ``run``."""
+    folder = pathlib.Path(run)
+    if (folder / "config.json").is_file():
+        return folder
+    if isinstance(run, str) and run in shipped_policies():
+        return MODELS_FOLDER / run
+    raise FileNotFoundError(f"{run} is neither a training run (no config.json) nor a shipped policy; shipped: {list(shipped_policies())}")
+
+
+def _spaces_only(model: Any) -> Any:
+    """A one-env VecEnv with the policy's spaces, for VecNormalize.load to attach to."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    class SpacesOnly(gym.Env):
+        observation_space, action_space = model.observation_space, model.action_space
+
+    return DummyVecEnv([SpacesOnly])
 
 
 def algorithm_class(name: str) -> Any:
@@ -26,11 +54,20 @@ def algorithm_class(name: str) -> Any:
 
 
 class PolicyOperator:
-    """Operator that acts with a trained policy (deterministic actions by default), its
-    observations normalised as in training when the run used ``normalize``."""
+    """Operator that acts with a trained policy (deterministic actions by default) on the
+    env's observation: the fields the run selected, normalised as in training when the run
+    used ``normalize``; with a residual run, its action corrects the scripted operator's.
 
-    def __init__(self, model: Any, normalizer: Any = None, config: TrainConfig | None = None, deterministic: bool = True) -> None:
+    Call :meth:`reset` at the start of each episode (a residual run's scripted operator
+    starts its episode there).
+    """
+
+    def __init__(
+        self, model: Any, policy_input: PolicyInput | None = None, normalizer: Any = None, config: TrainConfig | None = None,
+        deterministic: bool = True,
+    ) -> None:  # fmt: skip
         self.model = model
+        self.policy_input = policy_input
         self.normalizer = normalizer
         self.config = config
         self.deterministic = deterministic
@@ -38,36 +75,47 @@ class PolicyOperator:
     @classmethod
     def load(cls, run: str | pathlib.Path, env: gym.Env | None = None, deterministic: bool = True) -> PolicyOperator:
         """The policy of a training run folder (``config.json``, ``best_model.zip`` or else
-        ``final_model.zip``, ``vecnormalize.pkl``). With ``env``, its observation and action
-        spaces are checked against the policy's (a clear error when they differ)."""
-        folder = pathlib.Path(run)
-        if not (folder / "config.json").is_file():
-            raise FileNotFoundError(f"{folder} is not a training run (no config.json)")
+        ``final_model.zip``, ``vecnormalize.pkl``), or of a shipped policy by its name
+        (:func:`learned_operators.models.shipped_run`). With ``env`` (needed for runs that
+        select observation fields or act as a residual), the spaces are checked against
+        the policy's (a clear error when they differ)."""
+        folder = _run_folder(run)
         config = TrainConfig.load(folder / "config.json")
         checkpoint = folder / "best_model.zip"
         if not checkpoint.is_file():
             checkpoint = folder / "final_model.zip"
         model = algorithm_class(config.algo).load(str(checkpoint), device="cpu")
+        policy_input = None
+        if config.exclude_observations or config.residual_scale > 0.0:
+            if env is None:
+                raise ValueError(f"the policy in {folder} selects observations or acts as a residual: load it with its env")
+            policy_input = PolicyInput(env, config.env_id, config.exclude_observations, config.residual_scale)
         if env is not None:
-            for kind in ("observation_space", "action_space"):
-                theirs, ours = getattr(env, kind), getattr(model, kind)
+            spaces = {"observation_space": env.observation_space if policy_input is None else policy_input.observation_space,
+                      "action_space": env.action_space}  # fmt: skip
+            for kind, theirs in spaces.items():
+                ours = getattr(model, kind)
                 if theirs.shape != ours.shape:
                     raise ValueError(
                         f"the policy in {folder} was trained with an {kind} of shape {ours.shape}; this env has {theirs.shape}"
                     )
         normalizer = None
         if (folder / "vecnormalize.pkl").is_file():
-            from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+            from stable_baselines3.common.vec_env import VecNormalize
 
-            import telecoop_envs  # noqa: F401  (registers the environments)
-
-            dummy = DummyVecEnv([lambda: gym.make(config.env_id, **config.env_kwargs)])
-            normalizer = VecNormalize.load(str(folder / "vecnormalize.pkl"), dummy)
+            normalizer = VecNormalize.load(str(folder / "vecnormalize.pkl"), _spaces_only(model))
             normalizer.training, normalizer.norm_reward = False, False
-        return cls(model, normalizer, config, deterministic)
+        return cls(model, policy_input, normalizer, config, deterministic)
+
+    def reset(self) -> None:
+        if self.policy_input is not None:
+            self.policy_input.reset()
 
     def act(self, observation: Observation) -> np.ndarray:
+        if self.policy_input is not None:
+            observation = self.policy_input.observe(observation)
         if self.normalizer is not None:
             observation = self.normalizer.normalize_obs(observation)
         action, _ = self.model.predict(observation, deterministic=self.deterministic)
-        return np.asarray(action, dtype=np.float32)
+        action = np.asarray(action, dtype=np.float32)
+        return action if self.policy_input is None else self.policy_input.action(action)

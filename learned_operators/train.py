@@ -31,19 +31,9 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
 from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
+from learned_operators.policy_input import SCRIPTED, PolicyInputWrapper
 from learned_operators.policy_operator import PolicyOperator, algorithm_class
-from scripted_operators import CarryOperator, DrillingOperator, GuidedDrillOperator, ViaPointReachOperator
 from telecoop_envs.teleop.operator_view import Operator
-
-SCRIPTED: dict[str, Callable[[gym.Env], Operator]] = {
-    "TeleCoop/ViaPointReach-v0": ViaPointReachOperator,
-    "TeleCoop/DrillWood-v0": DrillingOperator,
-    "TeleCoop/DrillPLA-v0": DrillingOperator,
-    "TeleCoop/DrillCarton-v0": DrillingOperator,
-    "TeleCoop/GuidedDrill-v0": GuidedDrillOperator,
-    "TeleCoop/HumanHeldDrill-v0": CarryOperator,
-    "TeleCoop/BoxLoading-v0": CarryOperator,
-}
 
 
 def evaluate(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.Env], Operator], episodes: int) -> float:
@@ -63,10 +53,12 @@ def evaluate(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[g
     return float(np.mean(returns))
 
 
-def make_env(env_id: str, **kwargs: Any) -> gym.Env:
-    """``gym.make`` of a TeleCoop id. A subprocess worker unpickles this function, which
-    imports this module and so registers the ids there too."""
-    return gym.make(env_id, **kwargs)
+def make_env(env_id: str, exclude: tuple[str, ...] = (), residual_scale: float = 0.0, **kwargs: Any) -> gym.Env:
+    """``gym.make`` of a TeleCoop id as the policy sees it (:mod:`learned_operators.policy_input`).
+    A subprocess worker unpickles this function, which imports this module and so
+    registers the ids there too."""
+    env = gym.make(env_id, **kwargs)
+    return PolicyInputWrapper(env, env_id, exclude, residual_scale) if exclude or residual_scale > 0.0 else env
 
 
 def _checked_algorithm_kwargs(config: TrainConfig, cls: Any) -> dict[str, Any]:
@@ -79,15 +71,17 @@ def _checked_algorithm_kwargs(config: TrainConfig, cls: Any) -> dict[str, Any]:
 
 def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> pathlib.Path:
     """Run ``config``; returns the run folder ``out`` (see the module docstring)."""
+    import torch
     from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
+    torch.set_num_threads(1)  # the policies are small MLPs: threads only contend with the env workers
     cls = algorithm_class(config.algo)
     kwargs = _checked_algorithm_kwargs(config, cls)
     n_envs, normalize = int(config.hyperparams.get("n_envs", 1)), bool(config.hyperparams.get("normalize", True))
     vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
-    make = functools.partial(make_env, config.env_id)
+    make = functools.partial(make_env, config.env_id, config.exclude_observations, config.residual_scale)
     venv = make_vec_env(make, n_envs=n_envs, seed=config.seed, env_kwargs=config.env_kwargs, vec_env_cls=vec_cls)
     eval_env = make_vec_env(make, n_envs=1, seed=1000, env_kwargs=config.env_kwargs)
     if normalize:
@@ -147,8 +141,7 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(str(exc))
     out = train(config, args.out, progress=not args.no_progress)
     print(f"saved {out}")
-    policy = PolicyOperator.load(out)
-    learned = evaluate(config.env_id, config.env_kwargs, lambda env: policy, config.eval_episodes)
+    learned = evaluate(config.env_id, config.env_kwargs, lambda env: PolicyOperator.load(out, env), config.eval_episodes)
     print(f"learned operator: mean return {learned:.2f} over {config.eval_episodes} episodes")
     if config.env_id in SCRIPTED and config.env_kwargs.get("action_mode", "via_point") == "via_point":
         scripted = evaluate(config.env_id, config.env_kwargs, SCRIPTED[config.env_id], config.eval_episodes)

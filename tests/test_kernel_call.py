@@ -14,7 +14,7 @@ def test_fused_calls_equal_the_calls_in_order_and_share_arrays() -> None:
     a, b, out = np.arange(4.0), np.full(4, 2.0), np.ones(4)
     calls = [KernelCall(clear, (out,)), KernelCall(add_scaled, (out, a, 3.0)), KernelCall(add_scaled, (out, b, -1.0))]
     fused = fuse(calls)
-    assert len(fused._arguments) == 5  # out, a, 3.0, b, -1.0: the shared array once
+    assert len(fused.arguments) == 5  # out, a, 3.0, b, -1.0: the shared array once
     fused()
     expected = 3.0 * a - b
     np.testing.assert_array_equal(out, expected)

@@ -31,6 +31,7 @@ after ``super().__init__()`` and registered with :meth:`TeleCoopEnv.add_tick_mod
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, SupportsFloat, TypeVar
 
@@ -453,7 +454,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         if failure is not None:
             self._failed = True
             assert self._last_observation is not None  # reset() built one
-            return _copy_observation(self._last_observation), 0.0, False, True, {"failure": failure}
+            return _copy_observation(self._last_observation), 0.0, False, True, {"failure": failure, "diverged": True}
         self.after_step()
         observation = self._observation()
         reward, reward_terms = self.get_reward()
@@ -515,7 +516,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             self._tick += 1
         mujoco.mj_forward(m, d)  # the step-end sample for the channel is taken by _observation
 
-    def _tick_calls(self, n_ticks: int) -> tuple[FusedCall, FusedCall]:
+    def _tick_calls(self, n_ticks: int) -> tuple[Callable[[], None], Callable[[], None]]:
         """Begin the step of every tick model; the tick's compiled work before ``mj_step2``
         (tool Jacobians, both arms' controllers into ``ctrl``, then ``xfrc_applied``
         cleared and the tick models that have work this step) and after it (the F/T
@@ -533,7 +534,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         elif self.tick_models:  # none has work this step: nothing adds to xfrc_applied
             d.xfrc_applied[:] = 0.0
         after = [self.flange_sensors.read_call(), self.passivity.tick_call(self.flange_sensors.wrench)]
-        return self._fused(before), self._fused(after)
+        return self._fused(before).run, self._fused(after).run
 
     def _fused(self, calls: list[KernelCall]) -> FusedCall:
         """:func:`fuse`, kept per env for the arrays it was given (each FusedCall holds

@@ -44,7 +44,7 @@ from controllers.compiled import kernel
 from controllers.kernel_call import KernelCall
 from telecoop_envs.core.step_noise import StepNoise, next_noise_row
 from telecoop_envs.physics.materials import DrillingMaterial
-from telecoop_envs.physics.rigid_body import add_force_at_point, dot, point_velocity, rotate, rotate_back
+from telecoop_envs.physics.rigid_body import add_scaled_force_at_point, dot, point_velocity, rotate, rotate_back
 
 # Highest spindle speed the 1 ms loop represents: 30,000 rpm is 500 Hz, the Nyquist rate.
 MAX_SPINDLE_SPEED_RPM = 25_000.0
@@ -351,8 +351,8 @@ def _apply_pair(bodies: BodyPair, force: np.ndarray, point: np.ndarray) -> None:
     """Force (world) on the tool at ``point``, its opposite on the workpiece."""
     xfrc, xipos = bodies.xfrc, bodies.xipos
     tool, workpiece = bodies.ids[ID_TOOL], bodies.ids[ID_WORKPIECE]
-    add_force_at_point(xfrc, xipos, tool, force, point)
-    add_force_at_point(xfrc, xipos, workpiece, -force, point)
+    add_scaled_force_at_point(xfrc, xipos, tool, force, point, 1.0)
+    add_scaled_force_at_point(xfrc, xipos, workpiece, force, point, -1.0)
 
 
 @kernel

@@ -43,12 +43,30 @@ def rotate_back(R: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 @kernel
 def point_velocity(cvel: np.ndarray, subtree_com: np.ndarray, body: int, root: int, point: np.ndarray) -> np.ndarray:
-    """World velocity of a point fixed to ``body`` (cvel is given at the root's subtree CoM), m/s."""
-    return cvel[body, 3:6] + cross(cvel[body, 0:3], point - subtree_com[root])
+    """World velocity of a point fixed to ``body`` (cvel is given at the root's subtree CoM), m/s.
+
+    Written out per component: these helpers run several times per tick, and numpy-style
+    temporaries each cost a heap allocation."""
+    w = cvel[body]
+    rx, ry, rz = point[0] - subtree_com[root, 0], point[1] - subtree_com[root, 1], point[2] - subtree_com[root, 2]
+    return np.array([w[3] + (w[1] * rz - w[2] * ry), w[4] + (w[2] * rx - w[0] * rz), w[5] + (w[0] * ry - w[1] * rx)])
+
+
+@kernel
+def add_scaled_force_at_point(xfrc: np.ndarray, xipos: np.ndarray, body: int, force: np.ndarray, point: np.ndarray, scale: float) -> None:
+    """Add ``scale`` times a world force (N) acting at world ``point`` on ``body`` to
+    ``xfrc_applied`` (the force and its moment about the body's centre of mass)."""
+    fx, fy, fz = scale * force[0], scale * force[1], scale * force[2]
+    rx, ry, rz = point[0] - xipos[body, 0], point[1] - xipos[body, 1], point[2] - xipos[body, 2]
+    xfrc[body, 0] += fx
+    xfrc[body, 1] += fy
+    xfrc[body, 2] += fz
+    xfrc[body, 3] += ry * fz - rz * fy
+    xfrc[body, 4] += rz * fx - rx * fz
+    xfrc[body, 5] += rx * fy - ry * fx
 
 
 @kernel
 def add_force_at_point(xfrc: np.ndarray, xipos: np.ndarray, body: int, force: np.ndarray, point: np.ndarray) -> None:
     """Add a world force (N) acting at world ``point`` on ``body`` to ``xfrc_applied``."""
-    xfrc[body, 0:3] += force
-    xfrc[body, 3:6] += cross(point - xipos[body], force)
+    add_scaled_force_at_point(xfrc, xipos, body, force, point, 1.0)

@@ -1,0 +1,248 @@
+"""Evaluate operators (scripted, random, trained) on any TeleCoop env under FIC and IC,
+with and without channel delay.
+
+    python -m learned_operators.evaluate --env TeleCoop/ViaPointReach-v0 \
+        --operators scripted random reach-fic [runs/my_run ...] \
+        [--controllers fic ic] [--delays 0 0.25 1] [--episodes 5] \
+        [--backend serial|process|ray --workers 2 --ray-address auto] [--out results] [--name NAME]
+
+An operator is ``scripted`` (the env's scripted operator), ``random`` (uniform actions from
+a generator seeded by the episode's seed), a shipped policy's name
+(:func:`learned_operators.policy_operator.shipped_policies`) or a training run folder.
+Every (operator, controller, delay) cell runs episodes with seeds 1000, 1001... (the seeds
+training never sees), each episode one task of the chosen backend
+(:mod:`benchmarks.parallel`): the results are the same on every backend.
+
+Reported per cell, with the standard deviation over episodes: the return, the success
+rate (``info["is_success"]`` at the episode's end), the episode length, divergences, and
+the task's metrics (:data:`TASK_METRICS`: ViaPointReach's mean distance to the targets;
+the drilling envs' hole error, depth and mean thrust; the carrying envs' return error).
+Writes ``<out>/<name>.json`` (the command that made it inside) and ``<out>/<name>.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import telecoop_envs
+from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
+from benchmarks.results_io import save_figure, write_json
+from learned_operators.policy_input import scripted_operator
+from learned_operators.policy_operator import PolicyOperator, shipped_policies
+
+EVALUATION_SEED = 1000
+CONTROLLERS = ("fic", "ic", "ic_critical")
+
+
+def _mean_target_error_mm(infos: list[dict[str, Any]]) -> float:
+    return 1e3 * float(np.mean([np.mean(i["target_error_pos"]) for i in infos]))
+
+
+def _hole_error_mm(infos: list[dict[str, Any]]) -> float:
+    last = infos[-1]
+    return float(np.hypot(last["hole_error_x_mm"], last["hole_error_y_mm"])) if last.get("hole_count", 0) else float("nan")
+
+
+def _mean_thrust(infos: list[dict[str, Any]]) -> float:
+    thrust = [i["drilling"]["mean_thrust"] for i in infos if i["drilling"]["contact_fraction"] > 0.0]
+    return float(np.mean(thrust)) if thrust else float("nan")
+
+
+Metric = Callable[[list[dict[str, Any]]], float]
+_DRILLING: dict[str, Metric] = {
+    "hole_error_mm": _hole_error_mm,
+    "hole_depth_mm": lambda infos: 1e3 * float(infos[-1]["hole_depth"]),
+    "mean_thrust_N": _mean_thrust,
+}
+_CARRYING: dict[str, Metric] = {"return_error_mm": lambda infos: 1e3 * float(infos[-1]["return_error"])}
+# Per env: metric name -> its value from the episode's infos (one per step).
+TASK_METRICS: dict[str, dict[str, Metric]] = {
+    "TeleCoop/ViaPointReach-v0": {"target_error_mm": _mean_target_error_mm},
+    "TeleCoop/DrillWood-v0": _DRILLING,
+    "TeleCoop/DrillPLA-v0": _DRILLING,
+    "TeleCoop/DrillCarton-v0": _DRILLING,
+    "TeleCoop/GuidedDrill-v0": _DRILLING,
+    "TeleCoop/HumanHeldDrill-v0": _CARRYING,
+    "TeleCoop/BoxLoading-v0": _CARRYING,
+}
+
+
+class RandomOperator:
+    """Uniform random actions, from a generator seeded per episode."""
+
+    def __init__(self, env: gym.Env, seed: int) -> None:
+        space = env.action_space
+        assert isinstance(space, gym.spaces.Box)
+        self._space, self._rng = space, np.random.default_rng(seed)
+
+    def act(self, observation: Any) -> np.ndarray:
+        return self._rng.uniform(self._space.low, self._space.high).astype(np.float32)
+
+
+def make_operator(name: str, env_id: str, env: gym.Env, seed: int) -> Any:
+    """The operator called ``name`` (see the module docstring) for one episode of ``env``."""
+    if name == "scripted":
+        return scripted_operator(env_id, env)
+    if name == "random":
+        return RandomOperator(env, seed)
+    operator = PolicyOperator.load(name, env)
+    if operator.config is not None and operator.config.env_id != env_id:
+        raise ValueError(f"the policy {name!r} was trained on {operator.config.env_id}, not {env_id}")
+    return operator
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """One evaluated episode."""
+
+    operator: str
+    controller: str
+    delay: float
+    seed: int
+    episode_return: float
+    length: int
+    success: bool
+    diverged: bool
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
+def run_episode(env_id: str, env_kwargs: dict[str, Any], operator_name: str, controller: str, delay: float, seed: int) -> EpisodeResult:
+    """One episode of ``operator_name`` on ``env_id`` under ``controller`` at one-way
+    channel ``delay`` (s), from ``seed``."""
+    env = gym.make(env_id, **{**env_kwargs, "controller": controller, "delay": delay})
+    operator = make_operator(operator_name, env_id, env, seed)
+    observation, info = env.reset(seed=seed)
+    if hasattr(operator, "reset"):
+        operator.reset()
+    infos, total, done, terminated, truncated = [], 0.0, False, False, False
+    while not done:
+        observation, reward, terminated, truncated, info = env.step(operator.act(observation))
+        infos.append(info)
+        total += float(reward)
+        done = terminated or truncated
+    env.close()
+    diverged = bool(info.get("diverged", False))
+    metrics = {} if diverged else {name: f(infos) for name, f in TASK_METRICS.get(env_id, {}).items()}
+    return EpisodeResult(
+        operator_name, controller, float(delay), seed, total, len(infos), bool(info.get("is_success", False)), diverged, metrics
+    )
+
+
+def _spread(values: list[float]) -> dict[str, float]:
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    return {"mean": float(v.mean()) if v.size else float("nan"), "std": float(v.std()) if v.size else float("nan"), "n": int(v.size)}
+
+
+def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
+    """Per cell (``operator/controller/delay``): return, success rate, length and metrics
+    with their spread over episodes; divergences counted."""
+    cells: dict[str, list[EpisodeResult]] = {}
+    for r in results:
+        cells.setdefault(f"{r.operator}/{r.controller}/{r.delay:g}", []).append(r)
+    summary = {}
+    for key, runs in cells.items():
+        metric_names = sorted({m for r in runs for m in r.metrics})
+        summary[key] = {
+            "operator": runs[0].operator, "controller": runs[0].controller, "delay_s": runs[0].delay, "episodes": len(runs),
+            "return": _spread([r.episode_return for r in runs]), "success_rate": float(np.mean([r.success for r in runs])),
+            "length": _spread([float(r.length) for r in runs]), "diverged": sum(r.diverged for r in runs),
+            "metrics": {m: _spread([r.metrics.get(m, float("nan")) for r in runs]) for m in metric_names},
+        }  # fmt: skip
+    return summary
+
+
+def plot(summary: dict[str, Any], title: str, path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    operators = sorted({c["operator"] for c in summary.values()})
+    controllers = sorted({c["controller"] for c in summary.values()})
+    delays = sorted({c["delay_s"] for c in summary.values()})
+    fig, axes = plt.subplots(1, len(controllers), figsize=(4.5 * len(controllers), 3.6), sharey=True, squeeze=False)
+    width = 0.8 / max(len(operators), 1)
+    for ax, controller in zip(axes[0], controllers, strict=True):
+        for k, operator in enumerate(operators):
+            cells = [summary.get(f"{operator}/{controller}/{d:g}") for d in delays]
+            means = [c["return"]["mean"] if c else np.nan for c in cells]
+            stds = [c["return"]["std"] if c else 0.0 for c in cells]
+            ax.bar(np.arange(len(delays)) + k * width, means, width, yerr=stds, label=operator, capsize=2)
+        ax.set_xticks(np.arange(len(delays)) + 0.4 - width / 2, [f"{d:g} s" for d in delays])
+        ax.set_title(controller.upper())
+        ax.set_xlabel("one-way delay")
+    axes[0][0].set_ylabel("episode return")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(title)
+    save_figure(fig, path)
+
+
+def _operator_name(value: str) -> str:
+    if value in ("scripted", "random") or value in shipped_policies() or (pathlib.Path(value) / "config.json").is_file():
+        return value
+    raise argparse.ArgumentTypeError(
+        f"unknown operator {value!r}: use scripted, random, a shipped policy {list(shipped_policies())} or a training run folder"
+    )
+
+
+def evaluate(
+    env_id: str, operators: list[str], *, controllers: list[str], delays: list[float], episodes: int,
+    where: Parallelism | int = 1, env_kwargs: dict[str, Any] | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """Every (operator, controller, delay) cell over ``episodes`` seeds; the summary."""
+    if env_id not in telecoop_envs.ENVIRONMENTS:
+        raise ValueError(f"unknown env id {env_id!r}; choose one of {sorted(telecoop_envs.ENVIRONMENTS)}")
+    if episodes < 1 or any(not (np.isfinite(d) and d >= 0.0) for d in delays):
+        raise ValueError("episodes must be >= 1 and every delay finite and >= 0 s")
+    kwargs = env_kwargs or {}
+    cells = [
+        (env_id, kwargs, o, c, float(d), EVALUATION_SEED + s)
+        for o in operators
+        for c in controllers
+        for d in delays
+        for s in range(episodes)
+    ]
+    return summarise(map_cells(run_episode, cells, where))
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="TeleCoop/ViaPointReach-v0", choices=sorted(telecoop_envs.ENVIRONMENTS))
+    parser.add_argument("--operators", nargs="+", type=_operator_name, default=["scripted", "random"])
+    parser.add_argument("--controllers", nargs="+", default=["fic", "ic"], choices=CONTROLLERS)
+    parser.add_argument("--delays", nargs="+", type=float, default=[0.0, 0.25, 1.0], help="one-way channel delays, s")
+    parser.add_argument("--episodes", type=int, default=5, help="episodes per cell (seeds 1000...)")
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
+    parser.add_argument("--name", default=None, help="file name (default: evaluation_<env>)")
+    add_parallel_arguments(parser)
+    args = parser.parse_args(argv)
+    where = parallelism(args, parser)
+    try:
+        summary = evaluate(args.env, args.operators, controllers=args.controllers, delays=args.delays, episodes=args.episodes, where=where)
+    except ValueError as exc:
+        parser.error(str(exc))
+    name = args.name or "evaluation_" + args.env.split("/")[-1].split("-")[0].lower()
+    command = (
+        f"python -m learned_operators.evaluate --env {args.env} --operators {' '.join(args.operators)} --controllers "
+        f"{' '.join(args.controllers)} --delays {' '.join(f'{d:g}' for d in args.delays)} --episodes {args.episodes}"
+    )
+    path = write_json(args.out, name, {"env_id": args.env, "cells": summary}, command)
+    plot(summary, f"{args.env}: {args.episodes} episodes per bar (seeds {EVALUATION_SEED}...)", args.out / f"{name}.png")
+    for key, cell in summary.items():
+        metrics = ", ".join(f"{m} {v['mean']:.2f}" for m, v in cell["metrics"].items())
+        print(f"{key:36s} return {cell['return']['mean']:8.2f} +- {cell['return']['std']:6.2f}  success {cell['success_rate']:.2f}  "
+              f"diverged {cell['diverged']}  {metrics}")  # fmt: skip
+    print(f"wrote {path}")
+    return summary
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,100 @@
+"""What a learned operator sees and does (field selection, residual actions), the
+evaluation's results, and the shipped policies (the residual and shipped-policy tests
+need the train extra)."""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import telecoop_envs  # noqa: F401  (registers the environments)
+from learned_operators import PolicyOperator, TrainConfig
+from learned_operators.config import default_hyperparams
+from learned_operators.evaluate import evaluate, run_episode
+from learned_operators.policy_input import PolicyInput, selected_indices
+from learned_operators.policy_operator import MODELS_FOLDER, shipped_policies
+from learned_operators.train import train
+from scripted_operators import ViaPointReachOperator
+from telecoop_envs import TeleCoopEnv, unwrap
+
+needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None, reason="the train extra is not installed")
+ENV = "TeleCoop/ViaPointReach-v0"
+
+
+def test_field_patterns_select_the_observation_and_bad_ones_are_refused() -> None:
+    env = gym.make(ENV)
+    layout = unwrap(env, TeleCoopEnv).observation_layout
+    kept = selected_indices(layout, ["*/setpoint_*"])
+    dropped = {i for name in ("left/setpoint_pos", "left/setpoint_rot", "right/setpoint_pos", "right/setpoint_rot")
+               for i in range(layout.slices[name].start, layout.slices[name].stop)}  # fmt: skip
+    assert set(kept) == set(range(layout.size)) - dropped
+    with pytest.raises(ValueError, match="matches no field"):
+        selected_indices(layout, ["*/setpiont_*"])
+    with pytest.raises(ValueError, match="every observation field"):
+        selected_indices(layout, ["*"])
+    with pytest.raises(ValueError, match="residual_scale"):
+        PolicyInput(env, ENV, residual_scale=-0.1)
+    env.close()
+
+
+def test_a_zero_residual_is_the_scripted_operator() -> None:
+    env, twin = gym.make(ENV), gym.make(ENV)
+    policy_input, scripted = PolicyInput(env, ENV, residual_scale=0.3), ViaPointReachOperator(twin)
+    obs, _ = env.reset(seed=4)
+    twin_obs, _ = twin.reset(seed=4)
+    policy_input.reset()
+    for _ in range(30):
+        policy_input.observe(obs)
+        action = policy_input.action(np.zeros(env.action_space.shape or (), dtype=np.float32))
+        np.testing.assert_array_equal(action, scripted.act(twin_obs))
+        obs, *_ = env.step(action)
+        twin_obs, *_ = twin.step(action)
+    env.close()
+    twin.close()
+
+
+def test_the_evaluation_reports_every_cell_with_its_spread() -> None:
+    summary = evaluate(ENV, ["scripted", "random"], controllers=["fic"], delays=[0.0, 0.25], episodes=1)
+    assert set(summary) == {f"{o}/fic/{d}" for o in ("scripted", "random") for d in ("0", "0.25")}
+    for cell in summary.values():
+        assert {"operator", "controller", "delay_s", "episodes", "return", "success_rate", "length", "diverged", "metrics"} <= set(cell)
+        assert set(cell["return"]) == {"mean", "std", "n"} and cell["diverged"] == 0
+        assert np.isfinite(cell["metrics"]["target_error_mm"]["mean"])
+    # the scripted operator reaches the targets, random actions do not
+    assert summary["scripted/fic/0"]["return"]["mean"] > summary["random/fic/0"]["return"]["mean"] + 10.0
+    assert summary["scripted/fic/0"]["metrics"]["target_error_mm"]["mean"] < summary["random/fic/0"]["metrics"]["target_error_mm"]["mean"]
+
+
+def test_an_unknown_operator_or_a_policy_of_another_env_is_refused() -> None:
+    with pytest.raises(FileNotFoundError, match="neither a training run"):
+        run_episode(ENV, {}, "no-such-policy", "fic", 0.0, 1000)
+    with pytest.raises(ValueError, match="unknown env id"):
+        evaluate("TeleCoop/Nope-v0", ["scripted"], controllers=["fic"], delays=[0.0], episodes=1)
+
+
+@needs_sb3
+def test_a_residual_run_reloads_with_its_env_and_needs_it(tmp_path: pathlib.Path) -> None:
+    hyperparams = default_hyperparams(ENV, "ppo") | {"n_envs": 1, "n_timesteps": 128, "n_steps": 64, "batch_size": 64, "n_epochs": 1}
+    hyperparams |= {"residual_scale": 0.2, "exclude_observations": ["*/setpoint_*"]}
+    run = train(TrainConfig(ENV, "ppo", {}, hyperparams, eval_freq=64, eval_episodes=1), tmp_path, progress=False)
+    with pytest.raises(ValueError, match="load it with its env"):
+        PolicyOperator.load(run)
+    env = gym.make(ENV)
+    operator = PolicyOperator.load(run, env)
+    obs, _ = env.reset(seed=0)
+    operator.reset()
+    action = operator.act(obs)
+    assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
+    env.close()
+
+
+@needs_sb3
+@pytest.mark.parametrize("name", shipped_policies())
+def test_every_shipped_policy_loads_and_runs_an_episode(name: str) -> None:
+    env_id = TrainConfig.load(MODELS_FOLDER / name / "config.json").env_id
+    result = run_episode(env_id, {}, name, "fic", 0.0, 1000)
+    assert not result.diverged and result.length > 0 and np.isfinite(result.episode_return)
