@@ -34,8 +34,8 @@ import numpy as np
 import telecoop_envs
 from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
 from benchmarks.results_io import save_figure, write_json
-from learned_operators.policy_input import scripted_operator
 from learned_operators.policy_operator import PolicyOperator, shipped_policies
+from scripted_operators.registry import scripted_operator
 
 EVALUATION_SEED = 1000
 CONTROLLERS = ("fic", "ic", "ic_critical")
@@ -113,21 +113,28 @@ class EpisodeResult:
     metrics: dict[str, float] = field(default_factory=dict)
 
 
-def run_episode(env_id: str, env_kwargs: dict[str, Any], operator_name: str, controller: str, delay: float, seed: int) -> EpisodeResult:
-    """One episode of ``operator_name`` on ``env_id`` under ``controller`` at one-way
-    channel ``delay`` (s), from ``seed``."""
-    env = gym.make(env_id, **{**env_kwargs, "controller": controller, "delay": delay})
-    operator = make_operator(operator_name, env_id, env, seed)
-    observation, info = env.reset(seed=seed)
+def play(env: gym.Env, operator: Any, seed: int) -> tuple[float, list[dict[str, Any]]]:
+    """One episode of ``operator`` (reset first, when it has ``reset``) on ``env`` from
+    ``seed``: its undiscounted return and its infos, one per step."""
+    observation, _ = env.reset(seed=seed)
     if hasattr(operator, "reset"):
         operator.reset()
-    infos, total, done, terminated, truncated = [], 0.0, False, False, False
+    infos, total, done = [], 0.0, False
     while not done:
         observation, reward, terminated, truncated, info = env.step(operator.act(observation))
         infos.append(info)
         total += float(reward)
         done = terminated or truncated
+    return total, infos
+
+
+def run_episode(env_id: str, env_kwargs: dict[str, Any], operator_name: str, controller: str, delay: float, seed: int) -> EpisodeResult:
+    """One episode of ``operator_name`` on ``env_id`` under ``controller`` at one-way
+    channel ``delay`` (s), from ``seed``."""
+    env = gym.make(env_id, **{**env_kwargs, "controller": controller, "delay": delay})
+    total, infos = play(env, make_operator(operator_name, env_id, env, seed), seed)
     env.close()
+    info = infos[-1]
     diverged = bool(info.get("diverged", False))
     metrics = {} if diverged else {name: f(infos) for name, f in TASK_METRICS.get(env_id, {}).items()}
     return EpisodeResult(

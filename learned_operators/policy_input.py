@@ -19,33 +19,15 @@ Two choices of a training run, saved in its config and applied the same way in t
 from __future__ import annotations
 
 import fnmatch
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
 
-from scripted_operators import CarryOperator, DrillingOperator, GuidedDrillOperator, ViaPointReachOperator
+from scripted_operators.registry import scripted_operator
 from scripted_operators.station import operator_view
 from telecoop_envs.core.observations import Observation, ObservationLayout
-from telecoop_envs.teleop.operator_view import Operator
-
-SCRIPTED: dict[str, Callable[[gym.Env], Operator]] = {
-    "TeleCoop/ViaPointReach-v0": ViaPointReachOperator,
-    "TeleCoop/DrillWood-v0": DrillingOperator,
-    "TeleCoop/DrillPLA-v0": DrillingOperator,
-    "TeleCoop/DrillCarton-v0": DrillingOperator,
-    "TeleCoop/GuidedDrill-v0": GuidedDrillOperator,
-    "TeleCoop/HumanHeldDrill-v0": CarryOperator,
-    "TeleCoop/BoxLoading-v0": CarryOperator,
-}
-
-
-def scripted_operator(env_id: str, env: gym.Env) -> Operator:
-    """The scripted operator of ``env_id`` driving ``env`` (ValueError where none exists)."""
-    if env_id not in SCRIPTED:
-        raise ValueError(f"no scripted operator for {env_id!r} (residual learning needs one); those with one: {sorted(SCRIPTED)}")
-    return SCRIPTED[env_id](env)
 
 
 def selected_indices(layout: ObservationLayout, exclude: Sequence[str]) -> np.ndarray:

@@ -74,21 +74,24 @@ class PolicyOperator:
 
     @classmethod
     def load(cls, run: str | pathlib.Path, env: gym.Env | None = None, deterministic: bool = True) -> PolicyOperator:
-        """The policy of a training run folder (``config.json``, ``best_model.zip`` or else
-        ``final_model.zip``, ``vecnormalize.pkl``), or of a shipped policy by its name
+        """The policy of a training run folder (``config.json``, ``best_model.zip`` with
+        ``best_vecnormalize.pkl``, or else ``final_model.zip`` with ``vecnormalize.pkl``),
+        or of a shipped policy by its name
         (:func:`learned_operators.models.shipped_run`). With ``env`` (needed for runs that
         select observation fields or act as a residual), the spaces are checked against
         the policy's (a clear error when they differ)."""
         folder = _run_folder(run)
         config = TrainConfig.load(folder / "config.json")
-        checkpoint = folder / "best_model.zip"
+        checkpoint, statistics = folder / "best_model.zip", folder / "best_vecnormalize.pkl"
         if not checkpoint.is_file():
-            checkpoint = folder / "final_model.zip"
+            checkpoint, statistics = folder / "final_model.zip", folder / "vecnormalize.pkl"
         model = algorithm_class(config.algo).load(str(checkpoint), device="cpu")
         policy_input = None
         if config.exclude_observations or config.residual_scale > 0.0:
             if env is None:
                 raise ValueError(f"the policy in {folder} selects observations or acts as a residual: load it with its env")
+            if env.spec is not None and env.spec.id != config.env_id:
+                raise ValueError(f"the policy in {folder} was trained on {config.env_id}; this env is {env.spec.id}")
             policy_input = PolicyInput(env, config.env_id, config.exclude_observations, config.residual_scale)
         if env is not None:
             spaces = {"observation_space": env.observation_space if policy_input is None else policy_input.observation_space,
@@ -100,10 +103,10 @@ class PolicyOperator:
                         f"the policy in {folder} was trained with an {kind} of shape {ours.shape}; this env has {theirs.shape}"
                     )
         normalizer = None
-        if (folder / "vecnormalize.pkl").is_file():
+        if statistics.is_file():
             from stable_baselines3.common.vec_env import VecNormalize
 
-            normalizer = VecNormalize.load(str(folder / "vecnormalize.pkl"), _spaces_only(model))
+            normalizer = VecNormalize.load(str(statistics), _spaces_only(model))
             normalizer.training, normalizer.norm_reward = False, False
         return cls(model, policy_input, normalizer, config, deterministic)
 

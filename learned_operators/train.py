@@ -8,9 +8,11 @@
 Hyperparameters come from ``learned_operators/hyperparams.toml`` (per env id and
 algorithm, rl-zoo3 style); the command line overrides the step budget and the number of
 envs. The run folder gets ``config.json`` (everything needed to rerun it),
-``final_model.zip``, ``best_model.zip`` (the best periodic evaluation, seeds 1000...),
-``vecnormalize.pkl`` (the observation and reward normalisation, which the policy needs),
-``evaluations.npz`` and, when TensorBoard is installed, ``tb/``. Several envs run in
+``final_model.zip`` with ``vecnormalize.pkl`` (the observation and reward normalisation
+at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize.pkl``
+(the best of the evaluations every ``eval_freq`` steps, each on the same seeds 1000...,
+with the normalisation of that moment), ``evaluations.json`` and, when TensorBoard is
+installed, ``tb/``. Several envs run in
 subprocesses (``SubprocVecEnv``). A progress bar shows the ETA when ``tqdm`` and ``rich``
 are installed. At the end the learned operator's mean return is printed next to the
 scripted operator's (when the env has one).
@@ -22,6 +24,7 @@ import argparse
 import functools
 import importlib.util
 import inspect
+import json
 import pathlib
 from collections.abc import Callable
 from typing import Any
@@ -31,26 +34,62 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
 from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
-from learned_operators.policy_input import SCRIPTED, PolicyInputWrapper
+from learned_operators.evaluate import EVALUATION_SEED, play
+from learned_operators.policy_input import PolicyInput, PolicyInputWrapper
 from learned_operators.policy_operator import PolicyOperator, algorithm_class
+from scripted_operators.registry import SCRIPTED_OPERATORS
 from telecoop_envs.teleop.operator_view import Operator
 
 
-def evaluate(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.Env], Operator], episodes: int) -> float:
-    """Mean undiscounted return over seeds 1000..1000+episodes-1."""
+def mean_return(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.Env], Operator], episodes: int) -> float:
+    """Mean undiscounted return over seeds 1000..1000+episodes-1 (the seeds training never
+    sees), a fresh env and operator per episode."""
     returns = []
-    for seed in range(1000, 1000 + episodes):
+    for seed in range(EVALUATION_SEED, EVALUATION_SEED + episodes):
         env = gym.make(env_id, **env_kwargs)
-        operator = make_operator(env)
-        obs, _ = env.reset(seed=seed)
-        total, done = 0.0, False
-        while not done:
-            obs, reward, terminated, truncated, _ = env.step(operator.act(obs))
-            total += float(reward)
-            done = terminated or truncated
+        returns.append(play(env, make_operator(env), seed)[0])
         env.close()
-        returns.append(total)
     return float(np.mean(returns))
+
+
+def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every: int) -> Any:
+    """A callback that, every ``every`` env steps, scores the policy as it is on the fixed
+    evaluation seeds (:func:`mean_return`, deterministic actions, the training's
+    normalisation as it is then) and keeps the best: ``best_model.zip`` with its
+    normalisation ``best_vecnormalize.pkl``, and the scores in ``evaluations.json``."""
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    class SeededEvaluation(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.best, self.history = -np.inf, list[dict[str, float]]()
+            self._next = every
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps < self._next:
+                return True
+            self._next += every
+            normalizer = venv if isinstance(venv, VecNormalize) else None
+
+            def operator(env: gym.Env) -> PolicyOperator:
+                policy_input = None
+                if config.exclude_observations or config.residual_scale > 0.0:
+                    policy_input = PolicyInput(env, config.env_id, config.exclude_observations, config.residual_scale)
+                return PolicyOperator(self.model, policy_input, normalizer, config)
+
+            score = mean_return(config.env_id, config.env_kwargs, operator, config.eval_episodes)
+            self.history.append({"timesteps": int(self.num_timesteps), "mean_return": score})
+            (out / "evaluations.json").write_text(json.dumps(self.history, indent=1))
+            self.logger.record("eval/mean_return", score)
+            if score > self.best:
+                self.best = score
+                self.model.save(str(out / "best_model.zip"))
+                if normalizer is not None:
+                    normalizer.save(str(out / "best_vecnormalize.pkl"))
+            return True
+
+    return SeededEvaluation()
 
 
 def make_env(env_id: str, exclude: tuple[str, ...] = (), residual_scale: float = 0.0, **kwargs: Any) -> gym.Env:
@@ -72,7 +111,6 @@ def _checked_algorithm_kwargs(config: TrainConfig, cls: Any) -> dict[str, Any]:
 def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> pathlib.Path:
     """Run ``config``; returns the run folder ``out`` (see the module docstring)."""
     import torch
-    from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
@@ -83,25 +121,19 @@ def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> path
     vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
     make = functools.partial(make_env, config.env_id, config.exclude_observations, config.residual_scale)
     venv = make_vec_env(make, n_envs=n_envs, seed=config.seed, env_kwargs=config.env_kwargs, vec_env_cls=vec_cls)
-    eval_env = make_vec_env(make, n_envs=1, seed=1000, env_kwargs=config.env_kwargs)
     if normalize:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=float(kwargs.get("gamma", 0.99)))
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False)  # synced from venv by EvalCallback
     out.mkdir(parents=True, exist_ok=True)
     config.save(out)
     tensorboard = str(out / "tb") if importlib.util.find_spec("tensorboard") is not None else None
     model = cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0, tensorboard_log=tensorboard, **kwargs)
-    callback = EvalCallback(
-        eval_env, best_model_save_path=str(out), log_path=str(out), eval_freq=max(config.eval_freq // n_envs, 1),
-        n_eval_episodes=config.eval_episodes, deterministic=True, verbose=0,
-    )  # fmt: skip
+    callback = _seeded_evaluation(config, out, venv, config.eval_freq)
     bar = progress and all(importlib.util.find_spec(m) is not None for m in ("tqdm", "rich"))
     model.learn(total_timesteps=int(config.hyperparams.get("n_timesteps", 10_000)), callback=callback, progress_bar=bar)
     model.save(str(out / "final_model.zip"))
     if isinstance(venv, VecNormalize):
         venv.save(str(out / "vecnormalize.pkl"))
     venv.close()
-    eval_env.close()
     return out
 
 
@@ -141,10 +173,10 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(str(exc))
     out = train(config, args.out, progress=not args.no_progress)
     print(f"saved {out}")
-    learned = evaluate(config.env_id, config.env_kwargs, lambda env: PolicyOperator.load(out, env), config.eval_episodes)
+    learned = mean_return(config.env_id, config.env_kwargs, lambda env: PolicyOperator.load(out, env), config.eval_episodes)
     print(f"learned operator: mean return {learned:.2f} over {config.eval_episodes} episodes")
-    if config.env_id in SCRIPTED and config.env_kwargs.get("action_mode", "via_point") == "via_point":
-        scripted = evaluate(config.env_id, config.env_kwargs, SCRIPTED[config.env_id], config.eval_episodes)
+    if config.env_id in SCRIPTED_OPERATORS and config.env_kwargs.get("action_mode", "via_point") == "via_point":
+        scripted = mean_return(config.env_id, config.env_kwargs, SCRIPTED_OPERATORS[config.env_id], config.eval_episodes)
         print(f"scripted operator: mean return {scripted:.2f}")
 
 

@@ -23,7 +23,8 @@ ENV = "TeleCoop/ViaPointReach-v0"
 
 
 def _tiny(algo: str) -> TrainConfig:
-    hyperparams = default_hyperparams(ENV, algo)
+    """A few hundred steps of the plain pipeline: the policy sees the whole observation and acts alone."""
+    hyperparams = {k: v for k, v in default_hyperparams(ENV, algo).items() if k not in ("exclude_observations", "residual_scale")}
     if algo == "ppo":
         hyperparams.update(n_envs=2, n_timesteps=256, n_steps=64, batch_size=64, n_epochs=2)
     else:
@@ -39,7 +40,11 @@ def test_a_tiny_run_trains_saves_and_reloads_identically(algo: str, tmp_path: pa
     untrained = cls("MlpPolicy", gym.make(ENV), seed=0, device="cpu", **config.algorithm_kwargs)
     before = [p.detach().clone() for p in untrained.policy.parameters()]
     run = train(config, tmp_path, progress=False)
-    assert {"config.json", "final_model.zip", "vecnormalize.pkl"} <= {p.name for p in run.iterdir()}
+    saved = {p.name for p in run.iterdir()}
+    assert {"config.json", "final_model.zip", "vecnormalize.pkl", "best_model.zip", "best_vecnormalize.pkl", "evaluations.json"} <= saved
+    assert (run / "tb").is_dir() or importlib.util.find_spec("tensorboard") is None  # TensorBoard logs (the train extra has it)
+    evaluations = json.loads((run / "evaluations.json").read_text())
+    assert [e["timesteps"] for e in evaluations] == sorted(e["timesteps"] for e in evaluations) and len(evaluations) >= 1
     assert TrainConfig.load(run / "config.json") == config
     env = gym.make(ENV)
     operator = PolicyOperator.load(run, env)

@@ -31,6 +31,7 @@ after ``super().__init__()`` and registered with :meth:`TeleCoopEnv.add_tick_mod
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, SupportsFloat, TypeVar
@@ -120,7 +121,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         trajectory_limits: speed limits of the cubic via-point paths.
         reset_noise_scale: half-width of the uniform joint noise added to the home posture at
             reset, rad (drawn from ``np_random``).
-        render_mode: None or "rgb_array".
+        render_mode: None, "rgb_array" (images of the ``overview`` camera) or "human"
+            (MuJoCo's passive viewer; needs a display).
         render_width, render_height: image size, pixels.
         delay, jitter, bandwidth, loss: the teleoperation channel between operator and
             replica, both directions (:class:`telecoop_envs.teleop.channel.ChannelConfig`):
@@ -133,7 +135,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             :class:`telecoop_envs.physics.JointFrictionParams`.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
 
     def __init__(
         self,
@@ -164,6 +166,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self.render_mode = render_mode
         self._render_size = (render_height, render_width)
         self._renderer: mujoco.Renderer | None = None
+        self._viewer: Any = None  # mujoco.viewer.Handle in render_mode="human"
         self._build_physics()
         self._build_control(controller, controller_params, trajectory_limits)
         self._build_operator_link(
@@ -629,15 +632,38 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         return info
 
     def render(self) -> np.ndarray | None:
+        """``rgb_array``: an image of the ``overview`` camera; ``human``: the scene shown
+        in MuJoCo's passive viewer (opened on the first call; it needs a display)."""
+        if self.render_mode == "human":
+            self._show_in_viewer()
+            return None
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
             height, width = self._render_size
             self._renderer = mujoco.Renderer(self.model, height=height, width=width)
+            # an env that is never closed still frees its GL context at interpreter exit,
+            # while the GL library is loaded (later, its teardown prints a traceback)
+            self._renderer_finalizer = weakref.finalize(self, self._renderer.close)
         self._renderer.update_scene(self.data, camera="overview")
         return self._renderer.render()
 
+    def _show_in_viewer(self) -> None:
+        if self._viewer is None:
+            import mujoco.viewer
+
+            try:
+                self._viewer = mujoco.viewer.launch_passive(self.model, self.data, show_left_ui=False, show_right_ui=False)
+            except Exception as exc:  # no display, no GL: say so instead of failing inside GLFW
+                raise RuntimeError(f'render_mode="human" could not open MuJoCo\'s viewer (is there a display?): {exc}') from exc
+            self._viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            self._viewer.cam.fixedcamid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
+        self._viewer.sync()
+
     def close(self) -> None:
         if self._renderer is not None:
-            self._renderer.close()
+            self._renderer_finalizer()  # closes the renderer, once
             self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

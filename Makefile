@@ -1,0 +1,39 @@
+# Two commands on a fresh machine (Debian with python3 and make):
+#   make bench   set up .venv if needed, then run the main job (FIC vs IC)
+#   make test    set up .venv if needed, then run the tests
+# The set-up installs the CPU build of torch first (plain "torch" would pull a multi-GB
+# CUDA build), then the suite with every extra. It reruns only when setup.cfg or
+# pyproject.toml changed (a stamp file in the venv). ARGS passes options through, e.g.
+#   make bench ARGS=--quick      make test ARGS="-k drilling"
+# VENV=.venv-ci picks another environment (CI uses one of its own).
+
+PYTHON ?= python3
+VENV ?= .venv
+ARGS ?=
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.telecoop-installed
+TORCH := torch==2.13.0
+EXTRAS := bench,train,test,dev,ray,video
+
+.PHONY: setup bench test check
+
+setup: $(STAMP)
+
+$(STAMP): setup.cfg pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV) || \
+		{ echo "could not create $(VENV): on Debian, apt-get install python3-venv"; exit 1; }
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet $(TORCH)
+	$(BIN)/python -m pip install --quiet -e ".[$(EXTRAS)]"
+	@touch $(STAMP)
+
+bench: $(STAMP)
+	$(BIN)/python -m benchmarks.fic_vs_ic $(ARGS)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q $(ARGS)
+
+check: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy

@@ -1,0 +1,171 @@
+"""The ``telecoop`` command (also ``python -m telecoop_envs``), built on click.
+
+    telecoop list                         the envs: ids, one line each, kwargs with defaults
+    telecoop demo TeleCoop/DrillWood-v0   one episode of the scripted (or a shipped learned) operator
+        [--operator scripted|NAME] [--controller fic|ic|ic_critical] [--seed 0]
+        [--video out.mp4] [--viewer]
+    telecoop compare [--quick]            the main job: FIC vs IC (python -m benchmarks.fic_vs_ic)
+    telecoop bench NAME [ARGS...]         one benchmark (python -m benchmarks.NAME ARGS...)
+    telecoop train [ARGS...]              python -m learned_operators.train ARGS...
+    telecoop evaluate [ARGS...]           python -m learned_operators.evaluate ARGS...
+
+``demo --video`` renders offscreen (set ``MUJOCO_GL=egl`` or ``osmesa`` where there is
+no display) and writes an MP4 with imageio-ffmpeg (the video extra); ``--viewer`` opens
+MuJoCo's interactive viewer (``render_mode="human"``), which needs a display.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pathlib
+import pkgutil
+from typing import Any
+
+import click
+import gymnasium as gym
+
+import telecoop_envs
+from telecoop_envs.core.env import TeleCoopEnv
+
+PASS_THROUGH = {"ignore_unknown_options": True, "allow_extra_args": True, "help_option_names": []}
+
+
+def env_class(env_id: str) -> type[TeleCoopEnv]:
+    """The class registered for ``env_id``."""
+    module, name = telecoop_envs.ENVIRONMENTS[env_id][0].split(":")
+    cls: type[TeleCoopEnv] = getattr(importlib.import_module(module), name)
+    return cls
+
+
+def env_kwargs(env_id: str) -> dict[str, Any]:
+    """Every constructor kwarg of ``env_id`` with its default (the task's, then the base
+    env's; the registered defaults applied)."""
+    kwargs: dict[str, Any] = {}
+    for cls in (env_class(env_id), TeleCoopEnv):
+        for name, parameter in inspect.signature(cls.__init__).parameters.items():
+            if name not in ("self", "kwargs") and parameter.kind is not parameter.VAR_KEYWORD and name not in kwargs:
+                kwargs[name] = parameter.default
+    return kwargs | telecoop_envs.ENVIRONMENTS[env_id][2]
+
+
+def summary(env_id: str) -> str:
+    """The first line of the env class's docstring."""
+    return (inspect.getdoc(env_class(env_id)) or "").splitlines()[0]
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+def main() -> None:
+    """TeleCoop: dual-arm tele-cooperation envs with FIC and IC (see the README)."""
+
+
+@main.command("list")
+@click.option("--kwargs/--no-kwargs", "show_kwargs", default=True, help="list each env's kwargs and defaults")
+def list_envs(show_kwargs: bool) -> None:
+    """The registered envs."""
+    for env_id, (_, steps, _) in telecoop_envs.ENVIRONMENTS.items():
+        click.echo(f"{env_id}  ({steps} steps)  {summary(env_id)}")
+        if show_kwargs:
+            for name, default in env_kwargs(env_id).items():
+                click.echo(f"    {name} = {default!r}")
+
+
+@main.command()
+@click.argument("env_id", type=click.Choice(sorted(telecoop_envs.ENVIRONMENTS)))
+@click.option("--operator", default="scripted", show_default=True, help="scripted, or a shipped policy's name")
+@click.option("--controller", type=click.Choice(["fic", "ic", "ic_critical"]), default="fic", show_default=True)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--video", type=click.Path(dir_okay=False, path_type=pathlib.Path), default=None, help="write an MP4 of the episode")
+@click.option("--viewer", is_flag=True, help="show the episode in MuJoCo's viewer (needs a display)")
+def demo(env_id: str, operator: str, controller: str, seed: int, video: pathlib.Path | None, viewer: bool) -> None:
+    """One episode of ENV_ID driven by an operator; prints its return and outcome."""
+    from tqdm import tqdm
+
+    from learned_operators.evaluate import make_operator
+
+    if video is not None and viewer:
+        raise click.UsageError("choose one of --video and --viewer")
+    render_mode = "human" if viewer else ("rgb_array" if video is not None else None)
+    env = gym.make(env_id, controller=controller, render_mode=render_mode)
+    try:
+        agent = make_operator(operator, env_id, env, seed)
+    except (ValueError, FileNotFoundError) as exc:
+        env.close()
+        raise click.BadParameter(str(exc), param_hint="--operator") from exc
+    frames: list[Any] = []
+    observation, info = env.reset(seed=seed)
+    if hasattr(agent, "reset"):
+        agent.reset()
+    total, done = 0.0, False
+    with tqdm(total=env.spec.max_episode_steps if env.spec else None, desc=env_id, unit="step") as bar:
+        while not done:
+            if render_mode is not None:
+                frame = env.render()
+                if video is not None:
+                    frames.append(frame)
+            observation, reward, terminated, truncated, info = env.step(agent.act(observation))
+            total += float(reward)
+            done = terminated or truncated
+            bar.update()
+    env.close()
+    if video is not None:
+        _write_video(video, frames, int(env.metadata.get("render_fps", 10)))
+        click.echo(f"wrote {video} ({len(frames)} frames)")
+    outcome = info.get("failure") or ("success" if info.get("is_success") else "not solved")
+    click.echo(f"return {total:.2f}, {outcome}")
+
+
+def _write_video(path: pathlib.Path, frames: list[Any], fps: int) -> None:
+    try:
+        import imageio_ffmpeg
+    except ImportError as exc:
+        raise click.ClickException('--video needs the video extra: pip install -e ".[video]"') from exc
+    path.parent.mkdir(parents=True, exist_ok=True)
+    height, width = frames[0].shape[:2]
+    writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, macro_block_size=1)
+    writer.send(None)
+    for frame in frames:
+        writer.send(frame.tobytes())
+    writer.close()
+
+
+@main.command(context_settings=PASS_THROUGH)
+@click.pass_context
+def compare(context: click.Context) -> None:
+    """The main job, FIC vs IC (arguments go to benchmarks.fic_vs_ic, e.g. --quick)."""
+    from benchmarks import fic_vs_ic
+
+    fic_vs_ic.main(list(context.args))
+
+
+def _benchmarks() -> list[str]:
+    import benchmarks
+
+    helpers = {"coworker_runs", "drilling_runs", "main_job_cell", "parallel", "results_io"}
+    return sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if m.name not in helpers)
+
+
+@main.command(context_settings=PASS_THROUGH)
+@click.argument("name", type=click.Choice(_benchmarks()))
+@click.pass_context
+def bench(context: click.Context, name: str) -> None:
+    """One benchmark by NAME (the arguments after it go to it; NAME --help lists them)."""
+    importlib.import_module(f"benchmarks.{name}").main(list(context.args))
+
+
+@main.command(context_settings=PASS_THROUGH)
+@click.pass_context
+def train(context: click.Context) -> None:
+    """Train an operator (arguments go to learned_operators.train; --help lists them)."""
+    from learned_operators import train as training
+
+    training.main(list(context.args))
+
+
+@main.command(context_settings=PASS_THROUGH)
+@click.pass_context
+def evaluate(context: click.Context) -> None:
+    """Evaluate operators (arguments go to learned_operators.evaluate; --help lists them)."""
+    from learned_operators import evaluate as evaluation
+
+    evaluation.main(list(context.args))

@@ -1,0 +1,63 @@
+"""The ``telecoop`` command: every subcommand in a CI-sized form, and clear errors."""
+
+from __future__ import annotations
+
+import ctypes.util
+import importlib.util
+import json
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+from click.testing import CliRunner
+
+import telecoop_envs
+from telecoop_envs.cli import env_kwargs, main
+
+
+def test_list_shows_every_env_with_its_kwargs() -> None:
+    result = CliRunner().invoke(main, ["list"])
+    assert result.exit_code == 0, result.output
+    for env_id in telecoop_envs.ENVIRONMENTS:
+        assert env_id in result.output
+    assert "    material = 'wood'" in result.output and "    controller = 'fic'" in result.output
+    assert env_kwargs("TeleCoop/DrillPLA-v0")["material"] == "pla"  # the registered default wins
+
+
+def test_demo_runs_an_episode_and_refuses_bad_arguments() -> None:
+    runner = CliRunner()
+    result = runner.invoke(main, ["demo", "TeleCoop/ViaPointReach-v0", "--seed", "3"])
+    assert result.exit_code == 0, result.output
+    assert "return -" in result.output
+    unknown = runner.invoke(main, ["demo", "TeleCoop/Nope-v0"])
+    assert unknown.exit_code == 2 and "TeleCoop/Nope-v0" in unknown.output
+    no_policy = runner.invoke(main, ["demo", "TeleCoop/ViaPointReach-v0", "--operator", "no-such-policy"])
+    assert no_policy.exit_code == 2 and "no-such-policy" in no_policy.output
+
+
+def test_evaluate_and_bench_delegate_to_their_modules(tmp_path: pathlib.Path) -> None:
+    runner = CliRunner()
+    args = ["--env", "TeleCoop/ViaPointReach-v0", "--operators", "scripted", "--controllers", "fic", "--delays", "0",
+            "--episodes", "1", "--out", str(tmp_path), "--name", "cli"]  # fmt: skip
+    result = runner.invoke(main, ["evaluate", *args])
+    assert result.exit_code == 0, result.output
+    assert "scripted/fic/0" in json.loads((tmp_path / "cli.json").read_text())["cells"]
+    for command in (["bench", "speed", "--help"], ["train", "--help"], ["compare", "--help"]):
+        result = runner.invoke(main, command)
+        assert result.exit_code == 0 and "usage:" in result.output, (command, result.output)
+    assert runner.invoke(main, ["bench", "no_such_benchmark"]).exit_code == 2
+
+
+@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is None, reason="libOSMesa not installed")
+@pytest.mark.skipif(importlib.util.find_spec("imageio_ffmpeg") is None, reason="the video extra is not installed")
+def test_demo_writes_a_video(tmp_path: pathlib.Path) -> None:
+    video = tmp_path / "demo.mp4"
+    env = {**os.environ, "MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
+    command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/ViaPointReach-v0", "--video", str(video)]
+    result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    import imageio.v2 as imageio
+
+    assert imageio.get_reader(str(video)).count_frames() == 200  # one frame per step of the 200-step episode
