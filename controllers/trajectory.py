@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.compiled import kernel
+from controllers.kernel_call import KernelCall
 from controllers.so3 import matrix_to_rotvec_into, rotvec_to_matrix_into
 from controllers.state import TaskReference
 
@@ -111,6 +112,17 @@ def _evaluate_kernel(
                 out_rot[a, i, j] = R[i, 0] * start_rot[a, 0, j] + R[i, 1] * start_rot[a, 1, j] + R[i, 2] * start_rot[a, 2, j]
 
 
+@kernel
+def _evaluate_at_clock(
+    clock: np.ndarray, timing: np.ndarray, start_pos: np.ndarray, delta_pos: np.ndarray, start_twist: np.ndarray,
+    start_rot: np.ndarray, delta_rotvec: np.ndarray, out_pos: np.ndarray, out_rot: np.ndarray, out_twist: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`_evaluate_kernel` at the time ``clock[0]``, the paths' start and duration in ``timing``."""
+    _evaluate_kernel(
+        clock[0], timing[0], timing[1], start_pos, delta_pos, start_twist, start_rot, delta_rotvec, out_pos, out_rot, out_twist
+    )
+
+
 class ViaPointTrajectory:
     """Cubic via-point paths for ``n_arms`` arms, evaluated into a :class:`TaskReference`."""
 
@@ -125,8 +137,7 @@ class ViaPointTrajectory:
         self._start_twist = np.zeros((n_arms, 6))
         self._start_rot = np.tile(np.eye(3), (n_arms, 1, 1))
         self._delta_rotvec = np.zeros((n_arms, 3))
-        self._t0 = 0.0
-        self._duration = 1.0
+        self._timing = np.array([0.0, 1.0])  # the paths' start time and duration, s (an array: kernel calls read it live)
 
     def reset(self, t: float, position: np.ndarray, rotation: np.ndarray) -> None:
         """Hold the given poses (n_arms, 3) m and (n_arms, 3, 3) at rest from time ``t`` (s)."""
@@ -137,8 +148,7 @@ class ViaPointTrajectory:
         self._delta_pos[:] = 0.0
         self._delta_rotvec[:] = 0.0
         self._start_twist[:] = 0.0
-        self._t0 = t
-        self._duration = self.limits.min_duration
+        self._timing[:] = t, self.limits.min_duration
         self.evaluate(t)
 
     def set_via_points(self, t: float, position: np.ndarray, rotation: np.ndarray) -> float:
@@ -154,7 +164,7 @@ class ViaPointTrajectory:
             np.max(np.abs(position - self.goal_position)) < SAME_SET_POINT
             and np.max(np.abs(rotation - self.goal_rotation)) < SAME_SET_POINT
         ):
-            return max(0.0, self._t0 + self._duration - t)
+            return max(0.0, self._timing[0] + self._timing[1] - t)
         self.evaluate(t)
         return self._start_paths(t, self.reference.position, self.reference.rotation, self.reference.twist, position, rotation)
 
@@ -190,21 +200,25 @@ class ViaPointTrajectory:
         self.goal_rotation[:] = rotation
         distance = float(np.max(np.linalg.norm(self._delta_pos, axis=1)))
         angle = float(np.max(np.linalg.norm(self._delta_rotvec, axis=1)))
-        self._t0 = t
-        self._duration = max(
-            self.limits.min_duration,
-            1.5 * distance / self.limits.max_speed,
-            1.5 * angle / self.limits.max_angular_speed,
-        )
-        return self._duration
+        duration = max(self.limits.min_duration, 1.5 * distance / self.limits.max_speed, 1.5 * angle / self.limits.max_angular_speed)
+        self._timing[:] = t, duration
+        return duration
 
     def evaluate(self, t: float) -> TaskReference:
         """Desired poses and twists at time ``t`` (s), written into ``self.reference``."""
         ref = self.reference
-        _evaluate_kernel(
-            t,
-            self._t0,
-            self._duration,
+        timing = self._timing
+        _evaluate_kernel(t, timing[0], timing[1], *self._path_arrays())
+        return ref
+
+    def evaluate_call(self, clock: np.ndarray) -> KernelCall:
+        """The kernel call of :meth:`evaluate` at the time ``clock[0]`` (s) as it is when
+        the call runs (the paths as they are then, too)."""
+        return KernelCall(_evaluate_at_clock, (clock, self._timing, *self._path_arrays()))
+
+    def _path_arrays(self) -> tuple[np.ndarray, ...]:
+        ref = self.reference
+        return (
             self._start_pos,
             self._delta_pos,
             self._start_twist,
@@ -214,4 +228,3 @@ class ViaPointTrajectory:
             ref.rotation,
             ref.twist,
         )
-        return ref

@@ -41,21 +41,25 @@ from scripted_operators.registry import SCRIPTED_OPERATORS
 from telecoop_envs.teleop.operator_view import Operator
 
 
-def mean_return(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.Env], Operator], episodes: int) -> float:
-    """Mean undiscounted return over seeds 1000..1000+episodes-1 (the seeds training never
-    sees), a fresh env and operator per episode."""
-    returns = []
+def score(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.Env], Operator], episodes: int) -> tuple[float, float]:
+    """Success rate (``info["is_success"]`` at the end) and mean undiscounted return over
+    seeds 1000..1000+episodes-1 (the seeds training never sees), a fresh env and operator
+    per episode."""
+    successes, returns = [], []
     for seed in range(EVALUATION_SEED, EVALUATION_SEED + episodes):
         env = gym.make(env_id, **env_kwargs)
-        returns.append(play(env, make_operator(env), seed)[0])
+        total, infos = play(env, make_operator(env), seed)
         env.close()
-    return float(np.mean(returns))
+        successes.append(bool(infos[-1].get("is_success", False)))
+        returns.append(total)
+    return float(np.mean(successes)), float(np.mean(returns))
 
 
 def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every: int) -> Any:
     """A callback that, every ``every`` env steps, scores the policy as it is on the fixed
-    evaluation seeds (:func:`mean_return`, deterministic actions, the training's
-    normalisation as it is then) and keeps the best: ``best_model.zip`` with its
+    evaluation seeds (:func:`score`, deterministic actions, the training's normalisation
+    as it is then) and keeps the best, by success rate first and return second (a
+    task's return can rise while its success falls: README): ``best_model.zip`` with its
     normalisation ``best_vecnormalize.pkl``, and the scores in ``evaluations.json``."""
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecNormalize
@@ -63,7 +67,7 @@ def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every:
     class SeededEvaluation(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.best, self.history = -np.inf, list[dict[str, float]]()
+            self.best, self.history = (-np.inf, -np.inf), list[dict[str, float]]()
             self._next = every
 
         def _on_step(self) -> bool:
@@ -78,12 +82,13 @@ def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every:
                     policy_input = PolicyInput(env, config.env_id, config.exclude_observations, config.residual_scale)
                 return PolicyOperator(self.model, policy_input, normalizer, config)
 
-            score = mean_return(config.env_id, config.env_kwargs, operator, config.eval_episodes)
-            self.history.append({"timesteps": int(self.num_timesteps), "mean_return": score})
+            success, mean = score(config.env_id, config.env_kwargs, operator, config.eval_episodes)
+            self.history.append({"timesteps": int(self.num_timesteps), "success_rate": success, "mean_return": mean})
             (out / "evaluations.json").write_text(json.dumps(self.history, indent=1))
-            self.logger.record("eval/mean_return", score)
-            if score > self.best:
-                self.best = score
+            self.logger.record("eval/mean_return", mean)
+            self.logger.record("eval/success_rate", success)
+            if (success, mean) > self.best:
+                self.best = (success, mean)
                 self.model.save(str(out / "best_model.zip"))
                 if normalizer is not None:
                     normalizer.save(str(out / "best_vecnormalize.pkl"))
@@ -173,11 +178,11 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(str(exc))
     out = train(config, args.out, progress=not args.no_progress)
     print(f"saved {out}")
-    learned = mean_return(config.env_id, config.env_kwargs, lambda env: PolicyOperator.load(out, env), config.eval_episodes)
-    print(f"learned operator: mean return {learned:.2f} over {config.eval_episodes} episodes")
+    success, mean = score(config.env_id, config.env_kwargs, lambda env: PolicyOperator.load(out, env), config.eval_episodes)
+    print(f"learned operator: success {success:.2f}, mean return {mean:.2f} over {config.eval_episodes} episodes")
     if config.env_id in SCRIPTED_OPERATORS and config.env_kwargs.get("action_mode", "via_point") == "via_point":
-        scripted = mean_return(config.env_id, config.env_kwargs, SCRIPTED_OPERATORS[config.env_id], config.eval_episodes)
-        print(f"scripted operator: mean return {scripted:.2f}")
+        success, mean = score(config.env_id, config.env_kwargs, SCRIPTED_OPERATORS[config.env_id], config.eval_episodes)
+        print(f"scripted operator: success {success:.2f}, mean return {mean:.2f}")
 
 
 if __name__ == "__main__":

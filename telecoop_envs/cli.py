@@ -3,7 +3,7 @@
     telecoop list                         the envs: ids, one line each, kwargs with defaults
     telecoop demo TeleCoop/DrillWood-v0   one episode of the scripted (or a shipped learned) operator
         [--operator scripted|NAME] [--controller fic|ic|ic_critical] [--seed 0]
-        [--video out.mp4] [--viewer]
+        [--video out.mp4] [--viewer] [--max-steps N]
     telecoop compare [--quick]            the main job: FIC vs IC (python -m benchmarks.fic_vs_ic)
     telecoop bench NAME [ARGS...]         one benchmark (python -m benchmarks.NAME ARGS...)
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
@@ -20,6 +20,7 @@ import importlib
 import inspect
 import pathlib
 import pkgutil
+import time
 from typing import Any
 
 import click
@@ -76,8 +77,9 @@ def list_envs(show_kwargs: bool) -> None:
 @click.option("--controller", type=click.Choice(["fic", "ic", "ic_critical"]), default="fic", show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--video", type=click.Path(dir_okay=False, path_type=pathlib.Path), default=None, help="write an MP4 of the episode")
-@click.option("--viewer", is_flag=True, help="show the episode in MuJoCo's viewer (needs a display)")
-def demo(env_id: str, operator: str, controller: str, seed: int, video: pathlib.Path | None, viewer: bool) -> None:
+@click.option("--viewer", is_flag=True, help="show the episode in MuJoCo's viewer at real-time pace (needs a display)")
+@click.option("--max-steps", type=click.IntRange(min=1), default=None, help="end the episode after this many steps")
+def demo(env_id: str, operator: str, controller: str, seed: int, video: pathlib.Path | None, viewer: bool, max_steps: int | None) -> None:
     """One episode of ENV_ID driven by an operator; prints its return and outcome."""
     from tqdm import tqdm
 
@@ -86,7 +88,7 @@ def demo(env_id: str, operator: str, controller: str, seed: int, video: pathlib.
     if video is not None and viewer:
         raise click.UsageError("choose one of --video and --viewer")
     render_mode = "human" if viewer else ("rgb_array" if video is not None else None)
-    env = gym.make(env_id, controller=controller, render_mode=render_mode)
+    env = gym.make(env_id, max_episode_steps=max_steps, controller=controller, render_mode=render_mode)  # None: the registered length
     try:
         agent = make_operator(operator, env_id, env, seed)
     except (ValueError, FileNotFoundError) as exc:
@@ -97,8 +99,10 @@ def demo(env_id: str, operator: str, controller: str, seed: int, video: pathlib.
     if hasattr(agent, "reset"):
         agent.reset()
     total, done = 0.0, False
+    step_time = float(env.unwrapped.dt)  # type: ignore[attr-defined]
     with tqdm(total=env.spec.max_episode_steps if env.spec else None, desc=env_id, unit="step") as bar:
         while not done:
+            started = time.perf_counter()
             if render_mode is not None:
                 frame = env.render()
                 if video is not None:
@@ -107,6 +111,8 @@ def demo(env_id: str, operator: str, controller: str, seed: int, video: pathlib.
             total += float(reward)
             done = terminated or truncated
             bar.update()
+            if viewer:  # at the pace of the simulated time, for a person to watch
+                time.sleep(max(0.0, step_time - (time.perf_counter() - started)))
     env.close()
     if video is not None:
         _write_video(video, frames, int(env.metadata.get("render_fps", 10)))

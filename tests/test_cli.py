@@ -7,9 +7,12 @@ import importlib.util
 import json
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
+import time
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -58,6 +61,30 @@ def test_demo_writes_a_video(tmp_path: pathlib.Path) -> None:
     command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/ViaPointReach-v0", "--video", str(video)]
     result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
-    import imageio.v2 as imageio
+    import imageio_ffmpeg
 
-    assert imageio.get_reader(str(video)).count_frames() == 200  # one frame per step of the 200-step episode
+    frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
+    assert frames == 200  # one frame per step of the 200-step episode
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb not installed")
+def test_demo_opens_the_viewer_on_a_display(tmp_path: pathlib.Path) -> None:
+    """Under Xvfb, ``telecoop demo --viewer`` opens MuJoCo's viewer window and shows the scene."""
+    from PIL import ImageGrab
+
+    display = f":{90 + os.getpid() % 9}"
+    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(1.0)
+        env = {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
+        command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/ViaPointReach-v0", "--viewer", "--max-steps", "60"]
+        demo = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(4.0)  # the episode runs 6 s at real-time pace
+        screen = np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB"))
+        _, stderr = demo.communicate(timeout=120)
+        assert demo.returncode == 0, stderr[-2000:]
+        assert "X Error" not in stderr, stderr[-2000:]
+        assert screen.std() > 5.0, "the screen is blank: no viewer window"
+    finally:
+        server.terminate()
+        server.wait(timeout=10)

@@ -16,15 +16,17 @@ import pytest
 
 SCRIPT = """
 import gymnasium as gym, numpy as np, telecoop_envs
-env = gym.make("TeleCoop/ViaPointReach-v0", render_mode="rgb_array", render_width=320, render_height=240)
-env.reset(seed=0)
-first = env.render()
-env.step(np.ones(14, dtype=np.float32))
-second = env.render()
-env.close()
-assert first.shape == (240, 320, 3) and first.dtype == np.uint8, first.shape
-assert first.std() > 5.0, "blank image"
-assert np.abs(first.astype(int) - second.astype(int)).sum() > 0, "the arms did not move in the image"
+for env_id in telecoop_envs.ENVIRONMENTS:
+    env = gym.make(env_id, render_mode="rgb_array", render_width=320, render_height=240)
+    env.reset(seed=0)
+    first = env.render()
+    for _ in range(3):
+        env.step(np.ones(env.action_space.shape, dtype=np.float32))
+    second = env.render()
+    env.close()
+    assert first.shape == (240, 320, 3) and first.dtype == np.uint8, (env_id, first.shape)
+    assert first.std() > 5.0, (env_id, "blank image")
+    assert np.abs(first.astype(int) - second.astype(int)).sum() > 0, (env_id, "the arms did not move in the image")
 print("rendered")
 """
 
@@ -66,7 +68,7 @@ def _run(script: str, *args: str) -> subprocess.CompletedProcess[str]:
 
 
 @needs_osmesa
-def test_rgb_array_render_shows_the_scene() -> None:
+def test_rgb_array_render_of_every_env_shows_its_scene_moving() -> None:
     result = _run(SCRIPT)
     assert result.returncode == 0, result.stderr[-2000:]
     assert "rendered" in result.stdout

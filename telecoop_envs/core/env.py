@@ -31,6 +31,7 @@ after ``super().__init__()`` and registered with :meth:`TeleCoopEnv.add_tick_mod
 
 from __future__ import annotations
 
+import time
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -41,7 +42,7 @@ import mujoco
 import numpy as np
 
 from controllers.impedance import CONTROLLERS, make_controller
-from controllers.kernel_call import FusedCall, KernelCall, clear, fuse
+from controllers.kernel_call import KernelCall, clear, fuse
 from controllers.params import PANDA_HOME, ControllerParams
 from controllers.robot_description import tool_spec
 from controllers.so3 import orientation_error
@@ -179,7 +180,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._build_spaces(obs_mode)
         self._build_monitors()
         self.tick_models: list[TickModel] = []
-        self._fused_calls: dict[tuple[Any, ...], FusedCall] = {}
+        self._clock = np.zeros(1)  # the simulation time of the tick, s, for the fused path evaluation
+        self._fused_calls: dict[tuple[Any, ...], tuple[Callable[[], None], Callable[[], None]]] = {}
         self._add_joint_friction(joint_friction)
         self._tick = 0
         self._step_count = 0
@@ -493,22 +495,23 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         controllers, tick models, passivity observer, physics; the operator's delayed view of
         the replica is sampled at the channel's rate."""
         m, d = self.model, self.data
-        trajectory, link = self.trajectory, self.link
+        link = self.link
         before_physics, after_physics = self._tick_calls(n_ticks)
         self.divergence.begin_step()
         direct, feedback, link_ports = link.passes_through, link.has_feedback, bool(link.energy_ports())
         link_power = self.passivity.external_power
         wrench = self.flange_sensors.read()  # F/T sensors as the last physics step left them
+        clock = self._clock
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
             tick = self._tick
             if feedback and link.feedback_due(tick):  # the replica's state now, for the operator
                 link.send_feedback(tick, self._replica_flat_observation())
-            if direct:  # the references, into trajectory.reference
-                trajectory.evaluate(d.time)
-            else:
+            if direct:  # the paths are evaluated in before_physics, at this time
+                clock[0] = d.time
+            else:  # the references, into trajectory.reference
                 link.reference(tick, d.time, wrench)
-            before_physics()  # tool Jacobians, both controllers, tick models
+            before_physics()  # (paths), tool Jacobians, both controllers, tick models
             if link_ports:
                 link.write_port_powers(link_power)
             mujoco.mj_step2(m, d)
@@ -521,30 +524,30 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     def _tick_calls(self, n_ticks: int) -> tuple[Callable[[], None], Callable[[], None]]:
         """Begin the step of every tick model; the tick's compiled work before ``mj_step2``
-        (tool Jacobians, both arms' controllers into ``ctrl``, then ``xfrc_applied``
-        cleared and the tick models that have work this step) and after it (the F/T
-        sensors, then the passivity observer on their reading), each as one call."""
-        d, state = self.data, self.robot.state
-        before = [self.robot.jacobian_call(), self.controller.tick_call(state, self.trajectory.reference, d.ctrl, self._ctrl_index)]
+        (the paths at ``_clock`` when the env evaluates them itself, the tool Jacobians,
+        both arms' controllers into ``ctrl``, then ``xfrc_applied`` cleared and the tick
+        models that have work this step) and after it (the F/T sensors, then the passivity
+        observer on their reading), each as one call."""
+        d = self.data
         models = []
         for tick_model in self.tick_models:
             tick_model.begin_step(n_ticks, self.np_random)
             call = tick_model.tick_call()
             if call is not None:
                 models.append(call)
-        if models:
-            before += [KernelCall(clear, (d.xfrc_applied,)), *models]
-        elif self.tick_models:  # none has work this step: nothing adds to xfrc_applied
+        if not models and self.tick_models:  # none has work this step: nothing adds to xfrc_applied
             d.xfrc_applied[:] = 0.0
-        after = [self.flange_sensors.read_call(), self.passivity.tick_call(self.flange_sensors.wrench)]
-        return self._fused(before).run, self._fused(after).run
-
-    def _fused(self, calls: list[KernelCall]) -> FusedCall:
-        """:func:`fuse`, kept per env for the arrays it was given (each FusedCall holds
-        its arrays, so their ids stay theirs while it is kept)."""
-        key = tuple((call.kernel, *(id(a) if isinstance(a, np.ndarray) else a for a in call.arguments)) for call in calls)
-        if key not in self._fused_calls:
-            self._fused_calls[key] = fuse(calls)
+        # the tick models' arrays may change between steps; the rest's are the env's for life
+        key = tuple((call.kernel, *(id(a) if isinstance(a, np.ndarray) else a for a in call.arguments)) for call in models)
+        if key not in self._fused_calls:  # each pair holds its arrays, so their ids stay theirs while kept
+            state = self.robot.state
+            paths = [self.trajectory.evaluate_call(self._clock)] if self.link.passes_through else []
+            control = self.controller.tick_call(state, self.trajectory.reference, d.ctrl, self._ctrl_index)
+            before = [*paths, self.robot.jacobian_call(), control]
+            if models:
+                before += [KernelCall(clear, (d.xfrc_applied,)), *models]
+            after = [self.flange_sensors.read_call(), self.passivity.tick_call(self.flange_sensors.wrench)]
+            self._fused_calls[key] = (fuse(before).run, fuse(after).run)
         return self._fused_calls[key]
 
     # ------------------------------------------------------------------ readouts
@@ -666,4 +669,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             self._renderer = None
         if self._viewer is not None:
             self._viewer.close()
+            deadline = time.monotonic() + 2.0  # let its render thread finish its last frame
+            while self._viewer.is_running() and time.monotonic() < deadline:
+                time.sleep(0.01)
             self._viewer = None
