@@ -21,7 +21,8 @@ replay runs the model as the episode left it, with the load in.)
   torque kernel for both arms, divided by two; and the kernel alone;
 - drilling model: one tick of the drilling model alone with the bit in its hole (via-point DrillWood).
 
-Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out.
+Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out; the
+env and raw runs of a case alternate, so both see the machine in the same state.
 """
 
 from __future__ import annotations
@@ -106,7 +107,6 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
             env.step(a)
 
     ticks = len(actions) * u.frame_skip
-    env_tick = _best(run_env, repeats) / ticks
 
     # Raw physics over the same states: at the start of each env step, restore the state
     # the env had there and hold the torques its controllers were sending.
@@ -126,7 +126,13 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
             for _ in range(u.frame_skip):
                 mujoco.mj_step(model, data)
 
-    raw_tick = _best(run_raw, repeats) / ticks
+    # env and raw runs alternate, so a busy spell of the machine reaches both alike; the
+    # best of each is kept
+    env_best, raw_best = np.inf, np.inf
+    for _ in range(repeats):
+        env_best = min(env_best, _best(run_env, 1))
+        raw_best = min(raw_best, _best(run_raw, 1))
+    env_tick, raw_tick = env_best / ticks, raw_best / ticks
 
     robot, ctrl, ref = u.robot, u.controller, u.trajectory.evaluate(u.data.time)
     n_calls = 20_000

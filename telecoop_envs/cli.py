@@ -1,6 +1,7 @@
 """The ``telecoop`` command (also ``python -m telecoop_envs``), built on click.
 
     telecoop list                         the envs: ids, one line each, kwargs with defaults
+    telecoop docs [--write]               check (or rewrite) the README's generated env tables
     telecoop demo TeleCoop/DrillWood-v0   one episode of the scripted (or a shipped learned) operator
         [--operator scripted|NAME] [--controller fic|ic|ic_critical] [--seed 0]
         [--video out.mp4] [--viewer] [--max-steps N]
@@ -17,7 +18,6 @@ MuJoCo's interactive viewer (``render_mode="human"``), which needs a display.
 from __future__ import annotations
 
 import importlib
-import inspect
 import pathlib
 import pkgutil
 import time
@@ -27,32 +27,9 @@ import click
 import gymnasium as gym
 
 import telecoop_envs
-from telecoop_envs.core.env import TeleCoopEnv
+from telecoop_envs.env_docs import env_kwargs, summary, with_tables
 
 PASS_THROUGH = {"ignore_unknown_options": True, "allow_extra_args": True, "help_option_names": []}
-
-
-def env_class(env_id: str) -> type[TeleCoopEnv]:
-    """The class registered for ``env_id``."""
-    module, name = telecoop_envs.ENVIRONMENTS[env_id][0].split(":")
-    cls: type[TeleCoopEnv] = getattr(importlib.import_module(module), name)
-    return cls
-
-
-def env_kwargs(env_id: str) -> dict[str, Any]:
-    """Every constructor kwarg of ``env_id`` with its default (the task's, then the base
-    env's; the registered defaults applied)."""
-    kwargs: dict[str, Any] = {}
-    for cls in (env_class(env_id), TeleCoopEnv):
-        for name, parameter in inspect.signature(cls.__init__).parameters.items():
-            if name not in ("self", "kwargs") and parameter.kind is not parameter.VAR_KEYWORD and name not in kwargs:
-                kwargs[name] = parameter.default
-    return kwargs | telecoop_envs.ENVIRONMENTS[env_id][2]
-
-
-def summary(env_id: str) -> str:
-    """The first line of the env class's docstring."""
-    return (inspect.getdoc(env_class(env_id)) or "").splitlines()[0]
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -69,6 +46,25 @@ def list_envs(show_kwargs: bool) -> None:
         if show_kwargs:
             for name, default in env_kwargs(env_id).items():
                 click.echo(f"    {name} = {default!r}")
+
+
+@main.command()
+@click.option("--readme", type=click.Path(exists=True, dir_okay=False, path_type=pathlib.Path), default="README.md", show_default=True)
+@click.option("--write", is_flag=True, help="rewrite the README's generated env tables (default: check them)")
+def docs(readme: pathlib.Path, write: bool) -> None:
+    """Check (or rewrite) the README's env and kwarg tables against the code."""
+    text = readme.read_text()
+    try:
+        fresh = with_tables(text)
+    except ValueError as exc:
+        raise click.ClickException(str(exc)) from exc
+    if write:
+        readme.write_text(fresh)
+        click.echo(f"wrote the env tables into {readme}")
+    elif fresh != text:
+        raise click.ClickException(f"the env tables in {readme} are out of date: run telecoop docs --write")
+    else:
+        click.echo(f"the env tables in {readme} match the code")
 
 
 @main.command()

@@ -17,7 +17,8 @@ import pytest
 from click.testing import CliRunner
 
 import telecoop_envs
-from telecoop_envs.cli import env_kwargs, main
+from telecoop_envs.cli import main
+from telecoop_envs.env_docs import env_kwargs
 
 
 def test_list_shows_every_env_with_its_kwargs() -> None:
@@ -88,3 +89,11 @@ def test_demo_opens_the_viewer_on_a_display(tmp_path: pathlib.Path) -> None:
     finally:
         server.terminate()
         server.wait(timeout=10)
+
+
+def test_the_readme_env_tables_match_the_code() -> None:
+    """The README's env and kwarg tables are generated (``telecoop docs --write``): any
+    drift between them and the registry, signatures or docstrings fails here."""
+    readme = pathlib.Path(__file__).parent.parent / "README.md"
+    result = CliRunner().invoke(main, ["docs", "--readme", str(readme)])
+    assert result.exit_code == 0, result.output

@@ -31,7 +31,7 @@ after ``super().__init__()`` and registered with :meth:`TeleCoopEnv.add_tick_mod
 
 from __future__ import annotations
 
-import time
+import threading
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -97,6 +97,13 @@ def unwrap(env: gym.Env, kind: type[EnvT]) -> EnvT:
     return task
 
 
+def _close_viewer(viewer: Any, threads: list[threading.Thread]) -> None:
+    """Close MuJoCo's passive viewer and wait (up to 5 s) for its render thread to end."""
+    viewer.close()
+    for thread in threads:
+        thread.join(timeout=5.0)
+
+
 def _copy_observation(observation: Observation) -> Observation:
     if isinstance(observation, dict):
         return {k: v.copy() for k, v in observation.items()}
@@ -104,7 +111,7 @@ def _copy_observation(observation: Observation) -> Observation:
 
 
 class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
-    """Dual-arm tele-cooperation environment (see the README for every kwarg).
+    """Dual-arm tele-cooperation environment: two Pandas under FIC or IC, one operator action per step.
 
     Args:
         controller: "fic" (Fractal Impedance Control), "ic" (classic impedance control with
@@ -116,10 +123,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             or "shared" (the master's and both arms' via-point commands, and a selector
             that switches ``haptic_arm`` between them inside an episode;
             :mod:`telecoop_envs.teleop.operator_link`).
-        target_mode: "absolute" or "delta" via-points.
+        target_mode: "absolute" (set-points in each arm's workspace box) or "delta" (moves
+            of the current set-point, 5 cm and 0.15 rad per unit of action).
         obs_mode: "flat" (Box) or "dict".
         frame_skip: 1 ms physics ticks per step (100: a 10 Hz operator).
-        trajectory_limits: speed limits of the cubic via-point paths.
+        trajectory_limits: speed limits of the cubic via-point paths (default 0.25 m/s,
+            1 rad/s, at least 0.2 s per path).
         reset_noise_scale: half-width of the uniform joint noise added to the home posture at
             reset, rad (drawn from ``np_random``).
         render_mode: None, "rgb_array" (images of the ``overview`` camera) or "human"
@@ -127,8 +136,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         render_width, render_height: image size, pixels.
         delay, jitter, bandwidth, loss: the teleoperation channel between operator and
             replica, both directions (:class:`telecoop_envs.teleop.channel.ChannelConfig`):
-            one-way delay (s), extra uniform delay per packet (s), packet rate (Hz), loss
-            probability.
+            one-way delay (s, up to 5), extra uniform delay per packet (s; packets may
+            reorder, the newest wins), packet rate (Hz, sample-and-hold), loss probability
+            (the receiver holds the last value).
         haptic_arm: the arm the haptic master drives ("left" or "right").
         haptic_config: master device, hand, master controller and mapping (haptic mode).
         joint_friction: the Panda's identified joint friction (Gaz et al. 2019) on every arm
@@ -655,12 +665,18 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         if self._viewer is None:
             import mujoco.viewer
 
+            before = set(threading.enumerate())
             try:
-                self._viewer = mujoco.viewer.launch_passive(self.model, self.data, show_left_ui=False, show_right_ui=False)
+                viewer = mujoco.viewer.launch_passive(self.model, self.data, show_left_ui=False, show_right_ui=False)
             except Exception as exc:  # no display, no GL: say so instead of failing inside GLFW
                 raise RuntimeError(f'render_mode="human" could not open MuJoCo\'s viewer (is there a display?): {exc}') from exc
-            self._viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
-            self._viewer.cam.fixedcamid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
+            viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            viewer.cam.fixedcamid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
+            # the viewer renders on a daemon thread, which the interpreter would kill mid-frame
+            # at exit (an X error or a crash): closing asks it to stop and waits for it
+            threads = [t for t in threading.enumerate() if t not in before]
+            self._viewer = viewer
+            self._viewer_finalizer = weakref.finalize(self, _close_viewer, viewer, threads)
         self._viewer.sync()
 
     def close(self) -> None:
@@ -668,8 +684,5 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             self._renderer_finalizer()  # closes the renderer, once
             self._renderer = None
         if self._viewer is not None:
-            self._viewer.close()
-            deadline = time.monotonic() + 2.0  # let its render thread finish its last frame
-            while self._viewer.is_running() and time.monotonic() < deadline:
-                time.sleep(0.01)
+            self._viewer_finalizer()  # closes the viewer and waits for its thread, once
             self._viewer = None

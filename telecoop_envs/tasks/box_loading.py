@@ -73,7 +73,9 @@ class BoxLoadingEnv(BimanualCarryEnv):
     """Carry a box to the co-worker, who loads 2 kg into it, and back (see the module doc).
 
     Args:
-        load: the co-worker's loading.
+        load: the co-worker's loading (None: ``LoaderParams()``, 2 kg in 4 items from 0.5 s
+            after the box is presented, 0.8-1.5 s apart, let go 0-2 cm above the floor,
+            0.5-2 N hand bumps).
         tilt_cost_weight: reward per rad of the box's tilt while lifted, per step.
         **kwargs: :class:`BimanualCarryEnv` arguments (``position_cost_weight``,
             ``drop_cost``) and :class:`TeleCoopEnv` arguments.

@@ -92,7 +92,8 @@ class GuidedDrillEnv(DrillingEnv):
         slope: the plate's tilt about the world y axis, rad.
         funnel_angle: the tilt axes' ``x_b``, rad (with the FIC, the funnel's half-width).
         funnel_torque: the tilt axes' ``F_max``, N m.
-        coworker: the pushing person.
+        coworker: the pushing person (None: ``PushParams()``, a 5-15 N push, 5 deg direction
+            spread, a 0.3-0.6 N m wrist torque, a 400 N/m and 10 N s/m hand).
         **kwargs: :class:`DrillingEnv` arguments.
     """
 

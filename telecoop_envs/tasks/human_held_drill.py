@@ -89,7 +89,9 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
     """Hold a brick for a person who drills it (see the module doc).
 
     Args:
-        coworker: the drilling person.
+        coworker: the drilling person (None: ``HandDrillParams()``, a 400 N/m, 10 N s/m and
+            5 N m/rad hand, 5-15 N peak thrust rising over 1-2 s, held 2-4 s and falling over
+            1-2 s, a slip at 20-70 % of the first push, 0.15 mm tremor at 8-12 Hz).
         target_depth: hole depth the person drills to, m.
         steady_cost_weight: reward per m/s of brick speed while drilled, per step.
         **kwargs: :class:`BimanualCarryEnv` arguments (``position_cost_weight``,
