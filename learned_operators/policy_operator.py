@@ -77,7 +77,7 @@ class PolicyOperator:
         """The policy of a training run folder (``config.json``, ``best_model.zip`` with
         ``best_vecnormalize.pkl``, or else ``final_model.zip`` with ``vecnormalize.pkl``),
         or of a shipped policy by its name
-        (:func:`learned_operators.models.shipped_run`). With ``env`` (needed for runs that
+        (:func:`shipped_policies`). With ``env`` (needed for runs that
         select observation fields or act as a residual), the spaces are checked against
         the policy's (a clear error when they differ)."""
         folder = _run_folder(run)
@@ -86,12 +86,29 @@ class PolicyOperator:
         if not checkpoint.is_file():
             checkpoint, statistics = folder / "final_model.zip", folder / "vecnormalize.pkl"
         model = algorithm_class(config.algo).load(str(checkpoint), device="cpu")
+        normalizer = None
+        if statistics.is_file():
+            from stable_baselines3.common.vec_env import VecNormalize
+
+            normalizer = VecNormalize.load(str(statistics), _spaces_only(model))
+            normalizer.training, normalizer.norm_reward = False, False
+        try:
+            return cls.for_run(model, config, env, normalizer, deterministic)
+        except ValueError as exc:
+            raise ValueError(f"the policy in {folder}: {exc}") from exc
+
+    @classmethod
+    def for_run(
+        cls, model: Any, config: TrainConfig, env: gym.Env | None = None, normalizer: Any = None, deterministic: bool = True
+    ) -> PolicyOperator:
+        """The operator of ``model`` trained with ``config`` (its observation selection and
+        residual set up for ``env``, whose spaces are checked against the policy's)."""
         policy_input = None
         if config.exclude_observations or config.residual_scale > 0.0:
             if env is None:
-                raise ValueError(f"the policy in {folder} selects observations or acts as a residual: load it with its env")
+                raise ValueError("it selects observations or acts as a residual: load it with its env")
             if env.spec is not None and env.spec.id != config.env_id:
-                raise ValueError(f"the policy in {folder} was trained on {config.env_id}; this env is {env.spec.id}")
+                raise ValueError(f"it was trained on {config.env_id}; this env is {env.spec.id}")
             policy_input = PolicyInput(env, config.env_id, config.exclude_observations, config.residual_scale)
         if env is not None:
             spaces = {"observation_space": env.observation_space if policy_input is None else policy_input.observation_space,
@@ -99,15 +116,7 @@ class PolicyOperator:
             for kind, theirs in spaces.items():
                 ours = getattr(model, kind)
                 if theirs.shape != ours.shape:
-                    raise ValueError(
-                        f"the policy in {folder} was trained with an {kind} of shape {ours.shape}; this env has {theirs.shape}"
-                    )
-        normalizer = None
-        if statistics.is_file():
-            from stable_baselines3.common.vec_env import VecNormalize
-
-            normalizer = VecNormalize.load(str(statistics), _spaces_only(model))
-            normalizer.training, normalizer.norm_reward = False, False
+                    raise ValueError(f"it was trained with an {kind} of shape {ours.shape}; this env has {theirs.shape}")
         return cls(model, policy_input, normalizer, config, deterministic)
 
     def reset(self) -> None:

@@ -11,8 +11,8 @@ envs. The run folder gets ``config.json`` (everything needed to rerun it),
 ``final_model.zip`` with ``vecnormalize.pkl`` (the observation and reward normalisation
 at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize.pkl``
 (the best of the evaluations every ``eval_freq`` steps, each on the same seeds 1000...,
-with the normalisation of that moment), ``evaluations.json`` and, when TensorBoard is
-installed, ``tb/``. Several envs run in
+with the normalisation of that moment), ``evaluations.json`` and ``tb/`` (TensorBoard, in
+the train extra). Several envs run in
 subprocesses (``SubprocVecEnv``). A progress bar shows the ETA when ``tqdm`` and ``rich``
 are installed. At the end the learned operator's mean return is printed next to the
 scripted operator's (when the env has one).
@@ -35,7 +35,7 @@ import numpy as np
 import telecoop_envs  # noqa: F401  (registers the environments)
 from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
 from learned_operators.evaluate import EVALUATION_SEED, play
-from learned_operators.policy_input import PolicyInput, PolicyInputWrapper
+from learned_operators.policy_input import PolicyInputWrapper
 from learned_operators.policy_operator import PolicyOperator, algorithm_class
 from scripted_operators.registry import SCRIPTED_OPERATORS
 from telecoop_envs.teleop.operator_view import Operator
@@ -77,10 +77,7 @@ def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every:
             normalizer = venv if isinstance(venv, VecNormalize) else None
 
             def operator(env: gym.Env) -> PolicyOperator:
-                policy_input = None
-                if config.exclude_observations or config.residual_scale > 0.0:
-                    policy_input = PolicyInput(env, config.env_id, config.exclude_observations, config.residual_scale)
-                return PolicyOperator(self.model, policy_input, normalizer, config)
+                return PolicyOperator.for_run(self.model, config, env, normalizer)
 
             success, mean = score(config.env_id, config.env_kwargs, operator, config.eval_episodes)
             self.history.append({"timesteps": int(self.num_timesteps), "success_rate": success, "mean_return": mean})
