@@ -18,8 +18,8 @@ class _PadEnv(TeleCoopEnv):
         return SceneConfig(tools={"left": "hand", "right": "pad"})
 
 
-@pytest.mark.parametrize("controller", ["ic", "fic"])
-def test_pressed_pad_reads_the_commanded_force(controller: str) -> None:
+@pytest.mark.parametrize(("controller", "expected"), [("ic", 2.0), ("fic", 2.05)])
+def test_pressed_pad_reads_the_commanded_force(controller: str, expected: float) -> None:
     env = _PadEnv(controller=controller, reset_noise_scale=0.0)
     env.reset(seed=0)
     position = env.trajectory.goal_position.copy()
@@ -29,8 +29,9 @@ def test_pressed_pad_reads_the_commanded_force(controller: str) -> None:
     measured = env.flange_wrench(1)
     commanded = env.controller.wrench[1]
     assert env.tool_pose(1)[0][2] == pytest.approx(TABLE_TOP_HEIGHT, abs=1e-3)  # on, not through
-    # IC: K_zeta * 2 cm = 2.0 N; FIC (divergence): (K_zeta + exp(beta e^2)) e = 2.05 N.
-    assert measured[2] == pytest.approx(2.0, rel=0.05)
+    # IC: K_zeta * 2 cm = 2.0 N; FIC (divergence): (K_zeta + exp(beta e^2)) e = 2.05 N; the
+    # joints' static friction leaves a few percent that depend on how the pad got there.
+    assert measured[2] == pytest.approx(expected, rel=0.05)
     np.testing.assert_allclose(measured[:3], -commanded[:3], atol=0.05)
     assert np.hypot(measured[0], measured[1]) <= PAD_TABLE_FRICTION * measured[2]
     env.close()

@@ -22,7 +22,7 @@ def test_exp_log_round_trip_including_near_pi() -> None:
 
 
 def test_cubic_path_endpoints_velocity_and_synchrony() -> None:
-    limits = TrajectoryLimits(max_speed=0.2, max_angular_speed=1.0, min_duration=0.1)
+    limits = TrajectoryLimits(max_speed=0.2, max_angular_speed=1.0, max_acceleration=5.0)
     traj = ViaPointTrajectory(2, limits)
     start_rot = np.stack([np.eye(3), rotvec_to_matrix([0.0, 0.0, 0.5])])
     traj.reset(0.0, np.zeros((2, 3)), start_rot)
@@ -90,3 +90,70 @@ def test_twist_is_the_derivative_of_the_reference_pose() -> None:
         p1, R1 = traj.evaluate(t + h).position[0].copy(), traj.evaluate(t + h).rotation[0].copy()
         np.testing.assert_allclose(twist[:3], (p1 - p0) / (2 * h), atol=1e-6)
         np.testing.assert_allclose(twist[3:], matrix_to_rotvec(R1 @ R0.T) / (2 * h), atol=1e-6)
+
+
+def _path_derivatives(traj: ViaPointTrajectory, t0: float, t1: float, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """Speed and finite-difference acceleration of arm 0's reference over [t0, t1] (s)."""
+    velocity = np.array([traj.evaluate(t).twist[0, :3].copy() for t in np.arange(t0, t1, dt)])
+    return np.linalg.norm(velocity, axis=1), np.linalg.norm(np.diff(velocity, axis=0), axis=1) / dt
+
+
+@pytest.mark.parametrize("distance", [0.002, 0.01, 0.05, 0.3])
+def test_a_move_from_rest_takes_the_shortest_time_within_the_limits(distance: float) -> None:
+    limits = TrajectoryLimits()
+    traj = ViaPointTrajectory(1, limits)
+    traj.reset(0.0, np.zeros((1, 3)), np.eye(3)[None])
+    duration = traj.set_via_points(0.0, np.array([[distance, 0.0, 0.0]]), np.eye(3)[None])
+    expected = max(
+        1.5 * distance / limits.max_speed,
+        np.sqrt(6.0 * distance / limits.max_acceleration),
+        np.cbrt(12.0 * distance / limits.max_jerk),
+    )
+    assert duration == pytest.approx(expected, rel=1e-9)
+    speed, acceleration = _path_derivatives(traj, 0.0, duration)
+    assert speed.max() <= limits.max_speed * (1 + 1e-6)
+    assert acceleration.max() <= limits.max_acceleration * (1 + 1e-2)
+
+
+def test_a_goal_moved_in_small_steps_keeps_within_the_speed_limit() -> None:
+    """A delta action: the goal jumps 9 cm ahead at every 10 Hz step, each jump short, the
+    sum long; the path gets the time the accumulated distance needs."""
+    limits = TrajectoryLimits()
+    traj = ViaPointTrajectory(1, limits)
+    traj.reset(0.0, np.zeros((1, 3)), np.eye(3)[None])
+    for k in range(5):
+        end = k * 0.1 + traj.set_via_points(k * 0.1, np.array([[0.09 * (k + 1), 0.0, 0.0]]), np.eye(3)[None])
+    speed, acceleration = _path_derivatives(traj, 0.0, end)
+    assert speed.max() <= limits.max_speed * (1 + 1e-3)  # checked at 33 points per path
+    assert acceleration.max() <= limits.max_acceleration * (1 + 1e-2)
+    assert end >= 0.45 / limits.max_speed
+
+
+def test_streamed_small_steps_are_followed_without_stopping() -> None:
+    """A 2 cm/s descent sent as 2 mm steps at 10 Hz: the reference keeps moving (the jerk
+    limit spreads each step over more than the 0.1 s between them)."""
+    traj = ViaPointTrajectory(1)
+    traj.reset(0.0, np.zeros((1, 3)), np.eye(3)[None])
+    for k in range(20):
+        traj.set_via_points(k * 0.1, np.array([[0.0, 0.0, -0.002 * (k + 1)]]), np.eye(3)[None])
+        if k >= 5:
+            speeds = [abs(traj.evaluate(k * 0.1 + dt).twist[0, 2]) for dt in np.linspace(0.0, 0.0999, 20)]
+            assert min(speeds) > 0.005
+
+
+def test_paths_are_continuous_in_the_set_point() -> None:
+    """Re-planning mid-path toward a goal moved by delta moves the reference by O(delta):
+    a policy's exploration noise must not change the path's time law."""
+
+    def path_after(offset: float) -> np.ndarray:
+        traj = ViaPointTrajectory(1)
+        traj.reset(0.0, np.zeros((1, 3)), np.eye(3)[None])
+        goal = np.array([[0.3, 0.1, 0.0]])
+        traj.set_via_points(0.0, goal, rotvec_to_matrix([0.0, 0.0, 0.4])[None])
+        traj.set_via_points(0.5, goal + offset, rotvec_to_matrix([0.0, 0.0, 0.4 + offset])[None])
+        return np.array([traj.evaluate(t).position[0].copy() for t in np.linspace(0.5, 3.0, 60)])
+
+    unchanged = path_after(0.0)
+    for delta in (1e-3, 1e-5):
+        moved = path_after(delta)
+        assert np.max(np.abs(moved - unchanged)) <= 2.0 * delta

@@ -31,6 +31,7 @@ from controllers.robot_description import (
     panda_urdf,
     tool_spec,
 )
+from telecoop_envs.core.visual_meshes import add_panda_visuals
 
 ARM_NAMES = ("left", "right")
 TIMESTEP = 0.001  # s: the 1 kHz control and physics rate of the real Panda
@@ -49,10 +50,13 @@ PropBuilder = Callable[[mujoco.MjSpec], None]
 
 @dataclass(frozen=True)
 class SceneConfig:
-    """What to build. ``tools`` maps arm name to tool name; ``props`` edit the spec."""
+    """What to build. ``tools`` maps arm name to tool name; ``props`` edit the spec;
+    ``visual_meshes`` draws the arms with the Panda's visual meshes
+    (:mod:`telecoop_envs.core.visual_meshes`; no effect on the physics)."""
 
     tools: dict[str, str] = field(default_factory=lambda: {"left": "hand", "right": "hand"})
     props: Sequence[PropBuilder] = ()
+    visual_meshes: bool = False
 
     def __post_init__(self) -> None:
         if set(self.tools) != set(ARM_NAMES):
@@ -89,10 +93,12 @@ class Scene:
 PANDA_VELOCITY_LIMITS = (2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61)  # rad/s
 
 
-def _arm_spec(tool: str) -> mujoco.MjSpec:
+def _arm_spec(tool: str, visual_meshes: bool) -> mujoco.MjSpec:
     """One Panda with its tool, TCP site and F/T site, before attachment."""
     spec_tool = tool_spec(tool)
     arm = mujoco.MjSpec.from_string(panda_urdf(with_hand=spec_tool.mjcf is None))
+    if visual_meshes:
+        add_panda_visuals(arm)
     if spec_tool.mjcf is None:
         arm.body(HAND_TCP_LINK).add_site(name="tcp", size=[0.004])
         arm.body("panda_hand").add_site(name="ft", size=[0.004])
@@ -112,10 +118,10 @@ def _tcp_site_name(tool: str) -> str:
     return "tcp" if tool_spec(tool).mjcf is None else "tool/tcp"
 
 
-def _add_arm(spec: mujoco.MjSpec, name: str, tool: str) -> None:
+def _add_arm(spec: mujoco.MjSpec, name: str, tool: str, visual_meshes: bool) -> None:
     prefix = f"{name}/"
     frame = spec.worldbody.add_frame(pos=list(BASE_POSITIONS[name]))
-    frame.attach_body(_arm_spec(tool).body("panda_link0"), prefix, "")
+    frame.attach_body(_arm_spec(tool, visual_meshes).body("panda_link0"), prefix, "")
     for joint, limit in zip(ARM_JOINTS, PANDA_TORQUE_LIMITS, strict=True):
         act = spec.add_actuator(name=f"{prefix}{joint}_motor", target=f"{prefix}{joint}", trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_motor()
@@ -167,7 +173,7 @@ def build_spec(config: SceneConfig) -> mujoco.MjSpec:
     table = mujoco.MjSpec.from_file(str(assets.path("table.xml")))
     world.add_frame().attach_body(table.body("body"), "table/", "")
     for name in ARM_NAMES:
-        _add_arm(spec, name, config.tools[name])
+        _add_arm(spec, name, config.tools[name], config.visual_meshes)
     for prop in config.props:
         prop(spec)
     return spec
