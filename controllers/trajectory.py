@@ -145,9 +145,7 @@ def _all_within_limits(s: float, delta_pos: np.ndarray, delta_rotvec: np.ndarray
 
 
 @kernel
-def _shortest_duration(
-    delta_pos: np.ndarray, delta_rotvec: np.ndarray, twist: np.ndarray, limits: np.ndarray, at_least: float
-) -> float:
+def _shortest_duration(delta_pos: np.ndarray, delta_rotvec: np.ndarray, twist: np.ndarray, limits: np.ndarray, at_least: float) -> float:
     """The shortest duration >= ``at_least`` (s) for which every arm's cubic Hermite from its
     ``twist`` (n, 6) over ``delta_pos`` (n, 3) m and ``delta_rotvec`` (n, 3) rad keeps within
     ``limits`` (:attr:`TrajectoryLimits.packed`), to 1e-15 relative. Bisection on the

@@ -75,7 +75,19 @@ def docs(readme: pathlib.Path, write: bool) -> None:
 @click.option("--video", type=click.Path(dir_okay=False, path_type=pathlib.Path), default=None, help="write an MP4 of the episode")
 @click.option("--viewer", is_flag=True, help="show the episode in MuJoCo's viewer at real-time pace (needs a display)")
 @click.option("--max-steps", type=click.IntRange(min=1), default=None, help="end the episode after this many steps")
-def demo(env_id: str, operator: str, controller: str, seed: int, video: pathlib.Path | None, viewer: bool, max_steps: int | None) -> None:
+@click.option("--camera", default=None, help="a named camera (overview, left/tool, right/tool, the task's own); default: the task's")
+@click.option("--overlays", is_flag=True, help="draw the set-points and the measured (red) and commanded (blue) forces")
+def demo(
+    env_id: str,
+    operator: str,
+    controller: str,
+    seed: int,
+    video: pathlib.Path | None,
+    viewer: bool,
+    max_steps: int | None,
+    camera: str | None,
+    overlays: bool,
+) -> None:
     """One episode of ENV_ID driven by an operator; prints its return and outcome."""
     from tqdm import tqdm
 
@@ -84,7 +96,19 @@ def demo(env_id: str, operator: str, controller: str, seed: int, video: pathlib.
     if video is not None and viewer:
         raise click.UsageError("choose one of --video and --viewer")
     render_mode = "human" if viewer else ("rgb_array" if video is not None else None)
-    env = gym.make(env_id, max_episode_steps=max_steps, controller=controller, render_mode=render_mode)  # None: the registered length
+    if render_mode is None and (camera is not None or overlays):
+        raise click.UsageError("--camera and --overlays need --video or --viewer")
+    try:
+        env = gym.make(
+            env_id,
+            max_episode_steps=max_steps,  # None: the registered length
+            controller=controller,
+            render_mode=render_mode,
+            render_camera=camera,
+            render_overlays=overlays,
+        )
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--camera") from exc
     try:
         agent = make_operator(operator, env_id, env, seed)
     except (ValueError, FileNotFoundError) as exc:

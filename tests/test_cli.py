@@ -39,6 +39,9 @@ def test_demo_runs_an_episode_and_refuses_bad_arguments() -> None:
     assert unknown.exit_code == 2 and "TeleCoop/Nope-v0" in unknown.output
     no_policy = runner.invoke(main, ["demo", "TeleCoop/ViaPointReach-v0", "--operator", "no-such-policy"])
     assert no_policy.exit_code == 2 and "no-such-policy" in no_policy.output
+    no_camera = runner.invoke(main, ["demo", "TeleCoop/DrillWood-v0", "--video", "x.mp4", "--camera", "ceiling"])
+    assert no_camera.exit_code == 2 and "workpiece" in no_camera.output  # names the scene's cameras
+    assert runner.invoke(main, ["demo", "TeleCoop/DrillWood-v0", "--overlays"]).exit_code == 2  # nothing to draw on
 
 
 def test_evaluate_and_bench_delegate_to_their_modules(tmp_path: pathlib.Path) -> None:
@@ -70,7 +73,8 @@ def test_demo_writes_a_video(tmp_path: pathlib.Path) -> None:
 
 @pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb not installed")
 def test_demo_opens_the_viewer_on_a_display(tmp_path: pathlib.Path) -> None:
-    """Under Xvfb, ``telecoop demo --viewer`` opens MuJoCo's viewer window and shows the scene."""
+    """Under Xvfb, ``telecoop demo TeleCoop/DrillWood-v0 --viewer --overlays`` opens MuJoCo's
+    viewer window and shows the scene."""
     from PIL import ImageGrab
 
     display = f":{90 + os.getpid() % 9}"
@@ -78,7 +82,7 @@ def test_demo_opens_the_viewer_on_a_display(tmp_path: pathlib.Path) -> None:
     try:
         time.sleep(1.0)
         env = {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
-        command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/ViaPointReach-v0", "--viewer", "--max-steps", "60"]
+        command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/DrillWood-v0", "--viewer", "--overlays", "--max-steps", "60"]
         demo = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(4.0)  # the episode runs 6 s at real-time pace
         screen = np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB"))

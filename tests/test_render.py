@@ -87,3 +87,72 @@ def test_an_env_left_open_exits_without_a_traceback() -> None:
     result = _run(UNCLOSED_SCRIPT)
     assert result.returncode == 0 and "rendered" in result.stdout
     assert result.stderr == "", result.stderr[-2000:]
+
+
+CAMERAS_SCRIPT = """
+import gymnasium as gym, numpy as np, telecoop_envs
+from telecoop_envs.core.rendering import camera_names
+env = gym.make("TeleCoop/DrillWood-v0", render_mode="rgb_array", render_width=160, render_height=120)
+names = camera_names(env.unwrapped.model)
+assert {"overview", "left/tool", "right/tool", "workpiece"} <= set(names), names
+env.close()
+images = {}
+for name in names:
+    env = gym.make("TeleCoop/DrillWood-v0", render_mode="rgb_array", render_width=160, render_height=120, render_camera=name)
+    env.reset(seed=0)
+    images[name] = env.render()
+    env.close()
+    assert images[name].std() > 5.0, (name, "blank image")
+assert np.abs(images["overview"].astype(int) - images["workpiece"].astype(int)).mean() > 5.0
+env = gym.make("TeleCoop/DrillWood-v0", render_mode="depth_array", render_width=160, render_height=120)
+env.reset(seed=0)
+depth = env.render()
+env.close()
+assert depth.shape == (120, 160) and depth.dtype == np.float32, (depth.shape, depth.dtype)
+assert np.all(np.isfinite(depth)) and depth.min() > 0.1, depth.min()
+assert 0.3 < float(np.median(depth)) < 5.0, np.median(depth)  # the table and arms, m from the camera
+frames = []
+for overlays in (False, True):
+    env = gym.make("TeleCoop/DrillWood-v0", render_mode="rgb_array", render_width=160, render_height=120, render_overlays=overlays)
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    frames.append(env.render())
+    env.close()
+assert np.abs(frames[0].astype(int) - frames[1].astype(int)).sum() > 0, "the overlays drew nothing"
+print("cameras")
+"""
+
+
+@needs_osmesa
+def test_named_cameras_depth_and_overlays() -> None:
+    result = _run(CAMERAS_SCRIPT)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "cameras" in result.stdout
+
+
+def test_visual_meshes_leave_the_physics_unchanged() -> None:
+    """An env built for rendering (visual meshes on the arms) steps exactly like one that
+    is not; building it needs no GL context."""
+    import gymnasium as gym
+    import numpy as np
+
+    import telecoop_envs  # noqa: F401
+
+    rollouts = []
+    for render_mode in (None, "rgb_array"):
+        env = gym.make("TeleCoop/ViaPointReach-v0", render_mode=render_mode)
+        env.reset(seed=3)
+        for _ in range(5):
+            observation, *_ = env.step(np.full(env.action_space.shape, 0.3, dtype=np.float32))
+        rollouts.append(observation)
+        env.close()
+    np.testing.assert_array_equal(rollouts[0], rollouts[1])
+
+
+def test_an_unknown_camera_is_refused_with_the_names() -> None:
+    import gymnasium as gym
+
+    import telecoop_envs  # noqa: F401
+
+    with pytest.raises(ValueError, match="overview"):
+        gym.make("TeleCoop/ViaPointReach-v0", render_mode="rgb_array", render_camera="ceiling")

@@ -31,8 +31,7 @@ after ``super().__init__()`` and registered with :meth:`TeleCoopEnv.add_tick_mod
 
 from __future__ import annotations
 
-import threading
-import weakref
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, SupportsFloat, TypeVar
@@ -52,6 +51,7 @@ from telecoop_envs.core.divergence import DivergenceDetector
 from telecoop_envs.core.ft_sensors import FlangeWrenchSensors
 from telecoop_envs.core.observations import Observation, ObservationField, ObservationLayout
 from telecoop_envs.core.passivity_observer import ArmPortInputs, PassivityObserver
+from telecoop_envs.core.rendering import RENDER_MODES, ArmOverlay, SceneRenderer
 from telecoop_envs.core.robot_state import MujocoRobotState
 from telecoop_envs.core.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
 from telecoop_envs.core.tick_model import TickModel
@@ -97,13 +97,6 @@ def unwrap(env: gym.Env, kind: type[EnvT]) -> EnvT:
     return task
 
 
-def _close_viewer(viewer: Any, threads: list[threading.Thread]) -> None:
-    """Close MuJoCo's passive viewer and wait (up to 5 s) for its render thread to end."""
-    viewer.close()
-    for thread in threads:
-        thread.join(timeout=5.0)
-
-
 def _copy_observation(observation: Observation) -> Observation:
     if isinstance(observation, dict):
         return {k: v.copy() for k, v in observation.items()}
@@ -131,9 +124,14 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             (default 0.25 m/s, 1 rad/s, 2.5 m/s^2, 10 rad/s^2).
         reset_noise_scale: half-width of the uniform joint noise added to the home posture at
             reset, rad (drawn from ``np_random``).
-        render_mode: None, "rgb_array" (images of the ``overview`` camera) or "human"
-            (MuJoCo's passive viewer; needs a display).
+        render_mode: None, "rgb_array" (RGB images), "depth_array" (depth from the camera,
+            m) or "human" (MuJoCo's passive viewer; needs a display)
+            (:mod:`telecoop_envs.core.rendering`).
         render_width, render_height: image size, pixels.
+        render_camera: a named camera of the scene ("overview", "left/tool", "right/tool",
+            and the task's own); None: the task's ``default_camera``, which frames its work.
+        render_overlays: draw the path's reference and goal and the measured (red) and
+            commanded (blue) forces into the images.
         delay, jitter, bandwidth, loss: the teleoperation channel between operator and
             replica, both directions (:class:`telecoop_envs.teleop.channel.ChannelConfig`):
             one-way delay (s, up to 5), extra uniform delay per packet (s; packets may
@@ -146,7 +144,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             :class:`telecoop_envs.physics.JointFrictionParams`.
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
+    default_camera = "overview"
 
     def __init__(
         self,
@@ -161,6 +160,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         render_mode: str | None = None,
         render_width: int = 640,
         render_height: int = 480,
+        render_camera: str | None = None,
+        render_overlays: bool = False,
         delay: float = 0.0,
         jitter: float = 0.0,
         bandwidth: float = 1000.0,
@@ -175,9 +176,6 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self.frame_skip = int(frame_skip)
         self.reset_noise_scale = float(reset_noise_scale)
         self.render_mode = render_mode
-        self._render_size = (render_height, render_width)
-        self._renderer: mujoco.Renderer | None = None
-        self._viewer: Any = None  # mujoco.viewer.Handle in render_mode="human"
         self._build_physics()
         self._build_control(controller, controller_params, trajectory_limits)
         self._build_operator_link(
@@ -198,6 +196,19 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._failed = False
         self._last_observation: Observation | None = None
         self._step_wrench = np.zeros((self.n_arms, 6))
+        self._renderer = (
+            None
+            if render_mode is None
+            else SceneRenderer(
+                self.model,
+                self.data,
+                mode=render_mode,
+                camera=self.default_camera if render_camera is None else render_camera,
+                width=render_width,
+                height=render_height,
+                overlays=self._overlays if render_overlays else None,
+            )
+        )
 
     # ------------------------------------------------------------------ builders
     def _check_options(self, *, controller: str, frame_skip: int, reset_noise_scale: float, render_mode: str | None) -> None:
@@ -212,7 +223,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     def _build_physics(self) -> None:
         """Compile the scene with the task's props; the home posture and tool frames."""
-        self.scene = build_scene(self.scene_config())
+        self.scene = build_scene(dataclasses.replace(self.scene_config(), visual_meshes=self.render_mode is not None))
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
         self.arms = self.scene.arms
@@ -645,44 +656,24 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         return info
 
     def render(self) -> np.ndarray | None:
-        """``rgb_array``: an image of the ``overview`` camera; ``human``: the scene shown
-        in MuJoCo's passive viewer (opened on the first call; it needs a display)."""
-        if self.render_mode == "human":
-            self._show_in_viewer()
-            return None
-        if self.render_mode != "rgb_array":
-            return None
-        if self._renderer is None:
-            height, width = self._render_size
-            self._renderer = mujoco.Renderer(self.model, height=height, width=width)
-            # an env that is never closed still frees its GL context at interpreter exit,
-            # while the GL library is loaded (later, its teardown prints a traceback)
-            self._renderer_finalizer = weakref.finalize(self, self._renderer.close)
-        self._renderer.update_scene(self.data, camera="overview")
-        return self._renderer.render()
+        """``rgb_array``: an RGB image of the render camera; ``depth_array``: its depth map,
+        m; ``human``: the scene shown in MuJoCo's passive viewer (opened on the first call;
+        it needs a display); None without a render mode."""
+        return None if self._renderer is None else self._renderer.render()
 
-    def _show_in_viewer(self) -> None:
-        if self._viewer is None:
-            import mujoco.viewer
-
-            before = set(threading.enumerate())
-            try:
-                viewer = mujoco.viewer.launch_passive(self.model, self.data, show_left_ui=False, show_right_ui=False)
-            except Exception as exc:  # no display, no GL: say so instead of failing inside GLFW
-                raise RuntimeError(f'render_mode="human" could not open MuJoCo\'s viewer (is there a display?): {exc}') from exc
-            viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
-            viewer.cam.fixedcamid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
-            # the viewer renders on a daemon thread, which the interpreter would kill mid-frame
-            # at exit (an X error or a crash): closing asks it to stop and waits for it
-            threads = [t for t in threading.enumerate() if t not in before]
-            self._viewer = viewer
-            self._viewer_finalizer = weakref.finalize(self, _close_viewer, viewer, threads)
-        self._viewer.sync()
+    def _overlays(self) -> list[ArmOverlay]:
+        ref = self.trajectory.reference
+        return [
+            ArmOverlay(
+                tcp=self.data.site_xpos[arm.tcp_site].copy(),
+                reference=ref.position[i].copy(),
+                goal=self.trajectory.goal_position[i].copy(),
+                measured_force=self._step_wrench[i, :3].copy(),
+                commanded_force=self.controller.wrench[i, :3].copy(),
+            )
+            for i, arm in enumerate(self.arms)
+        ]
 
     def close(self) -> None:
         if self._renderer is not None:
-            self._renderer_finalizer()  # closes the renderer, once
-            self._renderer = None
-        if self._viewer is not None:
-            self._viewer_finalizer()  # closes the viewer and waits for its thread, once
-            self._viewer = None
+            self._renderer.close()

@@ -29,8 +29,10 @@ from controllers.robot_description import (
     HAND_TCP_LINK,
     disabled_collision_pairs,
     panda_urdf,
+    rigid_tool_inertia,
     tool_spec,
 )
+from telecoop_envs.core.rendering import look_at_xyaxes
 from telecoop_envs.core.visual_meshes import add_panda_visuals
 
 ARM_NAMES = ("left", "right")
@@ -40,12 +42,18 @@ BASE_POSITIONS = {"left": (0.0, 0.4, TABLE_TOP_HEIGHT), "right": (0.0, -0.4, TAB
 
 # Franka Hand (data sheet): 0-40 mm travel per finger, 70 N continuous grasp force.
 FINGER_TRAVEL = 0.04  # m per finger
+HAND_TCP_OFFSET = 0.1034  # m: the hand TCP along the hand's z (franka_description)
 GRIPPER_FORCE_LIMIT = 70.0  # N
 GRIPPER_STIFFNESS = 2000.0  # N/m: position servo, critically damped (dampratio 1)
 
 FRICTION_IMPRATIO = 10.0  # frictional-to-normal constraint impedance ratio (MuJoCo option)
 
 PropBuilder = Callable[[mujoco.MjSpec], None]
+
+
+def add_tracking_camera(spec: mujoco.MjSpec, name: str, position: Sequence[float], body: str) -> None:
+    """A camera fixed at ``position`` (world, m) that keeps ``body`` in the middle of the image."""
+    spec.worldbody.add_camera(name=name, pos=list(position), mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODY, targetbody=body, fovy=40.0)
 
 
 @dataclass(frozen=True)
@@ -142,6 +150,11 @@ def _add_arm(spec: mujoco.MjSpec, name: str, tool: str, visual_meshes: bool) -> 
         if len(names) == 2:
             spec.add_exclude(bodyname1=names[0], bodyname2=names[1])
     spec.add_exclude(bodyname1="table/body", bodyname2=f"{prefix}panda_link0")
+    # A camera beside the tool, looking at its tip (tool frame: z along the tool).
+    tip = (0.0, 0.0, HAND_TCP_OFFSET) if has_hand else tuple(rigid_tool_inertia(tool).tcp_position)
+    eye = (0.22, 0.0, 0.3 * tip[2])
+    xyaxes = look_at_xyaxes(eye, tip, up=(0.0, 0.0, -1.0))
+    spec.body(prefix + tool_body).add_camera(name=f"{prefix}tool", pos=list(eye), xyaxes=xyaxes, fovy=50.0)
     if has_hand:
         # The URDF's mimic tag already couples the two fingers (MuJoCo imports it as a
         # joint equality); one position servo drives finger 1.

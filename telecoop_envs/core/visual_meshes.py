@@ -80,7 +80,7 @@ def _urdf_visuals() -> list[tuple[str, str, np.ndarray, np.ndarray]]:
             rpy = np.fromstring(origin.get("rpy", "0 0 0"), sep=" ") if origin is not None else np.zeros(3)
             quaternion = np.empty(4)
             mujoco.mju_euler2Quat(quaternion, rpy, "XYZ")  # URDF rpy: fixed-axis roll, pitch, yaw
-            visuals.append((link.get("name"), pathlib.Path(mesh.get("filename")).name, xyz, quaternion))
+            visuals.append((str(link.get("name")), pathlib.Path(str(mesh.get("filename"))).name, xyz, quaternion))
     return visuals
 
 
@@ -88,9 +88,11 @@ def _convert(dae: pathlib.Path, out_dir: pathlib.Path) -> list[tuple[str, tuple[
     """Split ``dae`` into one STL per colour in ``out_dir``; (file name, rgba) of each."""
     import trimesh
 
-    scene = trimesh.load(str(dae), force="scene")
+    scene = trimesh.load_scene(str(dae))
     by_colour: dict[tuple[int, ...], list[trimesh.Trimesh]] = {}
     for mesh in scene.dump():
+        if not isinstance(mesh, trimesh.Trimesh):  # points or paths: nothing to draw
+            continue
         material = getattr(mesh.visual, "material", None)
         colour = tuple(int(c) for c in (material.main_color if material is not None else (255, 255, 255, 255)))
         by_colour.setdefault(colour, []).append(mesh)
@@ -111,8 +113,7 @@ def panda_visual_parts() -> tuple[VisualPart, ...] | None:
         import trimesh  # noqa: F401
     except ImportError:
         warnings.warn(
-            "the Panda's visual meshes need trimesh and pycollada (pip install 'telecoop-envs[render]'); "
-            "drawing the collision meshes instead",
+            "the Panda's visual meshes need trimesh and pycollada (pip install 'telecoop[render]'); drawing the collision meshes instead",
             stacklevel=2,
         )
         return None

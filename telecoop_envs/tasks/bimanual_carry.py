@@ -29,7 +29,7 @@ from controllers.so3 import matrix_to_rotvec, rotvec_to_matrix
 from controllers.validation import checked_positive
 from telecoop_envs.core.env import TeleCoopEnv
 from telecoop_envs.core.observations import ObservationField
-from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig
+from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, add_tracking_camera
 from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 OBJECT_BODY = "object/body"
@@ -39,6 +39,9 @@ GRASP_FORCE = 1.0  # N of normal force per pad that counts as holding
 LIFT_CLEARANCE = 0.01  # m of the object's bottom above the table: lifted
 DROP_SPEED = 0.2  # m/s downward with no pad touching: falling
 DROP_CLEARANCE = 0.005  # m above the table: not resting on it
+
+# World position of the ``object`` camera, m: in front of the table, to the right, looking at the object.
+OBJECT_CAMERA_POSITION = (1.5, -0.6, TABLE_TOP_HEIGHT + 0.7)
 
 
 @dataclass(frozen=True)
@@ -129,6 +132,8 @@ class BimanualCarryEnv(TeleCoopEnv):
     present_position: tuple[float, float, float]
     coworker_done_field: str
 
+    default_camera = "object"
+
     def __init__(self, position_cost_weight: float = 1.0, drop_cost: float = 100.0, **kwargs: Any) -> None:
         self.position_cost_weight = checked_positive("position_cost_weight", position_cost_weight, allow_zero=True)
         self.drop_cost = checked_positive("drop_cost", drop_cost, allow_zero=True)
@@ -149,6 +154,7 @@ class BimanualCarryEnv(TeleCoopEnv):
 
         def carried(spec: mujoco.MjSpec) -> None:
             add_carried_object(spec, self.carried)
+            add_tracking_camera(spec, "object", OBJECT_CAMERA_POSITION, OBJECT_BODY)
 
         return [carried]
 

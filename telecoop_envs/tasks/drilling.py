@@ -35,7 +35,7 @@ from controllers.so3 import matrix_to_rotvec
 from controllers.validation import checked_positive
 from telecoop_envs.core.env import TeleCoopEnv
 from telecoop_envs.core.observations import ObservationField
-from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig
+from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, add_tracking_camera
 from telecoop_envs.physics.drilling_model import DrillBit, DrillingModel, DrillingState, Hole
 from telecoop_envs.physics.materials import DrillingMaterial
 from telecoop_envs.physics.materials import material as material_preset
@@ -61,6 +61,9 @@ SETPOINT_BELOW_TABLE = 0.05  # m
 
 CAPTURE_FACTOR = 3.0  # a hole within this many tolerances of the target counts (fading)
 RETRACT_CLEARANCE = 0.005  # m above the face: the bit is out
+
+# World position of the ``workpiece`` camera, m: in front of the table, to the right, looking at the workpiece.
+WORKPIECE_CAMERA_POSITION = (1.15, -0.25, TABLE_TOP_HEIGHT + 0.75)
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,8 @@ class DrillingEnv(TeleCoopEnv):
             (within +-0.35); 0: flat on the table.
         **kwargs: :class:`TeleCoopEnv` arguments.
     """
+
+    default_camera = "workpiece"
 
     def __init__(
         self,
@@ -177,6 +182,7 @@ class DrillingEnv(TeleCoopEnv):
     def scene_config(self) -> SceneConfig:
         def workpiece(spec: mujoco.MjSpec) -> None:
             add_workpiece(spec, self.material, self.placement, TABLE_TOP_HEIGHT)
+            add_tracking_camera(spec, "workpiece", WORKPIECE_CAMERA_POSITION, WORKPIECE_BODY)
 
         return SceneConfig(tools={"left": "dremel", "right": "pad"}, props=(workpiece,))
 

@@ -1,0 +1,170 @@
+"""Images of an env: offscreen RGB and depth, MuJoCo's passive viewer, and overlays.
+
+:class:`SceneRenderer` owns the GL resources of one env. ``rgb_array`` and ``depth_array``
+render offscreen with ``mujoco.Renderer`` (depth in metres from the camera); ``human``
+opens MuJoCo's passive viewer on the first frame (it needs a display). The camera is one
+of the scene's named cameras (:func:`camera_names`): ``overview``, ``left/tool`` and
+``right/tool`` everywhere, plus the task's own (``workpiece`` in the drilling envs,
+``object`` in the carrying envs); each task names the one that frames its work.
+
+Overlays (optional) are drawn into the frame, not into the physics: per arm, the
+reference pose of the path (a small sphere), the via-point goal (a translucent sphere),
+and arrows from the tool centre point for the wrench the environment applies to the tool
+(the F/T reading, red) and the force the controller commands (blue), 1 cm per N.
+"""
+
+from __future__ import annotations
+
+import threading
+import weakref
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+RENDER_MODES = ("rgb_array", "depth_array", "human")
+FORCE_ARROW_SCALE = 0.01  # m of arrow per N
+_ARROW_WIDTH = 0.006  # m
+_MEASURED_RGBA = np.array([0.85, 0.1, 0.1, 1.0], dtype=np.float32)
+_COMMANDED_RGBA = np.array([0.1, 0.3, 0.9, 1.0], dtype=np.float32)
+_REFERENCE_RGBA = np.array([0.1, 0.7, 0.2, 1.0], dtype=np.float32)
+_GOAL_RGBA = np.array([0.1, 0.7, 0.2, 0.35], dtype=np.float32)
+
+
+@dataclass(frozen=True)
+class ArmOverlay:
+    """What is drawn for one arm, world frame, SI units."""
+
+    tcp: np.ndarray  # (3,) m
+    reference: np.ndarray  # (3,) m, the path's reference position
+    goal: np.ndarray  # (3,) m, the via-point the path goes to
+    measured_force: np.ndarray  # (3,) N, on the tool from the environment
+    commanded_force: np.ndarray  # (3,) N, by the controller
+
+
+def camera_names(model: mujoco.MjModel) -> tuple[str, ...]:
+    """The named cameras of a compiled scene."""
+    return tuple(model.camera(i).name for i in range(model.ncam))
+
+
+def look_at_xyaxes(position: Sequence[float], target: Sequence[float], up: Sequence[float] = (0.0, 0.0, 1.0)) -> list[float]:
+    """MuJoCo ``xyaxes`` of a camera at ``position`` looking at ``target`` with ``up``
+    upward in the image (all in the camera's parent frame)."""
+    forward = np.asarray(target, dtype=float) - np.asarray(position, dtype=float)
+    forward /= np.linalg.norm(forward)
+    x = np.cross(forward, np.asarray(up, dtype=float))
+    x /= np.linalg.norm(x)
+    y = np.cross(x, forward)
+    return [*x, *y]
+
+
+def _add_geom(scene: mujoco.MjvScene) -> mujoco.MjvGeom | None:
+    if scene.ngeom >= scene.maxgeom:
+        return None
+    geom = scene.geoms[scene.ngeom]
+    scene.ngeom += 1
+    return geom
+
+
+def draw_overlays(scene: mujoco.MjvScene, arms: Sequence[ArmOverlay]) -> None:
+    """Append the overlays of ``arms`` to ``scene`` (after ``mjv_updateScene``)."""
+    identity = np.eye(3).ravel()
+    for arm in arms:
+        for position, radius, rgba in ((arm.reference, 0.008, _REFERENCE_RGBA), (arm.goal, 0.014, _GOAL_RGBA)):
+            geom = _add_geom(scene)
+            if geom is not None:
+                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, radius), position, identity, rgba)
+        for force, rgba in ((arm.measured_force, _MEASURED_RGBA), (arm.commanded_force, _COMMANDED_RGBA)):
+            if np.linalg.norm(force) * FORCE_ARROW_SCALE < 1e-3:
+                continue
+            geom = _add_geom(scene)
+            if geom is not None:
+                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), identity, rgba)
+                mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, _ARROW_WIDTH, arm.tcp, arm.tcp + FORCE_ARROW_SCALE * force)
+
+
+def _close_viewer(viewer: Any, threads: list[threading.Thread]) -> None:
+    """Close MuJoCo's passive viewer and wait (up to 5 s) for its render thread to end."""
+    viewer.close()
+    for thread in threads:
+        thread.join(timeout=5.0)
+
+
+class SceneRenderer:
+    """The renderer of one env: ``render()`` gives an image (or shows the viewer)."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        *,
+        mode: str,
+        camera: str,
+        width: int,
+        height: int,
+        overlays: Callable[[], Sequence[ArmOverlay]] | None = None,
+    ) -> None:
+        if mode not in RENDER_MODES:
+            raise ValueError(f"unknown render_mode {mode!r}; choose one of {RENDER_MODES}")
+        if camera not in camera_names(model):
+            raise ValueError(f"unknown camera {camera!r}; this scene has {camera_names(model)}")
+        if not (isinstance(width, int) and isinstance(height, int) and width > 0 and height > 0):
+            raise ValueError(f"render_width and render_height must be positive integers, got {width} x {height}")
+        self.model, self.data = model, data
+        self.mode, self.camera = mode, camera
+        self._size = (height, width)
+        self._overlays = overlays
+        self._renderer: mujoco.Renderer | None = None
+        self._viewer: Any = None  # mujoco.viewer.Handle in render_mode="human"
+
+    def render(self) -> np.ndarray | None:
+        """An (height, width, 3) uint8 image, an (height, width) float32 depth map (m), or
+        None after showing the frame in the viewer."""
+        if self.mode == "human":
+            self._show_in_viewer()
+            return None
+        if self._renderer is None:
+            height, width = self._size
+            self._renderer = mujoco.Renderer(self.model, height=height, width=width)
+            if self.mode == "depth_array":
+                self._renderer.enable_depth_rendering()
+            # an env that is never closed still frees its GL context at interpreter exit,
+            # while the GL library is loaded (later, its teardown prints a traceback)
+            self._renderer_finalizer = weakref.finalize(self, self._renderer.close)
+        self._renderer.update_scene(self.data, camera=self.camera)
+        if self._overlays is not None:
+            draw_overlays(self._renderer.scene, self._overlays())
+        return self._renderer.render()
+
+    def _show_in_viewer(self) -> None:
+        if self._viewer is None:
+            import mujoco.viewer
+
+            before = set(threading.enumerate())
+            try:
+                viewer = mujoco.viewer.launch_passive(self.model, self.data, show_left_ui=False, show_right_ui=False)
+            except Exception as exc:  # no display, no GL: say so instead of failing inside GLFW
+                raise RuntimeError(f'render_mode="human" could not open MuJoCo\'s viewer (is there a display?): {exc}') from exc
+            viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            viewer.cam.fixedcamid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, self.camera)
+            # the viewer renders on a daemon thread, which the interpreter would kill mid-frame
+            # at exit (an X error or a crash): closing asks it to stop and waits for it
+            threads = [t for t in threading.enumerate() if t not in before]
+            self._viewer = viewer
+            self._viewer_finalizer = weakref.finalize(self, _close_viewer, viewer, threads)
+        if self._overlays is not None:
+            with self._viewer.lock():
+                self._viewer.user_scn.ngeom = 0
+                draw_overlays(self._viewer.user_scn, self._overlays())
+        self._viewer.sync()
+
+    def close(self) -> None:
+        """Free the GL context or close the viewer (safe to call twice)."""
+        if self._renderer is not None:
+            self._renderer_finalizer()  # closes the renderer, once
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer_finalizer()  # closes the viewer and waits for its thread, once
+            self._viewer = None
