@@ -29,6 +29,7 @@ $(STAMP): setup.cfg pyproject.toml
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.fic_vs_ic $(ARGS)
+	$(BIN)/python -m benchmarks.report
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q $(ARGS)

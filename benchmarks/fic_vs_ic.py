@@ -28,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from benchmarks import box_loading, drilling_exp1, drilling_pattern, guided_drill, human_held_drill
+from benchmarks import box_loading, drilling_exp1, drilling_pattern, guided_drill, human_held_drill, report
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, save_figure, write_json
 from scripted_operators import ViaPointReachOperator
 from telecoop_envs import ViaPointReachEnv, unwrap
@@ -130,6 +130,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
                             ("Exp. 6: box loading", box_loading)):  # fmt: skip
             print(f"\n# {title}")
             part.main(shared + (["--quick"] if args.quick else []))
+        report.write_report(args.out)
     return summary
 
 

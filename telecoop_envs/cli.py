@@ -5,7 +5,8 @@
     telecoop demo TeleCoop/DrillWood-v0   one episode of the scripted (or a shipped learned) operator
         [--operator scripted|NAME] [--controller fic|ic|ic_critical] [--seed 0]
         [--video out.mp4] [--viewer] [--max-steps N]
-    telecoop compare [--quick]            the main job: FIC vs IC (python -m benchmarks.fic_vs_ic)
+    telecoop compare [--quick]            the main job: FIC vs IC (python -m benchmarks.fic_vs_ic),
+                                          then results/report.md and the README's headline
     telecoop bench NAME [ARGS...]         one benchmark (python -m benchmarks.NAME ARGS...)
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
     telecoop evaluate [ARGS...]           python -m learned_operators.evaluate ARGS...
@@ -158,10 +159,14 @@ def _write_video(path: pathlib.Path, frames: list[Any], fps: int) -> None:
 @main.command(context_settings=PASS_THROUGH)
 @click.pass_context
 def compare(context: click.Context) -> None:
-    """The main job, FIC vs IC (arguments go to benchmarks.fic_vs_ic, e.g. --quick)."""
-    from benchmarks import fic_vs_ic
+    """The main job, FIC vs IC (arguments go to benchmarks.fic_vs_ic, e.g. --quick), then
+    the report; with the default output folder, the README's headline too."""
+    from benchmarks import fic_vs_ic, report
 
     fic_vs_ic.main(list(context.args))
+    readme = pathlib.Path("README.md")
+    if "--out" not in context.args and "--tracking-only" not in context.args and readme.is_file():
+        report.write_report(pathlib.Path("results"), readme)
 
 
 def _benchmarks() -> list[str]:

@@ -159,3 +159,25 @@ def test_scripted_operator_reaches_targets(target_mode: str) -> None:
         obs, _, _, _, info = env.step(operator.act(obs))
     assert np.all(info["target_error_pos"] < 0.01)
     env.close()
+
+
+GYMNASIUM_SECTIONS = (
+    "Description",
+    "Action Space",
+    "Observation Space",
+    "Rewards",
+    "Starting State",
+    "Episode End",
+    "Arguments",
+    "Version History",
+)
+
+
+def test_every_env_class_docstring_is_its_spec_in_the_gymnasium_style(env_id: str) -> None:
+    import re
+
+    env = gym.make(env_id)
+    doc = type(env.unwrapped).__doc__ or ""
+    env.close()
+    for section in GYMNASIUM_SECTIONS:
+        assert re.search(rf"^ *[\w ,]*{section}\b", doc, re.IGNORECASE | re.MULTILINE), (env_id, section)

@@ -120,8 +120,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             of the current set-point, 5 cm and 0.15 rad per unit of action).
         obs_mode: "flat" (Box) or "dict".
         frame_skip: 1 ms physics ticks per step (100: a 10 Hz operator).
-        trajectory_limits: speed and acceleration limits of the cubic via-point paths
-            (default 0.25 m/s, 1 rad/s, 2.5 m/s^2, 10 rad/s^2).
+        trajectory_limits: speed, acceleration and jerk limits of the cubic via-point paths
+            (default 0.25 m/s, 2.5 m/s^2, 10 m/s^3; 1 rad/s, 10 rad/s^2, 100 rad/s^3).
         reset_noise_scale: half-width of the uniform joint noise added to the home posture at
             reset, rad (drawn from ``np_random``).
         render_mode: None, "rgb_array" (RGB images), "depth_array" (depth from the camera,

@@ -1,48 +1,6 @@
 """BoxLoading (the paper's Exp. 6): carry a box to a co-worker who loads it, and back.
 
-Description
-    An open corrugated-board box (300 x 200 x 150 mm, 0.12 kg) stands on the table between
-    the arms. The operator squeezes it between the two pads, lifts it, presents it to the
-    co-worker at the front of the table (``present_pos``, the paper's via-point 6), holds
-    it while the co-worker puts ``load.total_mass`` (2 kg) into it in several items
-    (:class:`telecoop_envs.physics.coworkers.BoxLoader`: landing impulses and hand bumps),
-    carries it back, sets it down where it stood (the paper's via-point 3), releases it
-    and goes home. The co-worker starts loading once the box has been within 4 cm of
-    ``present_pos`` and slower than 2 cm/s for 0.5 s. The task measures what the paper
-    claims: tracking accuracy while the carried mass changes.
-
-Action space
-    The base env's (:class:`~telecoop_envs.core.env.TeleCoopEnv`): via-points for both
-    arms (orientation offsets from the sideways pad, see
-    :mod:`telecoop_envs.tasks.bimanual_carry`), or ``action_mode="haptic"`` for one arm.
-
-Observation space
-    The robot fields, the object's (``object_pos``, ``object_rot``, ``object_vel``,
-    ``squeeze_force``, ``present_pos``, ``start_pos``) and ``loaded_mass`` (kg so far),
-    ``loading_done`` (1 once every item is in).
-
-Rewards (terms in ``info``, weights are kwargs)
-    ``reward_position = -position_cost_weight * |box - goal|`` (m) with the goal
-    ``present_pos`` until the loading is done, then ``start_pos``;
-    ``reward_tilt = -tilt_cost_weight * tilt`` of the box (rad) while lifted;
-    ``reward_drop = -drop_cost`` on the step the box drops.
-
-Starting state
-    Both arms at home with ``reset_noise_scale`` joint noise; the box at rest on the table;
-    the loading plan (times, spots, drop heights, bumps) drawn from ``np_random``.
-
-Episode end
-    Terminated on success (loaded, back within 1 cm of its start, released) or on a drop
-    (``info["failure"]``); truncated by the time limit (60 s) or a divergence.
-
-Arguments
-    ``load`` (:class:`LoaderParams`), ``position_cost_weight`` (1 per m), ``tilt_cost_weight``
-    (1 per rad), ``drop_cost`` (100), and the base env's kwargs. A load whose weight with
-    the box exceeds what the pads' friction or the arms' vertical ``F_max`` can hold is
-    refused (ValueError).
-
-Version history
-    v0: first version.
+The env's spec (Description ... Version history) is its class docstring.
 """
 
 from __future__ import annotations
@@ -70,7 +28,51 @@ LOAD_BODY = "object/load"
 
 
 class BoxLoadingEnv(BimanualCarryEnv):
-    """Carry a box to the co-worker, who loads 2 kg into it, and back (see the module doc).
+    """Carry a box to the co-worker, who loads 2 kg into it, and back.
+
+    Description
+        An open corrugated-board box (300 x 200 x 150 mm, 0.12 kg) stands on the table between
+        the arms. The operator squeezes it between the two pads, lifts it, presents it to the
+        co-worker at the front of the table (``present_pos``, the paper's via-point 6), holds
+        it while the co-worker puts ``load.total_mass`` (2 kg) into it in several items
+        (:class:`telecoop_envs.physics.coworkers.BoxLoader`: landing impulses and hand bumps),
+        carries it back, sets it down where it stood (the paper's via-point 3), releases it
+        and goes home. The co-worker starts loading once the box has been within 4 cm of
+        ``present_pos`` and slower than 2 cm/s for 0.5 s. The task measures what the paper
+        claims: tracking accuracy while the carried mass changes.
+
+    Action space
+        The base env's (:class:`~telecoop_envs.core.env.TeleCoopEnv`): via-points for both
+        arms (orientation offsets from the sideways pad, see
+        :mod:`telecoop_envs.tasks.bimanual_carry`), or ``action_mode="haptic"`` for one arm.
+
+    Observation space
+        The robot fields, the object's (``object_pos``, ``object_rot``, ``object_vel``,
+        ``squeeze_force``, ``present_pos``, ``start_pos``) and ``loaded_mass`` (kg so far),
+        ``loading_done`` (1 once every item is in).
+
+    Rewards (terms in ``info``, weights are kwargs)
+        ``reward_position = -position_cost_weight * |box - goal|`` (m) with the goal
+        ``present_pos`` until the loading is done, then ``start_pos``;
+        ``reward_tilt = -tilt_cost_weight * tilt`` of the box (rad) while lifted;
+        ``reward_drop = -drop_cost`` on the step the box drops.
+
+    Starting state
+        Both arms at home with ``reset_noise_scale`` joint noise; the box at rest on the table;
+        the loading plan (times, spots, drop heights, bumps) drawn from ``np_random``.
+
+    Episode end
+        Terminated on success (loaded, back within 1 cm of its start, released) or on a drop
+        (``info["failure"]``); truncated by the time limit (60 s) or a divergence.
+
+    Arguments
+        ``load`` (:class:`LoaderParams`), ``position_cost_weight`` (1 per m), ``tilt_cost_weight``
+        (1 per rad), ``drop_cost`` (100), and the base env's kwargs. A load whose weight with
+        the box exceeds what the pads' friction or the arms' vertical ``F_max`` can hold is
+        refused (ValueError).
+
+    Version history
+        v0: first version.
 
     Args:
         load: the co-worker's loading (None: ``LoaderParams()``, 2 kg in 4 items from 0.5 s

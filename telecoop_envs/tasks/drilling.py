@@ -98,6 +98,58 @@ class DrillingFacts:
 class DrillingEnv(TeleCoopEnv):
     """Drill holes at pattern points of a workpiece.
 
+    Description
+        A workpiece of ``material`` (pine, PLA or a carton box; :mod:`telecoop_envs.physics.materials`)
+        lies on the table in front of the arms. The left arm holds a Dremel-like rotary tool
+        (0.77 kg, bit tip 0.265 m past the flange), the right arm a rubber pad that presses
+        the free workpiece onto the table (``fixture="pad"``, Exp. 2-4), or the workpiece is
+        clamped and the pad arm stays clear (``fixture="clamp"``, Exp. 1). The bit cuts
+        through :class:`telecoop_envs.physics.DrillingModel` (thrust and torque from the
+        feed, the flute's resistance, the bit's walk), a tick model in the 1 kHz loop.
+        Each episode drills ``targets`` points of a fixed pattern on the top face, in turn.
+
+    Action Space
+        The base env's (``action_mode``): via-points for both arms, 14 numbers in [-1, 1]
+        (``[px, py, pz, rx, ry, rz, tool]`` per arm, left first); each arm's box is its
+        half of the workpiece, from 5 cm under the top face (a set-point inside the part
+        is how an impedance-controlled arm pushes) to 30 cm above. The left arm's ``tool``
+        runs the spindle when > 0. Haptic and shared modes as in the base env.
+
+    Observation Space
+        The 66 robot entries (per arm: joints, TCP pose, set-point, flange wrench, tool
+        command) plus ``target_pos`` (3, world), ``target_axis`` (3, inward face normal),
+        ``target_depth`` (1), ``hole_entry`` and ``hole_axis`` (3 + 3, workpiece frame,
+        zeros before the hole exists), ``hole_depth``, ``bit_in_hole`` (1 each),
+        ``workpiece_pos`` (3, world), ``workpiece_rot`` (3, rotation vector from the reset
+        pose) and ``targets_left`` (1): 88 floats, SI units.
+
+    Rewards
+        The sum of ``reward_depth`` (``depth_reward_weight`` per m of depth gained at the
+        target, in full within ``lateral_tolerance`` and fading to 0 at three times it),
+        ``reward_lateral`` (``-lateral_cost_weight`` per m of the hole's, or before it
+        exists the bit's, lateral error), ``reward_thrust`` (``-thrust_cost_weight`` per N
+        of peak thrust above ``excessive_thrust``) and ``reward_tilt``
+        (``-tilt_cost_weight`` per rad of tool tilt while the bit touches the part), each
+        in ``info``.
+
+    Starting State
+        The home posture plus uniform joint noise of ``reset_noise_scale``; the targets
+        drawn from the pattern without repetition (``np_random``), or the given ones.
+
+    Episode End
+        Terminated when every target is done (its hole ``target_depth`` deep and the bit
+        back out); ``info["is_success"]`` when each hole is within ``lateral_tolerance`` of
+        its target. Truncated by the time limit (250 steps, 25 s, per registered env: raise
+        ``max_episode_steps`` for more targets) or a divergence (``info["diverged"]``).
+
+    Arguments
+        Below; the registered ids set ``material`` (DrillWood-v0: "wood", DrillPLA-v0:
+        "pla", DrillCarton-v0: "carton"; pass ``target_depth=0.003``, its wall, to drill
+        through the carton).
+
+    Version History
+        v0: first version.
+
     Args:
         material: "wood", "pla", "carton" or a :class:`DrillingMaterial`.
         fixture: "pad" (free workpiece secured by the right arm) or "clamp".

@@ -1,48 +1,7 @@
 """GuidedDrill (the paper's Exp. 5.2): a person drills with the robot-held Dremel while the
 FIC funnels its inclination.
 
-Description
-    A PLA plate lies on a wedge support fixed to the table, its top face slanted by
-    ``slope`` (15 deg) about the world y axis; the right arm's pad presses it onto the
-    wedge (as in the drilling envs). The left arm holds the Dremel over a pattern point,
-    the bit along the face normal. Once the bit is within 5 mm of the face with the
-    spindle on, its tip within 1 cm of the mark and its axis within 15 deg of the face
-    normal, the co-worker pushes the Dremel's back end
-    (:class:`telecoop_envs.physics.coworkers.LinkPusher`): 5-15 N toward the plate,
-    guiding the tip to the mark, with a wandering direction and a wrist torque of
-    0.3-0.6 N m that tilts the tool. The robot keeps the inclination; the drilling axis
-    stays compliant (the arm's set-point sits at the face: the person's push is what
-    drills). When the hole is ``target_depth`` deep the push falls off and the operator
-    retracts.
-
-    The funnel is part of the task's definition (the paper uses the FIC's adjustable
-    saturation for exactly this): unless ``controller_params`` is given, the tilt axes
-    (world rx, ry) get ``x_b = funnel_angle`` (5 deg) and ``F_max = funnel_torque``
-    (2 N m), so the FIC's stiffness rises steeply toward the funnel's edge; ``K_zeta`` is
-    unchanged (5 N m/rad), which is also what the IC uses under the same command.
-
-Action space, Observation space
-    Those of the drilling envs (:class:`telecoop_envs.tasks.drilling.DrillingEnv`), plus
-    ``coworker_push`` (the push along the axis now, N).
-
-Rewards
-    The drilling envs' terms (depth, lateral error, thrust, tilt) with their weights.
-
-Starting state
-    As the drilling envs; the co-worker's peak push, wrist torque and direction noise
-    are drawn from ``np_random``.
-
-Episode end
-    Terminated when the hole is done and the bit is out; truncated by the time limit
-    (40 s) or a divergence.
-
-Arguments
-    ``slope`` (0.26 rad), ``funnel_angle`` (0.087 rad), ``funnel_torque`` (2 N m),
-    ``coworker`` (:class:`PushParams`), and the drilling envs' kwargs (``material``
-    defaults to "pla", ``target_depth`` to 5 mm).
-
-Version history
-    v0: first version.
+The env's spec (Description ... Version history) is its class docstring.
 """
 
 from __future__ import annotations
@@ -86,7 +45,50 @@ def funnel_gains(angle: float, torque: float) -> ControllerParams:
 
 
 class GuidedDrillEnv(DrillingEnv):
-    """Drill a slanted plate with a person pushing the robot-held Dremel (see the module doc).
+    """Drill a slanted plate with a person pushing the robot-held Dremel.
+
+    Description
+        A PLA plate lies on a wedge support fixed to the table, its top face slanted by
+        ``slope`` (15 deg) about the world y axis; the right arm's pad presses it onto the
+        wedge (as in the drilling envs). The left arm holds the Dremel over a pattern point,
+        the bit along the face normal. Once the bit is within 5 mm of the face with the
+        spindle on, its tip within 1 cm of the mark and its axis within 15 deg of the face
+        normal, the co-worker pushes the Dremel's back end
+        (:class:`telecoop_envs.physics.coworkers.LinkPusher`): 5-15 N toward the plate,
+        guiding the tip to the mark, with a wandering direction and a wrist torque of
+        0.3-0.6 N m that tilts the tool. The robot keeps the inclination; the drilling axis
+        stays compliant (the arm's set-point sits at the face: the person's push is what
+        drills). When the hole is ``target_depth`` deep the push falls off and the operator
+        retracts.
+
+        The funnel is part of the task's definition (the paper uses the FIC's adjustable
+        saturation for exactly this): unless ``controller_params`` is given, the tilt axes
+        (world rx, ry) get ``x_b = funnel_angle`` (5 deg) and ``F_max = funnel_torque``
+        (2 N m), so the FIC's stiffness rises steeply toward the funnel's edge; ``K_zeta`` is
+        unchanged (5 N m/rad), which is also what the IC uses under the same command.
+
+    Action space, Observation space
+        Those of the drilling envs (:class:`telecoop_envs.tasks.drilling.DrillingEnv`), plus
+        ``coworker_push`` (the push along the axis now, N).
+
+    Rewards
+        The drilling envs' terms (depth, lateral error, thrust, tilt) with their weights.
+
+    Starting state
+        As the drilling envs; the co-worker's peak push, wrist torque and direction noise
+        are drawn from ``np_random``.
+
+    Episode end
+        Terminated when the hole is done and the bit is out; truncated by the time limit
+        (40 s) or a divergence.
+
+    Arguments
+        ``slope`` (0.26 rad), ``funnel_angle`` (0.087 rad), ``funnel_torque`` (2 N m),
+        ``coworker`` (:class:`PushParams`), and the drilling envs' kwargs (``material``
+        defaults to "pla", ``target_depth`` to 5 mm).
+
+    Version history
+        v0: first version.
 
     Args:
         slope: the plate's tilt about the world y axis, rad.

@@ -1,53 +1,6 @@
 """HumanHeldDrill (the paper's Exp. 5.1): the robots hold a workpiece for a person who drills it.
 
-Description
-    A pine brick (150 x 100 x 80 mm, 0.6 kg) stands on the table between the arms. The
-    operator squeezes it between the pads, lifts it, presents it to the co-worker at the
-    front of the table (``present_pos``), and holds it while the co-worker drills a hole
-    into the middle of its top face with a hand-held Dremel
-    (:class:`telecoop_envs.physics.coworkers.HandHeldDrill`: a thrust of 5-15 N that
-    rises and falls over seconds, tremor, and once per episode a sudden slip that takes
-    the thrust off at once); the bit cuts by the drilling model of the wood preset. When
-    the hole is ``target_depth`` deep the co-worker withdraws and ``drilling_done``
-    turns 1; the operator carries the brick back where it stood, releases it and goes
-    home. The co-worker starts once the brick has been within 8 cm of ``present_pos``
-    and slower than 2 cm/s for 0.5 s. Measured: how far the brick moves at the hole
-    under the thrust (the hole accuracy the co-worker gets; the paper reports
-    sub-millimetre), its peak speed and rise after the slip (overshoot), the return
-    accuracy, and drops.
-
-Action space
-    The base env's: via-points for both arms (orientation offsets from the sideways pad,
-    :mod:`telecoop_envs.tasks.bimanual_carry`), or ``action_mode="haptic"`` for one arm.
-
-Observation space
-    The robot fields, the object's (``object_pos``, ``object_rot``, ``object_vel``,
-    ``squeeze_force``, ``present_pos``, ``start_pos``), ``hole_depth`` (m),
-    ``coworker_phase`` (0 rest, 1 approach, 2 push, 3 withdraw, 4 return) and
-    ``drilling_done``.
-
-Rewards (terms in ``info``, weights are kwargs)
-    ``reward_position = -position_cost_weight * |brick - goal|`` (m), the goal
-    ``present_pos`` until the hole is done, then ``start_pos``;
-    ``reward_steady = -steady_cost_weight * |v_brick|`` (m/s) while the co-worker drills;
-    ``reward_drop = -drop_cost`` on the step the brick drops.
-
-Starting state
-    Both arms at home with ``reset_noise_scale`` joint noise; the brick at rest; the
-    co-worker at rest holding the Dremel over the front of the table; the co-worker's
-    thrust profile, slip time and tremor drawn from ``np_random``.
-
-Episode end
-    Terminated on success (hole done, brick back within 1 cm of its start, released) or
-    on a drop (``info["failure"]``); truncated by the time limit (80 s) or a divergence.
-
-Arguments
-    ``coworker`` (:class:`HandDrillParams`), ``target_depth`` (0.01 m),
-    ``position_cost_weight`` (1 per m), ``steady_cost_weight`` (1 per m/s), ``drop_cost``
-    (100), and the base env's kwargs.
-
-Version history
-    v0: first version.
+The env's spec (Description ... Version history) is its class docstring.
 """
 
 from __future__ import annotations
@@ -86,7 +39,56 @@ _DOWN = np.diag([1.0, -1.0, -1.0])  # a tool frame with its z axis pointing down
 
 
 class HumanHeldDrillEnv(BimanualCarryEnv):
-    """Hold a brick for a person who drills it (see the module doc).
+    """Hold a brick for a person who drills it.
+
+    Description
+        A pine brick (150 x 100 x 80 mm, 0.6 kg) stands on the table between the arms. The
+        operator squeezes it between the pads, lifts it, presents it to the co-worker at the
+        front of the table (``present_pos``), and holds it while the co-worker drills a hole
+        into the middle of its top face with a hand-held Dremel
+        (:class:`telecoop_envs.physics.coworkers.HandHeldDrill`: a thrust of 5-15 N that
+        rises and falls over seconds, tremor, and once per episode a sudden slip that takes
+        the thrust off at once); the bit cuts by the drilling model of the wood preset. When
+        the hole is ``target_depth`` deep the co-worker withdraws and ``drilling_done``
+        turns 1; the operator carries the brick back where it stood, releases it and goes
+        home. The co-worker starts once the brick has been within 8 cm of ``present_pos``
+        and slower than 2 cm/s for 0.5 s. Measured: how far the brick moves at the hole
+        under the thrust (the hole accuracy the co-worker gets; the paper reports
+        sub-millimetre), its peak speed and rise after the slip (overshoot), the return
+        accuracy, and drops.
+
+    Action space
+        The base env's: via-points for both arms (orientation offsets from the sideways pad,
+        :mod:`telecoop_envs.tasks.bimanual_carry`), or ``action_mode="haptic"`` for one arm.
+
+    Observation space
+        The robot fields, the object's (``object_pos``, ``object_rot``, ``object_vel``,
+        ``squeeze_force``, ``present_pos``, ``start_pos``), ``hole_depth`` (m),
+        ``coworker_phase`` (0 rest, 1 approach, 2 push, 3 withdraw, 4 return) and
+        ``drilling_done``.
+
+    Rewards (terms in ``info``, weights are kwargs)
+        ``reward_position = -position_cost_weight * |brick - goal|`` (m), the goal
+        ``present_pos`` until the hole is done, then ``start_pos``;
+        ``reward_steady = -steady_cost_weight * |v_brick|`` (m/s) while the co-worker drills;
+        ``reward_drop = -drop_cost`` on the step the brick drops.
+
+    Starting state
+        Both arms at home with ``reset_noise_scale`` joint noise; the brick at rest; the
+        co-worker at rest holding the Dremel over the front of the table; the co-worker's
+        thrust profile, slip time and tremor drawn from ``np_random``.
+
+    Episode end
+        Terminated on success (hole done, brick back within 1 cm of its start, released) or
+        on a drop (``info["failure"]``); truncated by the time limit (80 s) or a divergence.
+
+    Arguments
+        ``coworker`` (:class:`HandDrillParams`), ``target_depth`` (0.01 m),
+        ``position_cost_weight`` (1 per m), ``steady_cost_weight`` (1 per m/s), ``drop_cost``
+        (100), and the base env's kwargs.
+
+    Version history
+        v0: first version.
 
     Args:
         coworker: the drilling person (None: ``HandDrillParams()``, a 400 N/m, 10 N s/m and

@@ -43,6 +43,45 @@ class ViaPointReachFacts:
 class ViaPointReachEnv(TeleCoopEnv):
     """Both arms reach random synchronous targets.
 
+    Description
+        Free space, both arms with the Panda hand. Every ``target_period`` seconds a new
+        target pose is drawn for each arm, at the same instant: a position uniformly in a
+        dexterous box in front of its base (0.35-0.60 m ahead, +-0.25 m aside, 0.20-0.50 m
+        above the table) and an orientation within ``max_target_tilt`` of the nominal
+        (hand pointing down). The operator sees the targets and issues via-points; the
+        task serves FIC-vs-IC tracking comparisons and RL checks.
+
+    Action Space
+        The base env's (``action_mode``): via-points for both arms, 14 numbers in [-1, 1]
+        (``[px, py, pz, rx, ry, rz, tool]`` per arm, left first), absolute or delta
+        (``target_mode``); haptic and shared modes as in the base env.
+
+    Observation Space
+        The 66 robot entries (per arm: joints, TCP pose, set-point, flange wrench, tool
+        command) plus, per arm, ``target_pos`` (3, world, m) and ``target_rot`` (3,
+        rotation vector from the nominal orientation, rad), and ``time_to_switch`` (1, s):
+        79 floats.
+
+    Rewards
+        ``reward_position`` (``-position_cost_weight`` per m of TCP distance to the target,
+        summed over the arms) plus ``reward_rotation`` (``-rotation_cost_weight`` per rad
+        of TCP angle to the target), both in ``info``.
+
+    Starting State
+        The home posture plus uniform joint noise of ``reset_noise_scale``; the first
+        targets drawn at reset (``np_random``).
+
+    Episode End
+        Never terminated; truncated by the time limit (200 steps, 20 s) or a divergence
+        (``info["diverged"]``). ``info["is_success"]`` while both arms are within 1 cm and
+        0.05 rad of their targets.
+
+    Arguments
+        Below, and the base env's (:class:`TeleCoopEnv`).
+
+    Version History
+        v0: first version.
+
     Args:
         target_period: seconds between target switches (a multiple of the step is not needed).
         max_target_tilt: largest target orientation offset from nominal, rad.

@@ -1,0 +1,44 @@
+"""The comparison report: built from the result files, and the README quotes its headline."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import shutil
+
+import pytest
+
+from benchmarks import report
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def test_the_readme_headline_is_the_reports() -> None:
+    """The README's headline table is generated from results/*.json
+    (``python -m benchmarks.report``): a changed result without a regenerated README fails."""
+    assert report.readme_is_current(ROOT / "results", ROOT / "README.md"), "run python -m benchmarks.report"
+
+
+def test_report_has_every_main_job_section_with_its_command_and_the_paper(tmp_path: pathlib.Path) -> None:
+    for path in (ROOT / "results").glob("*.json"):
+        shutil.copy(path, tmp_path)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{report.HEADLINE_BEGIN}\nold\n{report.HEADLINE_END}\nrest\n")
+    report.write_report(tmp_path, readme)
+    markdown = (tmp_path / "report.md").read_text()
+    for name in report.SECTIONS:
+        command = json.loads((tmp_path / f"{name}.json").read_text())["command"]
+        assert f"`{command}`" in markdown, name
+    assert "| 15 / 3 |" in markdown  # the paper's Exp. 1 thrusts beside ours
+    assert "<table>" in (tmp_path / "report.html").read_text()
+    text = readme.read_text()
+    assert text.startswith("intro\n") and text.endswith("rest\n") and "old" not in text and "| Exp. 1" in text
+
+
+def test_missing_results_are_listed_and_a_readme_without_markers_is_refused(tmp_path: pathlib.Path) -> None:
+    shutil.copy(ROOT / "results" / "drilling_exp1.json", tmp_path)
+    markdown, _, table = report.build(tmp_path)
+    assert "## Not run" in markdown and "`box_loading`" in markdown
+    assert table.rows[0][0] == "Exp. 1 (wood, clamped)"
+    with pytest.raises(ValueError, match="headline markers"):
+        report.splice_readme("no markers here", "block")
