@@ -9,8 +9,10 @@ import ctypes.util
 import importlib.util
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -156,3 +158,31 @@ def test_an_unknown_camera_is_refused_with_the_names() -> None:
 
     with pytest.raises(ValueError, match="overview"):
         gym.make("TeleCoop/ViaPointReach-v0", render_mode="rgb_array", render_camera="ceiling")
+
+
+HUMAN_UNCLOSED_SCRIPT = """
+import gymnasium as gym, telecoop_envs
+env = gym.make("TeleCoop/ViaPointReach-v0", render_mode="human", render_overlays=True)
+env.reset(seed=0)
+for _ in range(3):
+    env.step(env.action_space.sample())
+    env.render()
+print("shown, not closed")
+"""
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb not installed")
+def test_a_viewer_left_open_exits_cleanly() -> None:
+    """MuJoCo's viewer of an env that is never closed is closed at exit before GLFW is
+    terminated (before 0.6.0 this crashed with a segmentation fault)."""
+    display = f":{80 + os.getpid() % 9}"
+    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "640x480x24"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(1.0)
+        env = {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
+        result = subprocess.run([sys.executable, "-c", HUMAN_UNCLOSED_SCRIPT], env=env, capture_output=True, text=True, timeout=300)
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+    assert result.returncode == 0, (result.returncode, result.stderr[-2000:])
+    assert "shown, not closed" in result.stdout

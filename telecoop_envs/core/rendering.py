@@ -15,6 +15,7 @@ and arrows from the tool centre point for the wrench the environment applies to 
 
 from __future__ import annotations
 
+import atexit
 import threading
 import weakref
 from collections.abc import Callable, Sequence
@@ -154,6 +155,10 @@ class SceneRenderer:
             threads = [t for t in threading.enumerate() if t not in before]
             self._viewer = viewer
             self._viewer_finalizer = weakref.finalize(self, _close_viewer, viewer, threads)
+            # An env still open at exit: close the viewer before GLFW's own exit handler
+            # terminates the library under it (a crash). Exit handlers run last-registered
+            # first, and GLFW registered its handler when the viewer imported it.
+            atexit.register(self._viewer_finalizer)
         if self._overlays is not None:
             with self._viewer.lock():
                 self._viewer.user_scn.ngeom = 0
@@ -167,4 +172,5 @@ class SceneRenderer:
             self._renderer = None
         if self._viewer is not None:
             self._viewer_finalizer()  # closes the viewer and waits for its thread, once
+            atexit.unregister(self._viewer_finalizer)
             self._viewer = None
