@@ -30,6 +30,7 @@ import numpy as np
 import telecoop_envs  # noqa: F401  (registers the environments)
 from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, save_figure, write_json
+from controllers.registry import CONTROLLERS as ALL_CONTROLLERS
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from telecoop_envs import DrillingEnv, unwrap
 
@@ -159,7 +160,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--time", type=float, default=120.0, help="longest episode, s of simulated time")
     add_parallel_arguments(parser)
     parser.add_argument("--frictionless", action="store_true", help="joints without friction (writes haptic_delay_frictionless.*)")
-    parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=("fic", "ic", "ic_critical"))
+    parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), choices=sorted(ALL_CONTROLLERS))
     parser.add_argument("--delays", nargs="+", type=float, default=list(DELAYS), help="one-way delays, s")
     parser.add_argument("--bandwidths", nargs="+", type=float, default=list(BANDWIDTHS), help="channel rates, Hz")
     args = parse_benchmark_args(parser, argv)

@@ -1,7 +1,7 @@
 """Speed: env time per 1 ms tick vs raw ``mj_step`` of the same compiled model, and the
 controller's time per arm per tick, measured side by side in one run.
 
-    python -m benchmarks.speed [--seconds 45] [--repeats 3] [--out results]
+    python -m benchmarks.speed [--seconds 45] [--repeats 3] [--controllers fic ic osc] [--out results]
 
 Every case runs the same simulated time (``--seconds``, 45 s by default), from the same
 seed, so the workloads are alike: ViaPointReach with random via-points; DrillWood with
@@ -17,8 +17,9 @@ replay runs the model as the episode left it, with the load in.)
   channel and master, plus the per-step observation and info);
 - raw ``mj_step``: the same compiled model over the same states (each env step's start
   state restored, the controllers' torques of that moment held for the step's ticks);
-- controller per arm: ``MujocoRobotState.refresh`` (two ``mj_jacSite``) plus the compiled
-  torque kernel for both arms, divided by two; and the kernel alone;
+- controller per arm: ``MujocoRobotState.refresh`` (the tool Jacobians and the arms' mass
+  matrices) plus the compiled torque kernel for both arms, divided by two; and the kernel
+  alone; for every controller in ``--controllers`` (FIC, IC and OSC by default);
 - drilling model: one tick of the drilling model alone with the bit in its hole (via-point DrillWood).
 
 Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out; the
@@ -39,6 +40,7 @@ import mujoco
 import numpy as np
 
 from benchmarks.results_io import write_json
+from controllers.registry import CONTROLLERS
 from scripted_operators import CarryOperator, DrillingOperator, GuidedDrillOperator, HapticDrillingOperator
 from telecoop_envs import DrillingEnv, TeleCoopEnv, unwrap
 
@@ -191,13 +193,14 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]
     parser.add_argument("--repeats", type=int, default=3, help="timing runs; the best is kept")
     parser.add_argument("--cases", nargs="+", choices=[case.label for case in CASES], metavar="LABEL",
                         help="measure only these cases (default: all): " + ", ".join(repr(case.label) for case in CASES))  # fmt: skip
+    parser.add_argument("--controllers", nargs="+", default=["fic", "ic", "osc"], choices=sorted(CONTROLLERS))
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
     args = parser.parse_args(argv)
     if not (args.seconds > 0.0 and args.repeats >= 1):
         parser.error("--seconds must be > 0 and --repeats >= 1")
     cases = [case for case in CASES if args.cases is None or case.label in args.cases]
-    results = {case.label: {c: measure(case, c, args.seconds, args.repeats) for c in ("fic", "ic")} for case in cases}
-    command = f"python -m benchmarks.speed --seconds {args.seconds:g} --repeats {args.repeats}"
+    results = {case.label: {c: measure(case, c, args.seconds, args.repeats) for c in args.controllers} for case in cases}
+    command = f"python -m benchmarks.speed --seconds {args.seconds:g} --repeats {args.repeats} --controllers {' '.join(args.controllers)}"
     if args.cases is not None:
         command += " --cases " + " ".join(f"'{label}'" for label in args.cases)
     path = write_json(args.out, "speed", {"results": results}, command)

@@ -1,15 +1,15 @@
-"""Interaction controllers for the Panda: FIC and IC, robot model, via-point paths."""
+"""Interaction controllers for the Panda: FIC, IC and OSC, robot model, via-point paths."""
 
 from controllers.fic import FICAxisParams
 from controllers.impedance import (
-    CONTROLLERS,
     CriticallyDampedImpedanceController,
     FractalImpedanceController,
     ImpedanceController,
     TaskSpaceImpedanceController,
-    make_controller,
 )
+from controllers.operational_space import OperationalSpaceController
 from controllers.params import ControllerParams, NullSpaceParams, TaskSpaceGains, TorqueLimits
+from controllers.registry import CONTROLLERS, make_controller
 from controllers.state import RobotState, TaskReference
 from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
 
@@ -21,6 +21,7 @@ __all__ = [
     "FractalImpedanceController",
     "ImpedanceController",
     "NullSpaceParams",
+    "OperationalSpaceController",
     "RobotState",
     "TaskReference",
     "TaskSpaceGains",

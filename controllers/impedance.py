@@ -24,6 +24,7 @@ import numpy as np
 from controllers.compiled import kernel
 from controllers.fic import AXIS_K_ZETA, DIVERGENCE, fic_packed_axis_update
 from controllers.kernel_call import KernelCall
+from controllers.linalg import cholesky_in_place, cholesky_solve
 from controllers.params import ControllerParams
 from controllers.so3 import orientation_error_into
 from controllers.state import (
@@ -49,28 +50,8 @@ JJT_REGULARISATION = 1e-8
 @kernel
 def _solve_spd_6(A: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """Solve A out = b for a symmetric positive-definite 6x6 A (Cholesky, in place on A)."""
-    n = 6
-    for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s -= A[j, k] * A[j, k]
-        d = np.sqrt(s)
-        A[j, j] = d
-        for i in range(j + 1, n):
-            s = A[i, j]
-            for k in range(j):
-                s -= A[i, k] * A[j, k]
-            A[i, j] = s / d
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= A[i, k] * out[k]
-        out[i] = s / A[i, i]
-    for i in range(n - 1, -1, -1):
-        s = out[i]
-        for k in range(i + 1, n):
-            s -= A[k, i] * out[k]
-        out[i] = s / A[i, i]
+    cholesky_in_place(A, 6)
+    cholesky_solve(A, b, out, 6)
 
 
 # Rows of the per-axis state (n_arms, N_STATE_ROWS, 6).
@@ -351,38 +332,22 @@ class CriticallyDampedImpedanceController(ImpedanceController):
     name = "ic_critical"
 
 
-def critical_damping(params: ControllerParams, tools: Sequence[str]) -> np.ndarray:
-    """(len(tools), 6) critical task-space damping ``2 sqrt(K_zeta Lambda_ii)`` of a Panda
-    carrying each tool, at the null-space posture (N s/m, N m s/rad), from pinocchio."""
+def posture_task_space_inertia(params: ControllerParams, tools: Sequence[str]) -> np.ndarray:
+    """(len(tools), 6) diagonal of the task-space inertia ``Lambda = (J M^-1 J^T)^-1`` of a
+    Panda carrying each tool, at the null-space posture (kg, kg m^2), from pinocchio."""
     from controllers.robot_model import PandaModel  # pinocchio loads only when asked
 
-    k = np.array([a.k_zeta for a in params.gains.axes])
-    damping = []
+    inertia = []
     for tool in tools:
         model = PandaModel(tool)
         q = np.zeros(model.nq)  # a hand's fingers (joints 8-9) closed: their mass counts, not their place
         q[:ARM_DOF] = params.null_space.posture
-        damping.append(2.0 * np.sqrt(k * np.diag(model.task_space_inertia(q))))
-    return np.stack(damping)
+        inertia.append(np.diag(model.task_space_inertia(q)))
+    return np.stack(inertia)
 
 
-CONTROLLERS: dict[str, type[TaskSpaceImpedanceController]] = {
-    FractalImpedanceController.name: FractalImpedanceController,
-    ImpedanceController.name: ImpedanceController,
-    CriticallyDampedImpedanceController.name: CriticallyDampedImpedanceController,
-}
-
-
-def make_controller(
-    name: str, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001, tools: Sequence[str] | None = None
-) -> TaskSpaceImpedanceController:
-    """Build a controller by name ("fic", "ic" or "ic_critical"). The critically damped IC
-    needs the arms' tools (one per arm) to compute its damping."""
-    if name not in CONTROLLERS:
-        raise ValueError(f"unknown controller {name!r}; choose one of {sorted(CONTROLLERS)}")
-    damping = None
-    if name == CriticallyDampedImpedanceController.name:
-        if tools is None or len(tools) != n_arms:
-            raise ValueError(f"controller 'ic_critical' needs the tool of each of the {n_arms} arm(s) to compute its damping")
-        damping = critical_damping(ControllerParams() if params is None else params, tools)
-    return CONTROLLERS[name](params, n_arms=n_arms, dt=dt, damping=damping)
+def critical_damping(params: ControllerParams, tools: Sequence[str]) -> np.ndarray:
+    """(len(tools), 6) critical task-space damping ``2 sqrt(K_zeta Lambda_ii)`` of a Panda
+    carrying each tool, at the null-space posture (N s/m, N m s/rad)."""
+    k = np.array([a.k_zeta for a in params.gains.axes])
+    return 2.0 * np.sqrt(k * posture_task_space_inertia(params, tools))

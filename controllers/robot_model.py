@@ -112,6 +112,7 @@ class PandaModel:
             site_pos=position[None, :],
             site_mat=rotation.reshape(1, 9),
             jacobian=self.jacobian(q)[None, :, :],
+            mass=self.mass_matrix(q)[None, :ARM_DOF, :ARM_DOF].copy(),
             qpos_index=self.arm_qpos_index[None, :ARM_DOF].copy(),
             dof_index=self.arm_dof_index[None, :ARM_DOF].copy(),
             site_index=np.zeros(1, dtype=np.int64),

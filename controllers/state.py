@@ -29,6 +29,9 @@ class RobotState:
         site_mat: tool-frame rotation matrices, row-major flattened, (nsite, 9).
         jacobian: world-aligned tool Jacobians, (n_arms, 6, nv): rows 0-2 linear
             velocity of the tool point (m/s per rad/s), rows 3-5 angular velocity.
+        mass: each arm's joint-space mass matrix over its 7 joints, (n_arms, 7, 7),
+            kg m^2 (the tool's and the fingers' mass included; what operational-space
+            control needs).
         qpos_index: (n_arms, 7) index of each arm joint in ``qpos``.
         dof_index: (n_arms, 7) index of each arm joint in ``qvel``/``bias``/``jacobian``.
         site_index: (n_arms,) row of each arm's tool frame in ``site_pos``/``site_mat``.
@@ -43,6 +46,7 @@ class RobotState:
     site_pos: np.ndarray
     site_mat: np.ndarray
     jacobian: np.ndarray
+    mass: np.ndarray
     qpos_index: np.ndarray
     dof_index: np.ndarray
     site_index: np.ndarray
@@ -53,6 +57,8 @@ class RobotState:
             raise ValueError(f"qpos_index and dof_index must have shape ({n}, {ARM_DOF})")
         if self.jacobian.shape[:2] != (n, 6):
             raise ValueError(f"jacobian must have shape ({n}, 6, nv), got {self.jacobian.shape}")
+        if self.mass.shape != (n, ARM_DOF, ARM_DOF):
+            raise ValueError(f"mass must have shape ({n}, {ARM_DOF}, {ARM_DOF}), got {self.mass.shape}")
         nv = self.qvel.shape[0]
         checks = (
             (self.qpos_index, self.qpos.shape[0], "qpos_index"),

@@ -34,11 +34,11 @@ import numpy as np
 import telecoop_envs
 from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
 from benchmarks.results_io import save_figure, write_json
+from controllers.registry import CONTROLLERS
 from learned_operators.policy_operator import PolicyOperator, shipped_policies
 from scripted_operators.registry import scripted_operator
 
 EVALUATION_SEED = 1000
-CONTROLLERS = ("fic", "ic", "ic_critical")
 
 
 def _mean_target_error_mm(infos: list[dict[str, Any]]) -> float:

@@ -33,6 +33,7 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
+from controllers.registry import CONTROLLERS
 from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
 from learned_operators.evaluate import EVALUATION_SEED, play
 from learned_operators.policy_input import PolicyInputWrapper
@@ -157,7 +158,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", default="TeleCoop/ViaPointReach-v0")
     parser.add_argument("--algo", default="sac", choices=ALGORITHMS)
-    parser.add_argument("--controller", default="fic", choices=("fic", "ic", "ic_critical"))
+    parser.add_argument("--controller", default="fic", choices=sorted(CONTROLLERS))
     parser.add_argument("--action-mode", default="via_point", choices=("via_point", "haptic", "shared"))
     parser.add_argument("--delay", type=float, default=0.0, help="one-way channel delay, s")
     parser.add_argument("--timesteps", type=int, default=None, help="env steps (default: the hyperparameter table's)")

@@ -28,6 +28,7 @@ import click
 import gymnasium as gym
 
 import telecoop_envs
+from controllers.registry import CONTROLLERS
 from telecoop_envs.env_docs import env_kwargs, summary, with_tables
 
 PASS_THROUGH = {"ignore_unknown_options": True, "allow_extra_args": True, "help_option_names": []}
@@ -71,7 +72,7 @@ def docs(readme: pathlib.Path, write: bool) -> None:
 @main.command()
 @click.argument("env_id", type=click.Choice(sorted(telecoop_envs.ENVIRONMENTS)))
 @click.option("--operator", default="scripted", show_default=True, help="scripted, or a shipped policy's name")
-@click.option("--controller", type=click.Choice(["fic", "ic", "ic_critical"]), default="fic", show_default=True)
+@click.option("--controller", type=click.Choice(sorted(CONTROLLERS)), default="fic", show_default=True)
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--video", type=click.Path(dir_okay=False, path_type=pathlib.Path), default=None, help="write an MP4 of the episode")
 @click.option("--viewer", is_flag=True, help="show the episode in MuJoCo's viewer at real-time pace (needs a display)")

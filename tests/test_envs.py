@@ -13,7 +13,7 @@ from telecoop_envs import ViaPointReachEnv, unwrap
 
 
 @pytest.mark.parametrize("obs_mode", ["flat", "dict"])
-@pytest.mark.parametrize("controller", ["fic", "ic"])
+@pytest.mark.parametrize("controller", ["fic", "ic", "osc"])
 def test_check_env(env_id: str, obs_mode: str, controller: str) -> None:
     env = gym.make(env_id, controller=controller, obs_mode=obs_mode)
     check_env(env.unwrapped, skip_render_check=True)
@@ -43,6 +43,14 @@ def test_same_seed_same_rollout(env_id: str, target_mode: str) -> None:
     np.testing.assert_array_equal(rew_a, rew_b)
     obs_c, _ = _rollout(env_id, seed=12, steps=2, target_mode=target_mode)
     assert not np.array_equal(obs_a[:3], obs_c)
+
+
+@pytest.mark.parametrize("controller", ["ic_critical", "osc"])
+def test_same_seed_same_rollout_under_the_other_controllers(env_id: str, controller: str) -> None:
+    obs_a, rew_a = _rollout(env_id, seed=11, controller=controller)
+    obs_b, rew_b = _rollout(env_id, seed=11, controller=controller)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    np.testing.assert_array_equal(rew_a, rew_b)
 
 
 def test_make_vec_runs(env_id: str) -> None:

@@ -39,6 +39,7 @@ def test_pinocchio_and_mujoco_agree_at_random_configurations(tools: tuple[str, s
             np.testing.assert_allclose(position, data.site_xpos[arm.tcp_site], atol=TOLERANCE)
             np.testing.assert_allclose(rotation.ravel(), data.site_xmat[arm.tcp_site], atol=TOLERANCE)
             np.testing.assert_allclose(pm.jacobian(q), state.jacobian[a][:, vs], atol=TOLERANCE)
+            np.testing.assert_array_equal(state.mass[a], mass[np.ix_(arm.dof_index, arm.dof_index)])  # read out of data.M
             # The two arms are decoupled: no mass-matrix entries between them.
             other = scene.arms[1 - a]
             assert np.all(mass[np.ix_(arm.dof_index, other.dof_index)] == 0.0)

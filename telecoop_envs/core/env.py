@@ -40,9 +40,9 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from controllers.impedance import CONTROLLERS, make_controller
 from controllers.kernel_call import KernelCall, clear, fuse
 from controllers.params import PANDA_HOME, ControllerParams
+from controllers.registry import CONTROLLERS, make_controller
 from controllers.robot_description import tool_spec
 from controllers.so3 import orientation_error
 from controllers.state import ARM_DOF
@@ -108,8 +108,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     Args:
         controller: "fic" (Fractal Impedance Control), "ic" (classic impedance control with
-            the authors' gains) or "ic_critical" (the same stiffness, critically damped
-            from each arm's task-space inertia).
+            the authors' gains), "ic_critical" (the same stiffness, critically damped
+            from each arm's task-space inertia) or "osc" (operational-space control, as
+            stiff as the IC at the posture, critically damped;
+            :mod:`controllers.operational_space`).
         controller_params: gains shared by both arms; defaults are the authors' Panda values.
         action_mode: "via_point" (Cartesian set-points for both arms), "haptic" (a
             simulated haptic master drives ``haptic_arm``; the other arm takes via-points)
@@ -564,7 +566,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             state = self.robot.state
             paths = [self.trajectory.evaluate_call(self._clock)] if self.link.passes_through else []
             control = self.controller.tick_call(state, self.trajectory.reference, d.ctrl, self._ctrl_index)
-            before = [*paths, self.robot.jacobian_call(), control]
+            before = [*paths, *self.robot.state_calls(), control]
             if models:
                 before += [KernelCall(clear, (d.xfrc_applied,)), *models]
             after = [self.flange_sensors.read_call(), self.passivity.tick_call(self.flange_sensors.wrench)]

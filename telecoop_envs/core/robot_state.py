@@ -1,16 +1,18 @@
 """The MuJoCo backend of :class:`controllers.state.RobotState`.
 
 The state's arrays are views of the MjData buffers (positions, velocities, bias forces,
-site poses), so nothing is copied per tick; only the tool Jacobians are computed, into a
-preallocated (n_arms, 6, nv) array, by a kernel that does what ``mj_jacSite`` does (a
-test holds them equal): for each dof ``j`` on the chain from the site's body to the world,
-with ``cdof[j] = (w, v)`` its motion axis at the subtree centre of mass ``c`` of the
-chain's root body,
+site poses), so nothing is copied per tick; only the tool Jacobians and the arms' mass
+matrices are computed, into preallocated arrays, by one kernel. The Jacobians are what
+``mj_jacSite`` gives (a test holds them equal): for each dof ``j`` on the chain from the
+site's body to the world, with ``cdof[j] = (w, v)`` its motion axis at the subtree centre
+of mass ``c`` of the chain's root body,
 
     J_rot[:, j] = w,    J_pos[:, j] = v + w x (p_site - c).
 
-Columns of dofs off the chain stay zero. Call :meth:`refresh` (or run
-:meth:`jacobian_call` in the loop) after MuJoCo's position stage (``mj_step1`` or
+Columns of dofs off the chain stay zero. Each arm's 7 x 7 mass matrix is read out of
+MuJoCo's sparse ``data.M`` (the lower triangle in compressed rows: ``M_rowadr``,
+``M_rownnz``, ``M_colind``; equal to ``mj_fullM``'s, tested). Call :meth:`refresh` (or
+run :meth:`state_call` in the loop) after MuJoCo's position stage (``mj_step1`` or
 ``mj_forward``).
 """
 
@@ -50,6 +52,23 @@ def site_jacobians(
             jacobian[a, 5, j] = wz
 
 
+@kernel
+def arm_mass_matrices(
+    M: np.ndarray, rowadr: np.ndarray, rownnz: np.ndarray, colind: np.ndarray, dofs: np.ndarray, mass: np.ndarray
+) -> None:
+    """Per arm ``a``: ``mass[a]`` (7, 7) = the rows and columns ``dofs[a]`` of the sparse
+    joint-space mass matrix ``M`` (lower triangle, compressed rows)."""
+    for a in range(dofs.shape[0]):
+        for i in range(dofs.shape[1]):
+            row = dofs[a, i]
+            for k in range(rowadr[row], rowadr[row] + rownnz[row]):
+                col = colind[k]
+                for j in range(dofs.shape[1]):
+                    if dofs[a, j] == col:
+                        mass[a, i, j] = M[k]
+                        mass[a, j, i] = M[k]
+
+
 def dof_chain(model: mujoco.MjModel, body: int) -> list[int]:
     """The dofs that move ``body``: its own and its ancestors', from the body outward."""
     while body > 0 and model.body_dofnum[body] == 0:  # welded bodies move with their parent
@@ -77,6 +96,7 @@ class MujocoRobotState:
             self._chains[i, : len(chain)] = chain
         self._roots = np.array([model.body_rootid[model.site_bodyid[s]] for s in sites], dtype=np.int64)
         jacobian = np.zeros((len(arms), 6, model.nv))
+        mass = np.zeros((len(arms), 7, 7))
         self.state = RobotState(
             qpos=data.qpos,
             qvel=data.qvel,
@@ -84,18 +104,23 @@ class MujocoRobotState:
             site_pos=data.site_xpos,
             site_mat=data.site_xmat,
             jacobian=jacobian,
+            mass=mass,
             qpos_index=np.stack([a.qpos_index for a in arms]),
             dof_index=np.stack([a.dof_index for a in arms]),
             site_index=sites,
         )
 
-    def jacobian_call(self) -> KernelCall:
-        """The kernel call that recomputes the tool Jacobians in place."""
-        d, state = self.data, self.state
-        arguments = (d.cdof, d.subtree_com, d.site_xpos, state.site_index, self._roots, self._chains, self._chain_length, state.jacobian)
-        return KernelCall(site_jacobians, arguments)
+    def state_calls(self) -> list[KernelCall]:
+        """The kernel calls that recompute the tool Jacobians and the arms' mass matrices
+        in place."""
+        d, m, state = self.data, self.model, self.state
+        jacobians = (d.cdof, d.subtree_com, d.site_xpos, state.site_index, self._roots, self._chains, self._chain_length, state.jacobian)
+        masses = (d.M, m.M_rowadr, m.M_rownnz, m.M_colind, state.dof_index, state.mass)
+        return [KernelCall(site_jacobians, jacobians), KernelCall(arm_mass_matrices, masses)]
 
     def refresh(self) -> RobotState:
-        """Recompute the tool Jacobians for the current kinematics; returns the state."""
-        self.jacobian_call()()
+        """Recompute the tool Jacobians and mass matrices for the current kinematics;
+        returns the state."""
+        for call in self.state_calls():
+            call()
         return self.state

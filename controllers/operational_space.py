@@ -1,0 +1,204 @@
+"""Operational-space control (Khatib 1987), the pose controller robosuite uses by default.
+
+Per arm and tick, with the tool Jacobian ``J`` (6 x 7), the joint-space mass matrix ``M``
+and the task-space inertia ``Lambda = (J M^-1 J^T)^-1`` at the current configuration::
+
+    F   = Lambda (k_p e - k_d xdot) + F_ff
+    tau = J^T F + N^T tau_null + F_ND,        N^T = I - J^T Lambda J M^-1
+
+``e = (x_d - x, log(R_d R^T))`` (world frame) and ``tau_null = kp (q0 - q) - kd qdot`` as
+in the impedance controllers (:mod:`controllers.impedance`), here projected with the
+dynamically consistent null space, so the posture task never accelerates the tool. Each
+axis then behaves as a unit-mass spring-damper, ``e'' + k_d e' + k_p e = 0``: the inertia
+shaping is what distinguishes OSC from impedance control, whose response depends on the
+arm's configuration-dependent apparent mass. The torque-rate and torque clamps are the
+impedance controllers'.
+
+Gains (robosuite 1.5's ``OSC_POSE`` takes ``kp`` in 1/s^2 and a damping ratio): to compare
+with the IC at the same stiffness, ``k_p,i = K_zeta,i / Lambda_ii(q0)`` from the task-space
+inertia at the null-space posture ``q0`` (pinocchio, per tool), so at that posture the
+OSC is as stiff as the IC (100 N/m, 5 N m/rad with the authors' gains), and
+``k_d,i = 2 zeta sqrt(k_p,i)`` with ``zeta = 1`` (critically damped, robosuite's default and
+the damping ratio of the fair IC baseline ``ic_critical``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from controllers.compiled import kernel
+from controllers.fic import DIVERGENCE
+from controllers.impedance import (
+    JJT_REGULARISATION,
+    JOINT_POSTURE,
+    JOINT_TORQUE_LIMIT,
+    SCALAR_MAX_TORQUE_STEP,
+    SCALAR_NULL_KD,
+    SCALAR_NULL_KP,
+    STATE_ERROR,
+    STATE_PHASE,
+    STATE_WRENCH,
+    TaskSpaceImpedanceController,
+    posture_task_space_inertia,
+)
+from controllers.kernel_call import KernelCall
+from controllers.linalg import cholesky_in_place, cholesky_solve
+from controllers.params import ControllerParams
+from controllers.so3 import orientation_error_into
+from controllers.state import ARM_DOF, INDEX_DOF, INDEX_QPOS, INDEX_SITE, REF_POSITION, REF_ROTATION, REF_WRENCH, RobotState, TaskReference
+
+OSC_DAMPING_RATIO = 1.0  # robosuite's default; the damping ratio of ic_critical
+# Rows of the per-arm gain array (n_arms, N_GAIN_ROWS, 6).
+GAIN_KP, GAIN_KD, N_GAIN_ROWS = range(3)
+
+
+@kernel
+def operational_space_torque_kernel(
+    qpos: np.ndarray, qvel: np.ndarray, bias: np.ndarray, site_pos: np.ndarray, site_mat: np.ndarray, jacobian: np.ndarray,
+    mass: np.ndarray, index: np.ndarray, reference: np.ndarray, scalars: np.ndarray, joint: np.ndarray, gains: np.ndarray,
+    axis_state: np.ndarray, tau: np.ndarray, ctrl: np.ndarray, ctrl_index: np.ndarray,
+) -> None:  # fmt: skip
+    """One control tick for every arm; the arguments are those of
+    :func:`controllers.impedance.task_space_torque_kernel`, plus ``mass`` (n, 7, 7, kg m^2)
+    and ``gains`` (n, N_GAIN_ROWS, 6: k_p in 1/s^2, k_d in 1/s) instead of the damping."""
+    null_kp = scalars[SCALAR_NULL_KP]
+    null_kd = scalars[SCALAR_NULL_KD]
+    max_step = scalars[SCALAR_MAX_TORQUE_STEP]
+    J = np.empty((6, ARM_DOF))
+    L = np.empty((ARM_DOF, ARM_DOF))
+    Minv_Jt = np.empty((ARM_DOF, 6))
+    A = np.empty((6, 6))
+    lam = np.empty((6, 6))
+    column = np.empty(ARM_DOF)
+    solved = np.empty(ARM_DOF)
+    unit = np.empty(6)
+    lam_column = np.empty(6)
+    v = np.empty(6)
+    accel = np.empty(6)
+    F = np.empty(6)
+    tn = np.empty(ARM_DOF)
+    Jy = np.empty(6)
+    u = np.empty(6)
+    R = np.empty((3, 3))
+    R_d = np.empty((3, 3))
+    rot_err = np.empty(3)
+    for a in range(index.shape[0]):
+        s = index[a, INDEX_SITE]
+        for r in range(6):
+            for c in range(ARM_DOF):
+                J[r, c] = jacobian[a, r, index[a, INDEX_DOF + c]]
+        for r in range(ARM_DOF):
+            for c in range(ARM_DOF):
+                L[r, c] = mass[a, r, c]
+        cholesky_in_place(L, ARM_DOF)
+        # M^-1 J^T, column by column, then A = J M^-1 J^T and Lambda = A^-1.
+        for k in range(6):
+            for c in range(ARM_DOF):
+                column[c] = J[k, c]
+            cholesky_solve(L, column, solved, ARM_DOF)
+            for c in range(ARM_DOF):
+                Minv_Jt[c, k] = solved[c]
+        for r in range(6):
+            for k in range(6):
+                acc = 0.0
+                for c in range(ARM_DOF):
+                    acc += J[r, c] * Minv_Jt[c, k]
+                A[r, k] = acc
+            A[r, r] += JJT_REGULARISATION
+        cholesky_in_place(A, 6)
+        for k in range(6):
+            for r in range(6):
+                unit[r] = 1.0 if r == k else 0.0
+            cholesky_solve(A, unit, lam_column, 6)
+            for r in range(6):
+                lam[r, k] = lam_column[r]
+        # Pose error and tool twist.
+        for r in range(3):
+            for c in range(3):
+                R[r, c] = site_mat[s, 3 * r + c]
+                R_d[r, c] = reference[a, REF_ROTATION + 3 * r + c]
+        for i in range(3):
+            axis_state[a, STATE_ERROR, i] = reference[a, REF_POSITION + i] - site_pos[s, i]
+        orientation_error_into(R_d, R, rot_err)
+        for i in range(3):
+            axis_state[a, STATE_ERROR, 3 + i] = rot_err[i]
+        for r in range(6):
+            acc = 0.0
+            for c in range(ARM_DOF):
+                acc += J[r, c] * qvel[index[a, INDEX_DOF + c]]
+            v[r] = acc
+        for i in range(6):
+            accel[i] = gains[a, GAIN_KP, i] * axis_state[a, STATE_ERROR, i] - gains[a, GAIN_KD, i] * v[i]
+        for r in range(6):
+            acc = reference[a, REF_WRENCH + r]
+            for k in range(6):
+                acc += lam[r, k] * accel[k]
+            F[r] = acc
+            axis_state[a, STATE_WRENCH, r] = acc
+            axis_state[a, STATE_PHASE, r] = DIVERGENCE
+        # Null-space posture torque, projected with N^T = I - J^T Lambda J M^-1.
+        for c in range(ARM_DOF):
+            tn[c] = null_kp * (joint[a, JOINT_POSTURE, c] - qpos[index[a, INDEX_QPOS + c]]) - null_kd * qvel[index[a, INDEX_DOF + c]]
+        cholesky_solve(L, tn, solved, ARM_DOF)
+        for r in range(6):
+            acc = 0.0
+            for c in range(ARM_DOF):
+                acc += J[r, c] * solved[c]
+            Jy[r] = acc
+        for r in range(6):
+            acc = 0.0
+            for k in range(6):
+                acc += lam[r, k] * Jy[k]
+            u[r] = acc
+        for c in range(ARM_DOF):
+            acc = bias[index[a, INDEX_DOF + c]] + tn[c]
+            for r in range(6):
+                acc += J[r, c] * (F[r] - u[r])
+            prev = tau[a, c]
+            acc = min(max(acc, prev - max_step), prev + max_step)
+            limit = joint[a, JOINT_TORQUE_LIMIT, c]
+            tau[a, c] = min(max(acc, -limit), limit)
+        for c in range(ctrl_index.shape[1]):
+            ctrl[ctrl_index[a, c]] = tau[a, c]
+
+
+def operational_space_gains(params: ControllerParams, tools: Sequence[str], damping_ratio: float = OSC_DAMPING_RATIO) -> np.ndarray:
+    """(len(tools), N_GAIN_ROWS, 6) gains giving each arm the stiffness ``K_zeta`` at the
+    null-space posture: ``k_p = K_zeta / Lambda_ii(q0)`` (1/s^2), ``k_d = 2 zeta sqrt(k_p)`` (1/s)."""
+    if not (np.isfinite(damping_ratio) and damping_ratio > 0.0):
+        raise ValueError(f"damping_ratio must be finite and > 0, got {damping_ratio}")
+    k = np.array([axis.k_zeta for axis in params.gains.axes])
+    inertia = posture_task_space_inertia(params, tools)
+    gains = np.empty((len(tools), N_GAIN_ROWS, 6))
+    gains[:, GAIN_KP] = k / inertia
+    gains[:, GAIN_KD] = 2.0 * damping_ratio * np.sqrt(gains[:, GAIN_KP])
+    return gains
+
+
+class OperationalSpaceController(TaskSpaceImpedanceController):
+    """Operational-space pose control (see the module docstring); needs the arms' tools
+    for its gains. ``damping`` is not used (the damping is ``k_d``, per arm and axis)."""
+
+    name = "osc"
+
+    def __init__(
+        self, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001, tools: Sequence[str] | None = None
+    ) -> None:
+        super().__init__(params, n_arms=n_arms, dt=dt)
+        if tools is None or len(tools) != n_arms:
+            raise ValueError(f"controller 'osc' needs the tool of each of the {n_arms} arm(s) to compute its gains")
+        self.gains = operational_space_gains(self.params, tools)
+
+    def tick_call(
+        self, state: RobotState, reference: TaskReference, ctrl: np.ndarray | None = None, ctrl_index: np.ndarray | None = None
+    ) -> KernelCall:
+        ctrl = self._no_ctrl if ctrl is None else ctrl
+        ctrl_index = self._no_ctrl_index if ctrl_index is None else ctrl_index
+        self._check_inputs(state, reference, ctrl, ctrl_index)
+        arguments = (
+            state.qpos, state.qvel, state.bias, state.site_pos, state.site_mat, state.jacobian, state.mass, state.packed_index,
+            reference.packed, self._scalars, self._joint, self.gains, self._axis_state, self.torque, ctrl, ctrl_index,
+        )  # fmt: skip
+        return KernelCall(operational_space_torque_kernel, arguments)
