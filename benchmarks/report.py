@@ -143,8 +143,9 @@ def pattern_section(record: dict[str, Any]) -> Section:
         "mean thrust (N)",
         "paper: accuracy, precision, thrust",
     ]
+    teleoperated = ", teleoperated (the scripted human at the haptic master)" if record["operator"] == "haptic" else ""
     return Section(
-        "Exp. 2-4: hole patterns in wood, PLA and carton",
+        "Exp. 2-4: hole patterns in wood, PLA and carton" + teleoperated,
         record.get("_name", "drilling_pattern"),
         record,
         [Table(header, rows)],
@@ -221,6 +222,166 @@ def box_loading_section(record: dict[str, Any]) -> Section:
     )
 
 
+def _cell(value: Any, digits: int) -> str:
+    if isinstance(value, dict) and "mean" in value:
+        return _ms(value, digits)
+    if isinstance(value, bool) or value is None:
+        return {True: "yes", False: "no", None: "-"}[value]
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return _f(value, digits)
+    return str(value)
+
+
+def metric_table(rows: dict[str, dict[str, Any]], columns: Sequence[tuple[str, str, int]], first: str = "") -> Table:
+    """One row per ``rows`` entry; ``columns`` are (key, header, digits) of its values."""
+    header = [first, *(label for _, label, _ in columns)]
+    return Table(header, [[name, *(_cell(values.get(key), digits) for key, _, digits in columns)] for name, values in rows.items()])
+
+
+def _simple(
+    title: str, images: Sequence[str] = ()
+) -> Callable[[Callable[[dict[str, Any]], Sequence[Table]]], Callable[[dict[str, Any]], Section]]:
+    """A section of ``title`` whose tables the decorated function builds from the record."""
+
+    def wrap(tables: Callable[[dict[str, Any]], Sequence[Table]]) -> Callable[[dict[str, Any]], Section]:
+        def section(record: dict[str, Any]) -> Section:
+            return Section(title, record["_name"], record, tables(record), images=images)
+
+        return section
+
+    return wrap
+
+
+# The columns of the fair-baseline and dead-band sweeps (the same cells, the same metrics).
+_SWEEP_COLUMNS = [
+    ("tracking_error_mean_mm", "tracking error (mm)", 1), ("settled_reach_error_mean_mm", "settled (mm)", 2),
+    ("commanded_force_max_N", "peak force (N)", 1), ("tracking_episodes_diverged", "diverged", 0),
+    ("exp1_peak_thrust_N", "Exp. 1 peak thrust (N)", 1), ("exp1_depth_reached_mm", "depth (mm)", 1),
+    ("exp1_approach_impact_N", "approach impact (N)", 1), ("exp2_wood_holes_finished", "wood holes", 0),
+    ("exp2_wood_mean_hole_error_mm", "error (mm)", 2), ("exp2_wood_mean_thrust_N", "thrust (N)", 1),
+    ("exp3_pla_holes_finished", "PLA holes", 0), ("exp3_pla_mean_thrust_N", "thrust (N)", 1),
+    ("exp4_carton_holes_finished", "carton holes", 0), ("exp4_carton_mean_thrust_N", "thrust (N)", 1),
+]  # fmt: skip
+
+
+@_simple("Fair baselines: damping and joint friction")
+def fair_baselines_tables(record: dict[str, Any]) -> Sequence[Table]:
+    return [metric_table(record["results"], _SWEEP_COLUMNS, "controller, joints")]
+
+
+def _deadband_tables(record: dict[str, Any]) -> Sequence[Table]:
+    return [metric_table(record["results"], _SWEEP_COLUMNS, "FIC phase dead-bands")]
+
+
+@_simple("Hold cap against time to depth (DrillWood, 10 mm)")
+def hold_time_tables(record: dict[str, Any]) -> Sequence[Table]:
+    rows = {f"{CONTROLLER_NAMES.get(c, c)}, hold cap {cap}": r for c, caps in record["results"].items() for cap, r in caps.items()}
+    columns = [("holes_finished", "holes", 0), ("descent_start_mean_s", "descent starts (s)", 1),
+               ("time_to_depth_mean_s", "time to depth, mean (s)", 1), ("time_to_depth_max_s", "max (s)", 1), ("mean_thrust_N", "mean thrust (N)", 1)]  # fmt: skip
+    return [metric_table(rows, columns)]
+
+
+@_simple("What sets the drilling thrust (mean thrust in contact, N)")
+def thrust_factors_tables(record: dict[str, Any]) -> Sequence[Table]:
+    results = record["results"]
+    pairs = [(m, c) for m in results for c in results[m]]
+    variants = list(results[pairs[0][0]][pairs[0][1]])
+    rows = [[v, *(_f(results[m][c][v]["mean_thrust_N"]) for m, c in pairs)] for v in variants]
+    paper = record.get("paper_mean_thrust_N", {})
+    rows.append(["paper", *(f"{paper[m]:g}" if c == "fic" and m in paper else "" for m, c in pairs)])
+    return [Table(["variant", *(f"{m} {CONTROLLER_NAMES.get(c, c)}" for m, c in pairs)], rows)]
+
+
+@_simple("Which Exp. 1 set-ups fit the paper (closest six, scored against its four numbers)")
+def exp1_consistency_tables(record: dict[str, Any]) -> Sequence[Table]:
+    cases = sorted(record["cases"], key=lambda case: case["score"])[:6]
+    rows = [[_f(1e3 * c["x_b_m"], 0), _f(1e3 * c["command_depth_m"], 0), _f(c["thrust_threshold_N"]),
+             f"{_f(c['fic']['peak_thrust_N'])} / {_f(c['ic']['peak_thrust_N'])}", _f(c["deeper_mm"]),
+             _f(c["fic"]["final_axial_error_mm"]), _f(c["score"], 2)] for c in cases]  # fmt: skip
+    paper = record["paper"]
+    rows.append(
+        [
+            "paper",
+            "",
+            "",
+            f"{paper['fic_thrust_N']:g} / {paper['ic_thrust_N']:g}",
+            f"{paper['deeper_mm']:g}",
+            f"{paper['fic_final_error_mm']:g}",
+            "0",
+        ]
+    )
+    header = [
+        "x_b (mm)",
+        "command past the face (mm)",
+        "wood threshold (N)",
+        "peak thrust FIC / IC (N)",
+        "FIC deeper by (mm)",
+        "FIC final axial error (mm)",
+        "distance",
+    ]
+    return [Table(header, rows)]
+
+
+def _haptic_delay_tables(record: dict[str, Any]) -> Sequence[Table]:
+    rows = {f"{CONTROLLER_NAMES.get(c, c)}, {cell}": r for c, cells in record["results"].items() for cell, r in cells.items()}
+    columns = [("runs", "runs", 0), ("diverged", "diverged", 0), ("finished", "holes finished", 0),
+               ("time_to_finish_s", "time to finish (s)", 1), ("hole_error_mm", "hole error (mm)", 2), ("hole_depth_mm", "depth (mm)", 1)]  # fmt: skip
+    return [metric_table(rows, columns, "controller, delay @ bandwidth")]
+
+
+@_simple("Stability boundary of the haptic loop (the first value that diverged, per factor)")
+def stability_boundary_tables(record: dict[str, Any]) -> Sequence[Table]:
+    boundary = record["boundary"]
+    factors = list(record["factors"])
+    rows = [[CONTROLLER_NAMES.get(c, c), *(_cell(boundary[c].get(f), 2) for f in factors)] for c in boundary]
+    return [Table(["controller", *factors], rows)]
+
+
+@_simple("Speed: env tick against raw mj_step")
+def speed_tables(record: dict[str, Any]) -> Sequence[Table]:
+    rows = {f"{case}, {CONTROLLER_NAMES.get(c, c)}": r for case, by_c in record["results"].items() for c, r in by_c.items()}
+    columns = [("env_tick_us", "env tick (us)", 1), ("raw_mj_step_us", "raw mj_step (us)", 1), ("env_over_raw", "env / raw", 2),
+               ("controller_per_arm_tick_us", "controller per arm (us)", 2), ("kernel_per_arm_tick_us", "kernel alone (us)", 2)]  # fmt: skip
+    return [metric_table(rows, columns, "case, controller")]
+
+
+@_simple("Throughput (env steps per second)")
+def throughput_tables(record: dict[str, Any]) -> Sequence[Table]:
+    workers = list(record["vector_env_steps_per_s"])
+    rows = [["one env, this process", _f(record["single_env_steps_per_s"], 0), *[""] * (len(workers) - 1)],
+            ["SubprocVecEnv, random actions", *(_f(record["vector_env_steps_per_s"][w], 0) for w in workers)],
+            ["PPO training", *(_f(record["training_steps_per_s"][w], 0) for w in workers)]]  # fmt: skip
+    sweep = record["sweep"]
+    sweep_rows = [
+        [
+            str(sweep["episodes"]),
+            _f(sweep["serial_s"]),
+            _f(sweep["ray_2_workers_s"]),
+            _f(sweep["ray_start_s"]),
+            _cell(sweep["identical"], 0),
+        ]
+    ]
+    return [
+        Table(["", *(f"{w} worker(s)" for w in workers)], rows),
+        Table(["sweep episodes", "serial (s)", "Ray, 2 workers (s)", "Ray start (s)", "identical"], sweep_rows),
+    ]
+
+
+def _evaluation_tables(record: dict[str, Any]) -> Sequence[Table]:
+    columns = [("return", "return", 1), ("success_rate", "success rate", 2), ("diverged", "diverged", 0)]
+    metrics = sorted({m for cell in record["cells"].values() for m in cell.get("metrics", {})})
+    rows = {name: {**cell, **cell.get("metrics", {})} for name, cell in record["cells"].items()}
+    return [metric_table(rows, [*columns, *((m, m, 2) for m in metrics)], "operator / controller / delay (s)")]
+
+
+def _named(
+    title: str, tables: Callable[[dict[str, Any]], Sequence[Table]], image: str | None = None
+) -> Callable[[dict[str, Any]], Section]:
+    return lambda record: Section(title, record["_name"], record, tables(record), images=(image,) if image else ())
+
+
 SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
     "fic_vs_ic_tracking": tracking_section,
     "drilling_exp1": exp1_section,
@@ -229,6 +390,24 @@ SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
     "human_held_drill": human_held_drill_section,
     "guided_drill": guided_drill_section,
     "box_loading": box_loading_section,
+}
+# Every other benchmark's tables, after the main job's.
+MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
+    "fair_baselines": fair_baselines_tables,
+    "deadband_sweep": _named("FIC phase dead-bands, frictionless joints", _deadband_tables),
+    "deadband_sweep_friction": _named("FIC phase dead-bands, joint friction", _deadband_tables),
+    "hold_time": hold_time_tables,
+    "thrust_factors": thrust_factors_tables,
+    "exp1_consistency": exp1_consistency_tables,
+    "haptic_delay": _named("Haptic teleoperation of drilling over delay and bandwidth", _haptic_delay_tables, "haptic_delay.png"),
+    "haptic_delay_frictionless": _named("Haptic teleoperation, frictionless joints", _haptic_delay_tables, "haptic_delay_frictionless.png"),
+    "stability_boundary": stability_boundary_tables,
+    "evaluation_viapointreach": _named(
+        "Learned against scripted operators: ViaPointReach", _evaluation_tables, "evaluation_viapointreach.png"
+    ),
+    "evaluation_drillwood": _named("Learned against scripted operators: DrillWood", _evaluation_tables, "evaluation_drillwood.png"),
+    "speed": speed_tables,
+    "throughput": throughput_tables,
 }
 
 
@@ -382,9 +561,10 @@ def load_results(results_dir: pathlib.Path) -> Results:
 def build(results_dir: pathlib.Path) -> tuple[str, str, Table]:
     """The report's Markdown and HTML, and the headline table."""
     results = load_results(results_dir)
-    sections = [SECTIONS[name](results[name]) for name in SECTIONS if name in results]
-    missing = [name for name in SECTIONS if name not in results]
-    others = [(name, record) for name, record in results.items() if name not in SECTIONS]
+    builders = {**SECTIONS, **MORE_SECTIONS}
+    sections = [builders[name](results[name]) for name in builders if name in results]
+    missing = [name for name in builders if name not in results]
+    others = [(name, record) for name, record in results.items() if name not in builders]
     return to_markdown(sections, others, missing, results_dir), to_html(sections, others, missing, results_dir), headline(results)
 
 

@@ -82,14 +82,19 @@ def test_demo_opens_the_viewer_on_a_display(tmp_path: pathlib.Path) -> None:
     try:
         time.sleep(1.0)
         env = {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
-        command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/DrillWood-v0", "--viewer", "--overlays", "--max-steps", "60"]
+        command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/DrillWood-v0", "--viewer", "--overlays", "--max-steps", "100"]
         demo = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(4.0)  # the episode runs 6 s at real-time pace
-        screen = np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB"))
+        # The episode runs 10 s at real-time pace once the viewer is open (opening it can
+        # take a while on a loaded machine): look at the screen until the window shows.
+        shown = 0.0
+        deadline = time.monotonic() + 120.0
+        while demo.poll() is None and time.monotonic() < deadline and shown <= 5.0:
+            time.sleep(0.5)
+            shown = float(np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB")).std())
         _, stderr = demo.communicate(timeout=120)
         assert demo.returncode == 0, stderr[-2000:]
         assert "X Error" not in stderr, stderr[-2000:]
-        assert screen.std() > 5.0, "the screen is blank: no viewer window"
+        assert shown > 5.0, "the screen stayed blank: no viewer window"
     finally:
         server.terminate()
         server.wait(timeout=10)

@@ -87,7 +87,7 @@ def test_bad_actions_raise(reach_env, action, message: str) -> None:
         ({"target_mode": "relative"}, "unknown target_mode 'relative'"),
         ({"obs_mode": "image"}, "unknown obs_mode 'image'"),
         ({"frame_skip": 0}, "frame_skip must be a positive integer"),
-        ({"render_mode": "depth_array"}, "unknown render_mode 'depth_array'"),
+        ({"render_mode": "ascii"}, "unknown render_mode 'ascii'"),
         ({"target_period": -1.0}, "target_period"),
     ],
 )
