@@ -279,7 +279,8 @@ def _deadband_tables(record: dict[str, Any]) -> Sequence[Table]:
 def hold_time_tables(record: dict[str, Any]) -> Sequence[Table]:
     rows = {f"{CONTROLLER_NAMES.get(c, c)}, hold cap {cap}": r for c, caps in record["results"].items() for cap, r in caps.items()}
     columns = [("holes_finished", "holes", 0), ("descent_start_mean_s", "descent starts (s)", 1),
-               ("time_to_depth_mean_s", "time to depth, mean (s)", 1), ("time_to_depth_max_s", "max (s)", 1), ("mean_thrust_N", "mean thrust (N)", 1)]  # fmt: skip
+               ("time_to_depth_mean_s", "time to depth, mean (s)", 1), ("time_to_depth_max_s", "max (s)", 1),
+               ("mean_thrust_N", "mean thrust (N)", 1)]  # fmt: skip
     return [metric_table(rows, columns)]
 
 
@@ -327,7 +328,8 @@ def exp1_consistency_tables(record: dict[str, Any]) -> Sequence[Table]:
 def _haptic_delay_tables(record: dict[str, Any]) -> Sequence[Table]:
     rows = {f"{CONTROLLER_NAMES.get(c, c)}, {cell}": r for c, cells in record["results"].items() for cell, r in cells.items()}
     columns = [("runs", "runs", 0), ("diverged", "diverged", 0), ("finished", "holes finished", 0),
-               ("time_to_finish_s", "time to finish (s)", 1), ("hole_error_mm", "hole error (mm)", 2), ("hole_depth_mm", "depth (mm)", 1)]  # fmt: skip
+               ("time_to_finish_s", "time to finish (s)", 1), ("hole_error_mm", "hole error (mm)", 2),
+               ("hole_depth_mm", "depth (mm)", 1)]  # fmt: skip
     return [metric_table(rows, columns, "controller, delay @ bandwidth")]
 
 
@@ -343,7 +345,8 @@ def stability_boundary_tables(record: dict[str, Any]) -> Sequence[Table]:
 def speed_tables(record: dict[str, Any]) -> Sequence[Table]:
     rows = {f"{case}, {CONTROLLER_NAMES.get(c, c)}": r for case, by_c in record["results"].items() for c, r in by_c.items()}
     columns = [("env_tick_us", "env tick (us)", 1), ("raw_mj_step_us", "raw mj_step (us)", 1), ("env_over_raw", "env / raw", 2),
-               ("controller_per_arm_tick_us", "controller per arm (us)", 2), ("kernel_per_arm_tick_us", "kernel alone (us)", 2)]  # fmt: skip
+               ("controller_per_arm_tick_us", "controller per arm (us)", 2),
+               ("kernel_per_arm_tick_us", "kernel alone (us)", 2)]  # fmt: skip
     return [metric_table(rows, columns, "case, controller")]
 
 

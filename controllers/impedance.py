@@ -63,6 +63,56 @@ JOINT_POSTURE, JOINT_TORQUE_LIMIT, N_JOINT_ROWS = range(3)
 
 
 @kernel
+def arm_jacobian_error_and_twist(
+    a: int, jacobian: np.ndarray, site_pos: np.ndarray, site_mat: np.ndarray, qvel: np.ndarray, index: np.ndarray,
+    reference: np.ndarray, axis_state: np.ndarray, J: np.ndarray, v: np.ndarray,
+) -> None:  # fmt: skip
+    """For arm ``a``: its tool Jacobian over its joints into ``J`` (6, 7), the pose error
+    ``(x_d - x, log(R_d R^T))`` into ``axis_state[a, STATE_ERROR]`` (m, rad) and the tool
+    twist ``J qdot`` into ``v`` (m/s, rad/s)."""
+    s = index[a, INDEX_SITE]
+    R = np.empty((3, 3))
+    R_d = np.empty((3, 3))
+    rot_err = np.empty(3)
+    for r in range(6):
+        for c in range(ARM_DOF):
+            J[r, c] = jacobian[a, r, index[a, INDEX_DOF + c]]
+    for r in range(3):
+        for c in range(3):
+            R[r, c] = site_mat[s, 3 * r + c]
+            R_d[r, c] = reference[a, REF_ROTATION + 3 * r + c]
+    for i in range(3):
+        axis_state[a, STATE_ERROR, i] = reference[a, REF_POSITION + i] - site_pos[s, i]
+    orientation_error_into(R_d, R, rot_err)
+    for i in range(3):
+        axis_state[a, STATE_ERROR, 3 + i] = rot_err[i]
+    for r in range(6):
+        acc = 0.0
+        for c in range(ARM_DOF):
+            acc += J[r, c] * qvel[index[a, INDEX_DOF + c]]
+        v[r] = acc
+
+
+@kernel
+def posture_torque(
+    a: int, qpos: np.ndarray, qvel: np.ndarray, index: np.ndarray, joint: np.ndarray, kp: float, kd: float, tn: np.ndarray
+) -> None:
+    """Arm ``a``'s null-space posture torque ``kp (q0 - q) - kd qdot`` into ``tn`` (7,), N m."""
+    for c in range(ARM_DOF):
+        tn[c] = kp * (joint[a, JOINT_POSTURE, c] - qpos[index[a, INDEX_QPOS + c]]) - kd * qvel[index[a, INDEX_DOF + c]]
+
+
+@kernel
+def apply_clamped_torque(a: int, c: int, torque: float, max_step: float, joint: np.ndarray, tau: np.ndarray) -> None:
+    """``tau[a, c]`` = ``torque`` (N m) after the rate clamp against the previous command
+    (``max_step`` per tick) and the joint's torque clamp."""
+    prev = tau[a, c]
+    torque = min(max(torque, prev - max_step), prev + max_step)
+    limit = joint[a, JOINT_TORQUE_LIMIT, c]
+    tau[a, c] = min(max(torque, -limit), limit)
+
+
+@kernel
 def task_space_torque_kernel(
     qpos: np.ndarray,
     qvel: np.ndarray,
@@ -116,29 +166,8 @@ def task_space_torque_kernel(
     y = np.empty(6)
     Jtn = np.empty(6)
     tn = np.empty(ARM_DOF)
-    R = np.empty((3, 3))
-    R_d = np.empty((3, 3))
-    rot_err = np.empty(3)
     for a in range(n_arms):
-        s = index[a, INDEX_SITE]
-        for r in range(6):
-            for c in range(ARM_DOF):
-                J[r, c] = jacobian[a, r, index[a, INDEX_DOF + c]]
-        for r in range(3):
-            for c in range(3):
-                R[r, c] = site_mat[s, 3 * r + c]
-                R_d[r, c] = reference[a, REF_ROTATION + 3 * r + c]
-        for i in range(3):
-            axis_state[a, STATE_ERROR, i] = reference[a, REF_POSITION + i] - site_pos[s, i]
-        orientation_error_into(R_d, R, rot_err)
-        for i in range(3):
-            axis_state[a, STATE_ERROR, 3 + i] = rot_err[i]
-        # Task-space velocity xdot = J qdot.
-        for r in range(6):
-            acc = 0.0
-            for c in range(ARM_DOF):
-                acc += J[r, c] * qvel[index[a, INDEX_DOF + c]]
-            v[r] = acc
+        arm_jacobian_error_and_twist(a, jacobian, site_pos, site_mat, qvel, index, reference, axis_state, J, v)
         # Per-axis wrench law, damping on the tool velocity (paper eq. 4: -D xdot), feed-forward.
         for i in range(6):
             e = axis_state[a, STATE_ERROR, i]
@@ -154,8 +183,7 @@ def task_space_torque_kernel(
             w[i] = f - damping[a, i] * v[i] + reference[a, REF_WRENCH + i]
             axis_state[a, STATE_WRENCH, i] = w[i]
         # Null-space posture torque, projected with I - J^T (J J^T)^-1 J.
-        for c in range(ARM_DOF):
-            tn[c] = null_kp * (joint[a, JOINT_POSTURE, c] - qpos[index[a, INDEX_QPOS + c]]) - null_kd * qvel[index[a, INDEX_DOF + c]]
+        posture_torque(a, qpos, qvel, index, joint, null_kp, null_kd, tn)
         for r in range(6):
             acc = 0.0
             for c in range(ARM_DOF):
@@ -172,11 +200,7 @@ def task_space_torque_kernel(
             acc = bias[index[a, INDEX_DOF + c]] + tn[c]
             for r in range(6):
                 acc += J[r, c] * (w[r] - y[r])
-            # Torque-rate clamp against the previous command, then the joint torque clamp.
-            prev = tau[a, c]
-            acc = min(max(acc, prev - max_step), prev + max_step)
-            limit = joint[a, JOINT_TORQUE_LIMIT, c]
-            tau[a, c] = min(max(acc, -limit), limit)
+            apply_clamped_torque(a, c, acc, max_step, joint, tau)
         for c in range(ctrl_index.shape[1]):
             ctrl[ctrl_index[a, c]] = tau[a, c]
 

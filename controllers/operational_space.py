@@ -32,8 +32,6 @@ from controllers.compiled import kernel
 from controllers.fic import DIVERGENCE
 from controllers.impedance import (
     JJT_REGULARISATION,
-    JOINT_POSTURE,
-    JOINT_TORQUE_LIMIT,
     SCALAR_MAX_TORQUE_STEP,
     SCALAR_NULL_KD,
     SCALAR_NULL_KP,
@@ -41,13 +39,15 @@ from controllers.impedance import (
     STATE_PHASE,
     STATE_WRENCH,
     TaskSpaceImpedanceController,
+    apply_clamped_torque,
+    arm_jacobian_error_and_twist,
     posture_task_space_inertia,
+    posture_torque,
 )
 from controllers.kernel_call import KernelCall
 from controllers.linalg import cholesky_in_place, cholesky_solve
 from controllers.params import ControllerParams
-from controllers.so3 import orientation_error_into
-from controllers.state import ARM_DOF, INDEX_DOF, INDEX_QPOS, INDEX_SITE, REF_POSITION, REF_ROTATION, REF_WRENCH, RobotState, TaskReference
+from controllers.state import ARM_DOF, INDEX_DOF, REF_WRENCH, RobotState, TaskReference
 
 OSC_DAMPING_RATIO = 1.0  # robosuite's default; the damping ratio of ic_critical
 # Rows of the per-arm gain array (n_arms, N_GAIN_ROWS, 6).
@@ -81,14 +81,8 @@ def operational_space_torque_kernel(
     tn = np.empty(ARM_DOF)
     Jy = np.empty(6)
     u = np.empty(6)
-    R = np.empty((3, 3))
-    R_d = np.empty((3, 3))
-    rot_err = np.empty(3)
     for a in range(index.shape[0]):
-        s = index[a, INDEX_SITE]
-        for r in range(6):
-            for c in range(ARM_DOF):
-                J[r, c] = jacobian[a, r, index[a, INDEX_DOF + c]]
+        arm_jacobian_error_and_twist(a, jacobian, site_pos, site_mat, qvel, index, reference, axis_state, J, v)
         for r in range(ARM_DOF):
             for c in range(ARM_DOF):
                 L[r, c] = mass[a, r, c]
@@ -114,21 +108,6 @@ def operational_space_torque_kernel(
             cholesky_solve(A, unit, lam_column, 6)
             for r in range(6):
                 lam[r, k] = lam_column[r]
-        # Pose error and tool twist.
-        for r in range(3):
-            for c in range(3):
-                R[r, c] = site_mat[s, 3 * r + c]
-                R_d[r, c] = reference[a, REF_ROTATION + 3 * r + c]
-        for i in range(3):
-            axis_state[a, STATE_ERROR, i] = reference[a, REF_POSITION + i] - site_pos[s, i]
-        orientation_error_into(R_d, R, rot_err)
-        for i in range(3):
-            axis_state[a, STATE_ERROR, 3 + i] = rot_err[i]
-        for r in range(6):
-            acc = 0.0
-            for c in range(ARM_DOF):
-                acc += J[r, c] * qvel[index[a, INDEX_DOF + c]]
-            v[r] = acc
         for i in range(6):
             accel[i] = gains[a, GAIN_KP, i] * axis_state[a, STATE_ERROR, i] - gains[a, GAIN_KD, i] * v[i]
         for r in range(6):
@@ -139,8 +118,7 @@ def operational_space_torque_kernel(
             axis_state[a, STATE_WRENCH, r] = acc
             axis_state[a, STATE_PHASE, r] = DIVERGENCE
         # Null-space posture torque, projected with N^T = I - J^T Lambda J M^-1.
-        for c in range(ARM_DOF):
-            tn[c] = null_kp * (joint[a, JOINT_POSTURE, c] - qpos[index[a, INDEX_QPOS + c]]) - null_kd * qvel[index[a, INDEX_DOF + c]]
+        posture_torque(a, qpos, qvel, index, joint, null_kp, null_kd, tn)
         cholesky_solve(L, tn, solved, ARM_DOF)
         for r in range(6):
             acc = 0.0
@@ -156,10 +134,7 @@ def operational_space_torque_kernel(
             acc = bias[index[a, INDEX_DOF + c]] + tn[c]
             for r in range(6):
                 acc += J[r, c] * (F[r] - u[r])
-            prev = tau[a, c]
-            acc = min(max(acc, prev - max_step), prev + max_step)
-            limit = joint[a, JOINT_TORQUE_LIMIT, c]
-            tau[a, c] = min(max(acc, -limit), limit)
+            apply_clamped_torque(a, c, acc, max_step, joint, tau)
         for c in range(ctrl_index.shape[1]):
             ctrl[ctrl_index[a, c]] = tau[a, c]
 
