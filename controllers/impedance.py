@@ -356,9 +356,10 @@ class CriticallyDampedImpedanceController(ImpedanceController):
     name = "ic_critical"
 
 
-def posture_task_space_inertia(params: ControllerParams, tools: Sequence[str]) -> np.ndarray:
-    """(len(tools), 6) diagonal of the task-space inertia ``Lambda = (J M^-1 J^T)^-1`` of a
-    Panda carrying each tool, at the null-space posture (kg, kg m^2), from pinocchio."""
+def posture_task_space_inertia(params: ControllerParams, tools: Sequence[str], regularisation: float = 0.0) -> np.ndarray:
+    """(len(tools), 6) diagonal of the task-space inertia ``Lambda = (J M^-1 J^T + r I)^-1``
+    of a Panda carrying each tool, at the null-space posture (kg, kg m^2), from pinocchio;
+    ``r`` = ``regularisation`` (1/kg, 1/(kg m^2))."""
     from controllers.robot_model import PandaModel  # pinocchio loads only when asked
 
     inertia = []
@@ -366,7 +367,8 @@ def posture_task_space_inertia(params: ControllerParams, tools: Sequence[str]) -
         model = PandaModel(tool)
         q = np.zeros(model.nq)  # a hand's fingers (joints 8-9) closed: their mass counts, not their place
         q[:ARM_DOF] = params.null_space.posture
-        inertia.append(np.diag(model.task_space_inertia(q)))
+        inverse = np.linalg.inv(model.task_space_inertia(q)) + regularisation * np.eye(6)
+        inertia.append(np.diag(np.linalg.inv(inverse)))
     return np.stack(inertia)
 
 

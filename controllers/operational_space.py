@@ -16,7 +16,8 @@ impedance controllers'.
 
 Gains (robosuite 1.5's ``OSC_POSE`` takes ``kp`` in 1/s^2 and a damping ratio): to compare
 with the IC at the same stiffness, ``k_p,i = K_zeta,i / Lambda_ii(q0)`` from the task-space
-inertia at the null-space posture ``q0`` (pinocchio, per tool), so at that posture the
+inertia at the null-space posture ``q0`` (pinocchio, per tool, with the kernel's
+regularisation ``INERTIA_REGULARISATION``), so at that posture the
 OSC is as stiff as the IC (100 N/m, 5 N m/rad with the authors' gains), and
 ``k_d,i = 2 zeta sqrt(k_p,i)`` with ``zeta = 1`` (critically damped, robosuite's default and
 the damping ratio of the fair IC baseline ``ic_critical``).
@@ -31,7 +32,6 @@ import numpy as np
 from controllers.compiled import kernel
 from controllers.fic import DIVERGENCE
 from controllers.impedance import (
-    JJT_REGULARISATION,
     SCALAR_MAX_TORQUE_STEP,
     SCALAR_NULL_KD,
     SCALAR_NULL_KP,
@@ -50,6 +50,11 @@ from controllers.params import ControllerParams
 from controllers.state import ARM_DOF, INDEX_DOF, REF_WRENCH, RobotState, TaskReference
 
 OSC_DAMPING_RATIO = 1.0  # robosuite's default; the damping ratio of ic_critical
+# Added to J M^-1 J^T before it is inverted (1/kg, 1/(kg m^2)): caps Lambda near a
+# singular configuration. With 1e-8 the OSC diverged in BoxLoading (a joint at 25x its
+# rated speed at t = 23.8 s, seed 0); with 1e-4 it does not. At the home posture it
+# changes Lambda by under 1 % (Lambda_xx = 11 kg), and the gains use the same value.
+INERTIA_REGULARISATION = 1e-4
 # Rows of the per-arm gain array (n_arms, N_GAIN_ROWS, 6).
 GAIN_KP, GAIN_KD, N_GAIN_ROWS = range(3)
 
@@ -100,7 +105,7 @@ def operational_space_torque_kernel(
                 for c in range(ARM_DOF):
                     acc += J[r, c] * Minv_Jt[c, k]
                 A[r, k] = acc
-            A[r, r] += JJT_REGULARISATION
+            A[r, r] += INERTIA_REGULARISATION
         cholesky_in_place(A, 6)
         for k in range(6):
             for r in range(6):
@@ -145,7 +150,7 @@ def operational_space_gains(params: ControllerParams, tools: Sequence[str], damp
     if not (np.isfinite(damping_ratio) and damping_ratio > 0.0):
         raise ValueError(f"damping_ratio must be finite and > 0, got {damping_ratio}")
     k = np.array([axis.k_zeta for axis in params.gains.axes])
-    inertia = posture_task_space_inertia(params, tools)
+    inertia = posture_task_space_inertia(params, tools, INERTIA_REGULARISATION)
     gains = np.empty((len(tools), N_GAIN_ROWS, 6))
     gains[:, GAIN_KP] = k / inertia
     gains[:, GAIN_KD] = 2.0 * damping_ratio * np.sqrt(gains[:, GAIN_KP])
