@@ -27,7 +27,7 @@ from scripted_operators import CarryOperator
 from telecoop_envs.core.scene import ARM_NAMES
 
 ENV_ID = "TeleCoop/BoxLoading-v0"
-CONTROLLERS = ("fic", "ic", "ic_critical")
+CONTROLLERS = ("fic", "ic", "ic_critical", "osc")
 X_B = 0.05  # m, the FIC's translational saturation boundary (the paper's claim is against it)
 
 

@@ -27,7 +27,7 @@ from benchmarks.results_io import benchmark_parser, parse_benchmark_args, print_
 from scripted_operators.drilling_operator import DrillingCommand
 
 ENV_ID = "TeleCoop/DrillWood-v0"
-CONTROLLERS = ("fic", "ic")
+CONTROLLERS = ("fic", "ic", "osc")
 ENV_KWARGS = {"fixture": "clamp", "targets": (2,), "target_depth": 0.03}
 SWEEP_DEPTHS = (0.03, 0.04, 0.05, 0.06, 0.07)  # m below the face
 HOLD_TIME = 6.0  # s
@@ -65,9 +65,13 @@ def plot(records: dict[str, DrillingRecord], path: pathlib.Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for controller, colour in zip(CONTROLLERS, ("tab:blue", "tab:orange"), strict=True):
+    for controller, colour in zip(CONTROLLERS, ("tab:blue", "tab:orange", "tab:green"), strict=True):
         a = records[controller].arrays()
-        t = a["time"] - a["time"][np.flatnonzero(a["phase"] == "descend")[0]]  # 0 at the start of the descent
+        descents = np.flatnonzero(a["phase"] == "descend")
+        if descents.size == 0:  # the tool never settled over the face: nothing to align on
+            axes[0].plot([], [], color=colour, label=f"{controller.upper()} (never descended)")
+            continue
+        t = a["time"] - a["time"][descents[0]]  # 0 at the start of the descent
         shown = t >= -1.0
         axes[0].plot(t[shown], a["thrust"][shown], color=colour, label=controller.upper())
         axes[1].plot(t[shown], 1e3 * a["tip_depth"][shown], color=colour, label=f"{controller.upper()} tip")

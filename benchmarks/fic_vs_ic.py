@@ -34,7 +34,7 @@ from scripted_operators import ViaPointReachOperator
 from telecoop_envs import ViaPointReachEnv, unwrap
 
 ENV_ID = "TeleCoop/ViaPointReach-v0"
-CONTROLLERS = ("fic", "ic")
+CONTROLLERS = ("fic", "ic", "osc")
 
 
 def run_episode(controller: str, seed: int, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -98,7 +98,7 @@ def plot(episodes: dict[str, dict[str, np.ndarray]], path: pathlib.Path) -> None
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for controller, colour in zip(CONTROLLERS, ("tab:blue", "tab:orange"), strict=True):
+    for controller, colour in zip(CONTROLLERS, ("tab:blue", "tab:orange", "tab:green"), strict=True):
         e = episodes[controller]
         axes[0].plot(e["time"], 1e3 * e["tracking_pos"][:, 0], color=colour, label=controller.upper())
         axes[1].plot(e["time"], 1e3 * e["reach_pos"][:, 0], color=colour, label=controller.upper())

@@ -29,7 +29,7 @@ from telecoop_envs.physics.coworkers import PushParams
 from telecoop_envs.tasks.guided_drill import FUNNEL_ANGLE
 
 ENV_ID = "TeleCoop/GuidedDrill-v0"
-CONTROLLERS = ("fic", "ic")
+CONTROLLERS = ("fic", "ic", "osc")
 BIAS_TORQUES = (0.5, 1.0, 1.5, 2.0)  # N m
 PLOTTED_BIAS = 1.5  # N m
 
@@ -45,10 +45,12 @@ def run(controller: str, bias: float, seed: int) -> CoworkerRecord:
 
 def summarise(records: list[CoworkerRecord]) -> dict[str, Any]:
     infos = [r.info for r in records]
+    pushed = [i["coworker"]["mean_push"] > 0.0 for i in infos]  # the person pushed at all: the funnel was tested
     return {
         "episodes": len(records),
         "success": sum(bool(i.get("is_success")) for i in infos),
-        "within_funnel": int(sum(i["max_inclination"] < FUNNEL_ANGLE for i in infos)),
+        "pushed": int(sum(pushed)),
+        "within_funnel": int(sum(p and i["max_inclination"] < FUNNEL_ANGLE for p, i in zip(pushed, infos, strict=True))),
         "max_inclination_deg": spread([float(np.degrees(i["max_inclination"])) for i in infos]),
         "mean_inclination_deg": spread([float(np.degrees(i["mean_inclination"])) for i in infos]),
         "hole_depth_mm": spread([1e3 * i["hole_depth"] for i in infos]),
@@ -94,7 +96,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for c in CONTROLLERS:
         for b, r in results[c].items():
             incl, depth, error = (r[k]["mean"] for k in ("max_inclination_deg", "hole_depth_mm", "hole_error_mm"))
-            within = f"{r['within_funnel']}/{r['episodes']}"
+            within = f"{r['within_funnel']}/{r['pushed']} pushed"
             print(f"{c:4s} {b:8s} within {within} max incl {incl:.2f} deg, depth {depth:.1f} mm, error {error:.2f} mm")
     print(f"wrote {path}")
     return results

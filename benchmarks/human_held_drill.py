@@ -25,7 +25,7 @@ from benchmarks.results_io import save_figure
 from scripted_operators import CarryOperator
 
 ENV_ID = "TeleCoop/HumanHeldDrill-v0"
-CONTROLLERS = ("fic", "ic", "ic_critical")
+CONTROLLERS = ("fic", "ic", "ic_critical", "osc")
 
 
 def sample(task: Any, info: dict[str, Any]) -> dict[str, float]:

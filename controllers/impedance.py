@@ -367,8 +367,10 @@ def posture_task_space_inertia(params: ControllerParams, tools: Sequence[str], r
         model = PandaModel(tool)
         q = np.zeros(model.nq)  # a hand's fingers (joints 8-9) closed: their mass counts, not their place
         q[:ARM_DOF] = params.null_space.posture
-        inverse = np.linalg.inv(model.task_space_inertia(q)) + regularisation * np.eye(6)
-        inertia.append(np.diag(np.linalg.inv(inverse)))
+        lam = model.task_space_inertia(q)
+        if regularisation > 0.0:
+            lam = np.linalg.inv(np.linalg.inv(lam) + regularisation * np.eye(6))
+        inertia.append(np.diag(lam))
     return np.stack(inertia)
 
 
