@@ -112,10 +112,10 @@ def exp1_section(record: dict[str, Any]) -> Section:
         "drilling_exp1",
         record,
         [
-            Table(["6 cm command", "FIC", "IC", "paper (FIC / IC)"], rows),
-            Table(["command past the face", "FIC: peak thrust N / depth mm", "IC"], sweep_rows),
+            Table(["6 cm command", *names, "paper (FIC / IC)"], rows),
+            Table(["command past the face (peak thrust N / depth mm)", *names], sweep_rows),
         ],
-        f"{record['seeds']} seeds per run; the same command and gains for both controllers.",
+        f"{record['seeds']} seeds per run; the same command and gains for every controller.",
         ["drilling_exp1.png"],
     )
 
@@ -187,8 +187,17 @@ def guided_drill_section(record: dict[str, Any]) -> Section:
     rows = []
     for c in _controllers(record["results"]):
         for torque, r in record["results"][c].items():
-            rows.append([CONTROLLER_NAMES[c], torque, f"{r['within_funnel']}/{r.get('pushed', r['episodes'])}", _ms(r["max_inclination_deg"], 2),
-                         f"{r['success']}/{r['episodes']}", _ms(r["hole_error_mm"], 2)])  # fmt: skip
+            within = f"{r['within_funnel']}/{r.get('pushed', r['episodes'])}"
+            rows.append(
+                [
+                    CONTROLLER_NAMES[c],
+                    torque,
+                    within,
+                    _ms(r["max_inclination_deg"], 2),
+                    f"{r['success']}/{r['episodes']}",
+                    _ms(r["hole_error_mm"], 2),
+                ]
+            )
     header = [
         "controller",
         "wrist torque",
@@ -443,8 +452,14 @@ def headline(results: Results) -> Table:
     if "drilling_pattern" in results:
         record = results["drilling_pattern"]
         for material, r in record["results"].items():
-            row(f"Exp. 2-4 ({material})", "holes / mean thrust (N)", r, lambda x: f"{x['holes_finished']}/{x['episodes']}, {_f(x['mean_thrust_N'])}",
-                f"{record['paper']['mean_thrust_N'][material]:g} N")  # fmt: skip
+            paper = f"{record['paper']['mean_thrust_N'][material]:g} N"
+            row(
+                f"Exp. 2-4 ({material})",
+                "holes / mean thrust (N)",
+                r,
+                lambda x: f"{x['holes_finished']}/{x['episodes']}, {_f(x['mean_thrust_N'])}",
+                paper,
+            )
     if "human_held_drill" in results:
         r = results["human_held_drill"]["results"]
         row(
