@@ -12,8 +12,8 @@ velocity. The re-planned path keeps the running path's end time unless the chang
 goal needs longer. That makes the path continuous in the set-point: the remainder of a
 cubic is itself the cubic Hermite through its current state with the same end time, so
 re-planning toward an unchanged goal gives the same path, and a goal moved by ``delta``
-moves the reference by at most ``delta`` (plus the effect of a longer duration, which
-also goes to zero with ``delta``). An operator or a policy that streams set-points at
+moves the reference by about as much (at most twice, tested; a longer duration, where the
+limits need one, also goes to zero with ``delta``). An operator or a policy that streams set-points at
 10 Hz, with exploration noise on them, therefore drives the arm along nearly the path of
 its mean set-point. (Before 0.6.0 every changed set-point restarted the path with a
 duration set by the remaining distance, so any noise changed the time law.)
