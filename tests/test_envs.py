@@ -35,22 +35,16 @@ def _rollout(env_id: str, seed: int, steps: int = 50, **kwargs) -> tuple[np.ndar
     return np.array(observations), np.array(rewards)
 
 
-@pytest.mark.parametrize("target_mode", ["absolute", "delta"])
-def test_same_seed_same_rollout(env_id: str, target_mode: str) -> None:
-    obs_a, rew_a = _rollout(env_id, seed=11, target_mode=target_mode)
-    obs_b, rew_b = _rollout(env_id, seed=11, target_mode=target_mode)
+@pytest.mark.parametrize(
+    ("controller", "target_mode"), [("fic", "absolute"), ("fic", "delta"), ("ic_critical", "absolute"), ("osc", "absolute")]
+)
+def test_same_seed_same_rollout(env_id: str, controller: str, target_mode: str) -> None:
+    obs_a, rew_a = _rollout(env_id, seed=11, controller=controller, target_mode=target_mode)
+    obs_b, rew_b = _rollout(env_id, seed=11, controller=controller, target_mode=target_mode)
     np.testing.assert_array_equal(obs_a, obs_b)
     np.testing.assert_array_equal(rew_a, rew_b)
-    obs_c, _ = _rollout(env_id, seed=12, steps=2, target_mode=target_mode)
+    obs_c, _ = _rollout(env_id, seed=12, steps=2, controller=controller, target_mode=target_mode)
     assert not np.array_equal(obs_a[:3], obs_c)
-
-
-@pytest.mark.parametrize("controller", ["ic_critical", "osc"])
-def test_same_seed_same_rollout_under_the_other_controllers(env_id: str, controller: str) -> None:
-    obs_a, rew_a = _rollout(env_id, seed=11, controller=controller)
-    obs_b, rew_b = _rollout(env_id, seed=11, controller=controller)
-    np.testing.assert_array_equal(obs_a, obs_b)
-    np.testing.assert_array_equal(rew_a, rew_b)
 
 
 def test_make_vec_runs(env_id: str) -> None:
