@@ -65,15 +65,14 @@ JOINT_POSTURE, JOINT_TORQUE_LIMIT, N_JOINT_ROWS = range(3)
 @kernel
 def arm_jacobian_error_and_twist(
     a: int, jacobian: np.ndarray, site_pos: np.ndarray, site_mat: np.ndarray, qvel: np.ndarray, index: np.ndarray,
-    reference: np.ndarray, axis_state: np.ndarray, J: np.ndarray, v: np.ndarray,
+    reference: np.ndarray, axis_state: np.ndarray, J: np.ndarray, v: np.ndarray, R: np.ndarray, R_d: np.ndarray,
+    rot_err: np.ndarray,
 ) -> None:  # fmt: skip
     """For arm ``a``: its tool Jacobian over its joints into ``J`` (6, 7), the pose error
     ``(x_d - x, log(R_d R^T))`` into ``axis_state[a, STATE_ERROR]`` (m, rad) and the tool
-    twist ``J qdot`` into ``v`` (m/s, rad/s)."""
+    twist ``J qdot`` into ``v`` (m/s, rad/s). ``R``, ``R_d`` (3, 3) and ``rot_err`` (3,)
+    are the caller's scratch (allocated once per tick, not per arm)."""
     s = index[a, INDEX_SITE]
-    R = np.empty((3, 3))
-    R_d = np.empty((3, 3))
-    rot_err = np.empty(3)
     for r in range(6):
         for c in range(ARM_DOF):
             J[r, c] = jacobian[a, r, index[a, INDEX_DOF + c]]
@@ -166,8 +165,11 @@ def task_space_torque_kernel(
     y = np.empty(6)
     Jtn = np.empty(6)
     tn = np.empty(ARM_DOF)
+    R = np.empty((3, 3))
+    R_d = np.empty((3, 3))
+    rot_err = np.empty(3)
     for a in range(n_arms):
-        arm_jacobian_error_and_twist(a, jacobian, site_pos, site_mat, qvel, index, reference, axis_state, J, v)
+        arm_jacobian_error_and_twist(a, jacobian, site_pos, site_mat, qvel, index, reference, axis_state, J, v, R, R_d, rot_err)
         # Per-axis wrench law, damping on the tool velocity (paper eq. 4: -D xdot), feed-forward.
         for i in range(6):
             e = axis_state[a, STATE_ERROR, i]
@@ -216,6 +218,7 @@ class TaskSpaceImpedanceController:
 
     name: str = ""
     _law: int = LAW_CONSTANT
+    reads_mass_matrix: bool = False  # whether the torque law reads RobotState.mass
 
     def __init__(
         self, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001, damping: np.ndarray | None = None

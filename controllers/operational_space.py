@@ -86,8 +86,11 @@ def operational_space_torque_kernel(
     tn = np.empty(ARM_DOF)
     Jy = np.empty(6)
     u = np.empty(6)
+    R = np.empty((3, 3))
+    R_d = np.empty((3, 3))
+    rot_err = np.empty(3)
     for a in range(index.shape[0]):
-        arm_jacobian_error_and_twist(a, jacobian, site_pos, site_mat, qvel, index, reference, axis_state, J, v)
+        arm_jacobian_error_and_twist(a, jacobian, site_pos, site_mat, qvel, index, reference, axis_state, J, v, R, R_d, rot_err)
         for r in range(ARM_DOF):
             for c in range(ARM_DOF):
                 L[r, c] = mass[a, r, c]
@@ -162,6 +165,7 @@ class OperationalSpaceController(TaskSpaceImpedanceController):
     for its gains. ``damping`` is not used (the damping is ``k_d``, per arm and axis)."""
 
     name = "osc"
+    reads_mass_matrix = True
 
     def __init__(
         self, params: ControllerParams | None = None, n_arms: int = 1, dt: float = 0.001, tools: Sequence[str] | None = None

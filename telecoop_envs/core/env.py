@@ -566,7 +566,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             state = self.robot.state
             paths = [self.trajectory.evaluate_call(self._clock)] if self.link.passes_through else []
             control = self.controller.tick_call(state, self.trajectory.reference, d.ctrl, self._ctrl_index)
-            before = [*paths, *self.robot.state_calls(), control]
+            before = [*paths, *self.robot.state_calls(mass=self.controller.reads_mass_matrix), control]
             if models:
                 before += [KernelCall(clear, (d.xfrc_applied,)), *models]
             after = [self.flange_sensors.read_call(), self.passivity.tick_call(self.flange_sensors.wrench)]

@@ -1,8 +1,9 @@
 """The MuJoCo backend of :class:`controllers.state.RobotState`.
 
 The state's arrays are views of the MjData buffers (positions, velocities, bias forces,
-site poses), so nothing is copied per tick; only the tool Jacobians and the arms' mass
-matrices are computed, into preallocated arrays, by one kernel. The Jacobians are what
+site poses), so nothing is copied per tick; only the tool Jacobians and, for a
+controller that reads them, the arms' mass matrices are computed, into preallocated
+arrays, by compiled kernels. The Jacobians are what
 ``mj_jacSite`` gives (a test holds them equal): for each dof ``j`` on the chain from the
 site's body to the world, with ``cdof[j] = (w, v)`` its motion axis at the subtree centre
 of mass ``c`` of the chain's root body,
@@ -110,13 +111,16 @@ class MujocoRobotState:
             site_index=sites,
         )
 
-    def state_calls(self) -> list[KernelCall]:
-        """The kernel calls that recompute the tool Jacobians and the arms' mass matrices
-        in place."""
+    def state_calls(self, mass: bool = True) -> list[KernelCall]:
+        """The kernel calls that recompute the tool Jacobians and (with ``mass``) the arms'
+        mass matrices in place. A loop whose controller does not read the mass matrices
+        leaves them out of its tick."""
         d, m, state = self.data, self.model, self.state
         jacobians = (d.cdof, d.subtree_com, d.site_xpos, state.site_index, self._roots, self._chains, self._chain_length, state.jacobian)
-        masses = (d.M, m.M_rowadr, m.M_rownnz, m.M_colind, state.dof_index, state.mass)
-        return [KernelCall(site_jacobians, jacobians), KernelCall(arm_mass_matrices, masses)]
+        calls = [KernelCall(site_jacobians, jacobians)]
+        if mass:
+            calls.append(KernelCall(arm_mass_matrices, (d.M, m.M_rowadr, m.M_rownnz, m.M_colind, state.dof_index, state.mass)))
+        return calls
 
     def refresh(self) -> RobotState:
         """Recompute the tool Jacobians and mass matrices for the current kinematics;
