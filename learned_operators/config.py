@@ -16,7 +16,16 @@ import telecoop_envs
 ALGORITHMS = ("ppo", "sac")
 HYPERPARAMS_FILE = pathlib.Path(__file__).with_name("hyperparams.toml")
 # the hyperparameter keys the runner itself reads (the others go to the algorithm)
-RUN_KEYS = ("n_envs", "n_timesteps", "normalize", "exclude_observations", "residual_scale", "log_std_final")
+RUN_KEYS = (
+    "n_envs",
+    "n_timesteps",
+    "normalize",
+    "exclude_observations",
+    "residual_scale",
+    "log_std_final",
+    "privileged_critic",
+    "decision_interval",
+)
 
 
 @dataclass(frozen=True)
@@ -36,7 +45,11 @@ class TrainConfig:
             ``log_std_final``: the exploration noise's log standard deviation is then not
             learned but annealed linearly from ``policy_kwargs.log_std_init`` (SB3's
             default 0) to this value over ``n_timesteps``, so that the noisy policy PPO
-            improves converges on the deterministic one it is evaluated as.
+            improves converges on the deterministic one it is evaluated as; and, for PPO,
+            ``privileged_critic``: the critic also sees the env's
+            ``privileged_observation()`` (e.g. the next random targets), the actor does
+            not (:mod:`learned_operators.privileged_critic`); ``decision_interval``: env
+            steps per decision of the policy, its action held in between (default 1).
         seed: seeds the envs (``seed + i`` for env i) and the algorithm.
         eval_freq: env steps between evaluations (the best checkpoint is kept).
         eval_episodes: episodes per evaluation (seeds 1000...).
@@ -72,6 +85,15 @@ class TrainConfig:
             if not (isinstance(final, int | float) and math.isfinite(final)):
                 raise ValueError(f"log_std_final must be a finite number, got {final!r}")
 
+        interval = self.hyperparams.get("decision_interval", 1)
+        if not (isinstance(interval, int) and not isinstance(interval, bool) and interval >= 1):
+            raise ValueError(f"decision_interval must be an integer >= 1 env steps, got {interval!r}")
+        privileged = self.hyperparams.get("privileged_critic", False)
+        if not isinstance(privileged, bool):
+            raise ValueError(f"privileged_critic must be true or false, got {privileged!r}")
+        if privileged and self.algo != "ppo":
+            raise ValueError("privileged_critic gives PPO's state-value critic the privileged observation: PPO only")
+
     @property
     def log_std_schedule(self) -> tuple[float, float] | None:
         """(initial, final) log standard deviation of the annealed exploration noise, or
@@ -89,6 +111,30 @@ class TrainConfig:
     @property
     def residual_scale(self) -> float:
         return float(self.hyperparams.get("residual_scale", 0.0))
+
+    @property
+    def privileged_critic(self) -> bool:
+        return bool(self.hyperparams.get("privileged_critic", False))
+
+    @property
+    def decision_interval(self) -> int:
+        return int(self.hyperparams.get("decision_interval", 1))
+
+    @property
+    def policy_input_kwargs(self) -> dict[str, Any]:
+        """The keyword arguments of :class:`~learned_operators.policy_input.PolicyInput`."""
+        return {
+            "exclude": self.exclude_observations,
+            "residual_scale": self.residual_scale,
+            "privileged": self.privileged_critic,
+            "decision_interval": self.decision_interval,
+        }
+
+    @property
+    def shapes_policy_input(self) -> bool:
+        """Whether the policy's input or action differs from the env's (selection,
+        residual, privileged entries or held decisions: :class:`~learned_operators.policy_input.PolicyInput`)."""
+        return bool(self.exclude_observations) or self.residual_scale > 0.0 or self.privileged_critic or self.decision_interval > 1
 
     @property
     def algorithm_kwargs(self) -> dict[str, Any]:

@@ -11,9 +11,21 @@ Two choices of a training run, saved in its config and applied the same way in t
   copying them and then never moves (the copycat problem of imitation and of RL with
   action-echo features; measured on ViaPointReach, README).
 - ``residual``: the policy's action is a correction added to the scripted operator's
-  action, ``a_env = clip(a_scripted + residual_scale * a_policy, -1, 1)``. A policy that
+  action, ``a_env = clip(a_scripted + residual_scale * a_policy, -1, 1)``, the policy's
+  action in ``[-1/residual_scale, 1/residual_scale]`` so that the correction can reach
+  every env action. The scale sets the policy's units: with a small scale and an
+  exploration std of about 1, a step of the optimiser moves the action's mean by a small
+  share of its std, so PPO's probability ratios stay near 1 (measured:
+  docs/learned_operators.md). A policy that
   outputs zeros is the scripted operator, so training starts from its score and explores
   around it (residual policy learning: Silver et al. 2018, Johannink et al., ICRA 2019).
+- ``decision_interval``: env steps per decision of the policy, its action held in between
+  (action repeat; the scripted operator of a residual still acts every step). One
+  decision then moves the set-point for long enough to change the return measurably;
+  the rewards of the held steps are summed in training.
+- ``privileged``: the policy's observation ends with the env's ``privileged_observation()``
+  for a privileged critic (:mod:`learned_operators.privileged_critic`); in training the
+  wrapper fills them in, when the policy acts they are zeros (its actor never reads them).
 """
 
 from __future__ import annotations
@@ -52,35 +64,80 @@ class PolicyInput:
         exclude: observation field patterns the policy does not see.
         residual_scale: with a value > 0 the policy's action is a correction of this scale
             to the scripted operator's; 0 is no residual.
+        privileged: whether the observation ends with the env's privileged observation
+            (ValueError for an env that has none).
+        decision_interval: env steps per policy decision (>= 1).
     """
 
-    def __init__(self, env: gym.Env, env_id: str, exclude: Sequence[str] = (), residual_scale: float = 0.0) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        env_id: str,
+        *,
+        exclude: Sequence[str] = (),
+        residual_scale: float = 0.0,
+        privileged: bool = False,
+        decision_interval: int = 1,
+    ) -> None:
         view = operator_view(env)
         if view.observation_layout.mode != "flat":
             raise ValueError('learned operators need obs_mode="flat"')
         if not (np.isfinite(residual_scale) and residual_scale >= 0.0):
             raise ValueError(f"residual_scale must be finite and >= 0, got {residual_scale}")
+        if not (isinstance(decision_interval, int) and decision_interval >= 1):
+            raise ValueError(f"decision_interval must be an integer >= 1 env steps, got {decision_interval!r}")
+        self.decision_interval = decision_interval
+        self._observed = 0
         self.indices = selected_indices(view.observation_layout, exclude)
+        self.privileged_size = len(env.unwrapped.privileged_observation()) if privileged else 0  # type: ignore[attr-defined]
+        if privileged and self.privileged_size == 0:
+            raise ValueError(f"{env_id} has no privileged observation for a privileged critic")
         self.residual_scale = float(residual_scale)
         self._env, self._env_id = env, env_id
         self.scripted = scripted_operator(env_id, env) if self.residual_scale > 0.0 else None
         self._base = np.zeros(env.action_space.shape or (), dtype=np.float32)
 
     @property
+    def action_space(self) -> gym.spaces.Box:
+        """The policy's action space: the env's, or with a residual the correction's range."""
+        space = self._env.action_space
+        if self.scripted is None:
+            return space  # type: ignore[return-value]
+        bound = np.full(space.shape or (), 1.0 / self.residual_scale, dtype=np.float32)
+        return gym.spaces.Box(-bound, bound, dtype=np.float32)
+
+    @property
+    def actor_observation_dim(self) -> int:
+        """The entries the actor sees: the selected fields (the privileged ones follow)."""
+        return len(self.indices)
+
+    @property
     def observation_space(self) -> gym.spaces.Box:
-        return gym.spaces.Box(-np.inf, np.inf, shape=(len(self.indices),), dtype=np.float64)
+        return gym.spaces.Box(-np.inf, np.inf, shape=(self.actor_observation_dim + self.privileged_size,), dtype=np.float64)
 
     def reset(self) -> None:
         """A new episode: a fresh scripted operator (as every benchmark uses one per episode)."""
+        self._observed = 0
         if self.scripted is not None:
             self.scripted = scripted_operator(self._env_id, self._env)
 
-    def observe(self, observation: Observation) -> np.ndarray:
-        """The policy's observation of the env's ``observation``; with a residual, the
-        scripted operator's action for it is taken now (it acts once per observation)."""
+    def observe(self, observation: Observation, privileged: np.ndarray | None = None) -> np.ndarray:
+        """The policy's observation of the env's ``observation``, followed by the
+        ``privileged`` entries (zeros where None) when the run has them; with a residual,
+        the scripted operator's action for it is taken now (it acts once per observation)."""
+        self._observed += 1
         if self.scripted is not None:
             self._base = np.asarray(self.scripted.act(observation), dtype=np.float32)
-        return np.asarray(observation)[self.indices]
+        selected = np.asarray(observation)[self.indices]
+        if self.privileged_size == 0:
+            return selected
+        return np.concatenate([selected, np.zeros(self.privileged_size) if privileged is None else privileged])
+
+    @property
+    def decides(self) -> bool:
+        """Whether the policy decides on the last observed observation (else its last
+        action is held): the first of every ``decision_interval`` of an episode."""
+        return (self._observed - 1) % self.decision_interval == 0
 
     def action(self, policy_action: np.ndarray) -> np.ndarray:
         """The env's action for the policy's action on the last observed observation."""
@@ -90,18 +147,33 @@ class PolicyInput:
 
 
 class PolicyInputWrapper(gym.Wrapper):
-    """The env as the policy sees it during training (:class:`PolicyInput`)."""
+    """The env as the policy sees it during training (:class:`PolicyInput`, whose keyword
+    arguments it takes): one step of the wrapper is one decision of the policy."""
 
-    def __init__(self, env: gym.Env, env_id: str, exclude: Sequence[str] = (), residual_scale: float = 0.0) -> None:
+    def __init__(self, env: gym.Env, env_id: str, **policy_input: Any) -> None:
         super().__init__(env)
-        self.policy_input = PolicyInput(env, env_id, exclude, residual_scale)
+        self.policy_input = PolicyInput(env, env_id, **policy_input)
         self.observation_space = self.policy_input.observation_space
+        self.action_space = self.policy_input.action_space
+        self.actor_observation_dim = self.policy_input.actor_observation_dim
+
+    def _observe(self, observation: Observation) -> np.ndarray:
+        privileged = self.env.unwrapped.privileged_observation() if self.policy_input.privileged_size else None  # type: ignore[attr-defined]
+        return self.policy_input.observe(observation, privileged)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         observation, info = self.env.reset(seed=seed, options=options)
         self.policy_input.reset()
-        return self.policy_input.observe(observation), info
+        return self._observe(observation), info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        observation, reward, terminated, truncated, info = self.env.step(self.policy_input.action(action))
-        return self.policy_input.observe(observation), reward, terminated, truncated, info
+        """One decision: ``decision_interval`` env steps (fewer at the episode's end), the
+        rewards summed."""
+        total = 0.0
+        for _ in range(self.policy_input.decision_interval):
+            observation, reward, terminated, truncated, info = self.env.step(self.policy_input.action(action))
+            total += float(reward)
+            seen = self._observe(observation)
+            if terminated or truncated:
+                break
+        return seen, total, terminated, truncated, info

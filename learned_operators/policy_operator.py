@@ -56,10 +56,12 @@ def algorithm_class(name: str) -> Any:
 class PolicyOperator:
     """Operator that acts with a trained policy (deterministic actions by default) on the
     env's observation: the fields the run selected, normalised as in training when the run
-    used ``normalize``; with a residual run, its action corrects the scripted operator's.
+    used ``normalize``; with a residual run, its action corrects the scripted operator's;
+    with a ``decision_interval`` > 1, it decides on the first of every that many steps
+    and holds its action in between, as in training.
 
     Call :meth:`reset` at the start of each episode (a residual run's scripted operator
-    starts its episode there).
+    and the decision count start their episode there).
     """
 
     def __init__(
@@ -71,6 +73,7 @@ class PolicyOperator:
         self.normalizer = normalizer
         self.config = config
         self.deterministic = deterministic
+        self._held = np.zeros(model.action_space.shape, dtype=np.float32)  # the last decision, held between decisions
 
     @classmethod
     def load(cls, run: str | pathlib.Path, env: gym.Env | None = None, deterministic: bool = True) -> PolicyOperator:
@@ -104,12 +107,12 @@ class PolicyOperator:
         """The operator of ``model`` trained with ``config`` (its observation selection and
         residual set up for ``env``, whose spaces are checked against the policy's)."""
         policy_input = None
-        if config.exclude_observations or config.residual_scale > 0.0:
+        if config.shapes_policy_input:
             if env is None:
-                raise ValueError("it selects observations or acts as a residual: load it with its env")
+                raise ValueError("it selects observations, acts as a residual or has a privileged critic: load it with its env")
             if env.spec is not None and env.spec.id != config.env_id:
                 raise ValueError(f"it was trained on {config.env_id}; this env is {env.spec.id}")
-            policy_input = PolicyInput(env, config.env_id, config.exclude_observations, config.residual_scale)
+            policy_input = PolicyInput(env, config.env_id, **config.policy_input_kwargs)
         if env is not None:
             spaces = {"observation_space": env.observation_space if policy_input is None else policy_input.observation_space,
                       "action_space": env.action_space}  # fmt: skip
@@ -124,10 +127,15 @@ class PolicyOperator:
             self.policy_input.reset()
 
     def act(self, observation: Observation) -> np.ndarray:
-        if self.policy_input is not None:
-            observation = self.policy_input.observe(observation)
+        if self.policy_input is None:
+            return self._decide(np.asarray(observation))
+        seen = self.policy_input.observe(observation)
+        if self.policy_input.decides:
+            self._held = self._decide(seen)
+        return self.policy_input.action(self._held)
+
+    def _decide(self, observation: np.ndarray) -> np.ndarray:
         if self.normalizer is not None:
             observation = self.normalizer.normalize_obs(observation)
         action, _ = self.model.predict(observation, deterministic=self.deterministic)
-        action = np.asarray(action, dtype=np.float32)
-        return action if self.policy_input is None else self.policy_input.action(action)
+        return np.asarray(action, dtype=np.float32)

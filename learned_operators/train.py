@@ -121,12 +121,13 @@ def _annealed_exploration(schedule: tuple[float, float], total: int) -> Any:
     return AnnealedExploration()
 
 
-def make_env(env_id: str, exclude: tuple[str, ...] = (), residual_scale: float = 0.0, **kwargs: Any) -> gym.Env:
-    """``gym.make`` of a TeleCoop id as the policy sees it (:mod:`learned_operators.policy_input`).
-    A subprocess worker unpickles this function, which imports this module and so
-    registers the ids there too."""
+def make_env(env_id: str, policy_input: dict[str, Any] | None = None, **kwargs: Any) -> gym.Env:
+    """``gym.make`` of a TeleCoop id with ``kwargs``, as the policy sees it when
+    ``policy_input`` (:class:`~learned_operators.policy_input.PolicyInput`'s keyword
+    arguments) is given. A subprocess worker unpickles this function, which imports this
+    module and so registers the ids there too."""
     env = gym.make(env_id, **kwargs)
-    return PolicyInputWrapper(env, env_id, exclude, residual_scale) if exclude or residual_scale > 0.0 else env
+    return env if policy_input is None else PolicyInputWrapper(env, env_id, **policy_input)
 
 
 def _checked_algorithm_kwargs(config: TrainConfig, cls: Any) -> dict[str, Any]:
@@ -149,14 +150,21 @@ def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> path
     kwargs = _checked_algorithm_kwargs(config, cls)
     n_envs, normalize = int(config.hyperparams.get("n_envs", 1)), bool(config.hyperparams.get("normalize", True))
     vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
-    make = functools.partial(make_env, config.env_id, config.exclude_observations, config.residual_scale)
+    make = functools.partial(make_env, config.env_id, config.policy_input_kwargs if config.shapes_policy_input else None)
     venv = make_vec_env(make, n_envs=n_envs, seed=config.seed, env_kwargs=config.env_kwargs, vec_env_cls=vec_cls)
     if normalize:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=float(kwargs.get("gamma", 0.99)))
     out.mkdir(parents=True, exist_ok=True)
     config.save(out)
     tensorboard = str(out / "tb") if importlib.util.find_spec("tensorboard") is not None else None
-    model = cls("MlpPolicy", venv, seed=config.seed, device="cpu", verbose=0, tensorboard_log=tensorboard, **kwargs)
+    policy: Any = "MlpPolicy"
+    if config.privileged_critic:
+        from learned_operators.privileged_critic import PrivilegedCriticPolicy
+
+        policy = PrivilegedCriticPolicy
+        actor_dim = int(venv.get_attr("actor_observation_dim")[0])
+        kwargs = {**kwargs, "policy_kwargs": {**kwargs.get("policy_kwargs", {}), "actor_observation_dim": actor_dim}}
+    model = cls(policy, venv, seed=config.seed, device="cpu", verbose=0, tensorboard_log=tensorboard, **kwargs)
     total = int(config.hyperparams.get("n_timesteps", 10_000))
     callbacks = [_seeded_evaluation(config, out, venv, config.eval_freq)]
     if config.log_std_schedule is not None:

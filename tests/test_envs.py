@@ -184,3 +184,26 @@ def test_every_env_class_docstring_is_its_spec_in_the_gymnasium_style(env_id: st
     env.close()
     for section in GYMNASIUM_SECTIONS:
         assert re.search(rf"^ *[\w ,]*{section}\b", doc, re.IGNORECASE | re.MULTILINE), (env_id, section)
+
+
+def test_reach_privileged_observation_is_the_next_targets_and_the_task_state_round_trips() -> None:
+    """The targets after the next switch are drawn in advance: the privileged observation
+    before a switch is what the observation shows after it, and get/set_task_state keeps
+    both sets."""
+    env = gym.make("TeleCoop/ViaPointReach-v0", target_period=0.5)
+    u = unwrap(env, ViaPointReachEnv)
+    layout = u.observation_layout
+    obs, _ = env.reset(seed=3)
+    hold = np.zeros(14, dtype=np.float32)
+    upcoming = u.privileged_observation()
+    assert upcoming.shape == (12,)
+    assert not np.allclose(upcoming[:3], layout.get(obs, "left/target_pos"))
+    state = u.get_task_state()
+    for _ in range(5):  # 0.5 s: the switch
+        obs, *_ = env.step(hold)
+    for i, arm in enumerate(("left", "right")):
+        np.testing.assert_allclose(layout.get(obs, f"{arm}/target_pos"), upcoming[6 * i : 6 * i + 3])
+        np.testing.assert_allclose(layout.get(obs, f"{arm}/target_rot"), upcoming[6 * i + 3 : 6 * i + 6], atol=1e-12)
+    u.set_task_state(state)
+    np.testing.assert_array_equal(u.privileged_observation(), upcoming)
+    env.close()

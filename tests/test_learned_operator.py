@@ -17,6 +17,7 @@ from learned_operators import PolicyOperator, TrainConfig
 from learned_operators.config import default_hyperparams
 from learned_operators.policy_operator import algorithm_class
 from learned_operators.train import train
+from telecoop_envs import ViaPointReachEnv, unwrap
 
 needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None, reason="the train extra is not installed")
 ENV = "TeleCoop/ViaPointReach-v0"
@@ -107,3 +108,43 @@ def test_annealing_is_refused_where_it_means_nothing() -> None:
             TrainConfig(ENV, algo, {}, {"log_std_final": -4.0, **extra})
     with pytest.raises(ValueError, match="finite"):
         TrainConfig(ENV, "ppo", {}, {"log_std_final": float("nan")})
+
+
+@needs_sb3
+def test_a_privileged_critic_sees_the_next_targets_and_the_actor_never_does(tmp_path: pathlib.Path) -> None:
+    """``privileged_critic``: the policy's observation ends with the env's privileged
+    entries; after training, changing them changes the critic's value and leaves the
+    actor's action exactly as it was; the loaded operator acts on zeros there."""
+    import torch
+
+    tiny = _tiny("ppo")
+    hyperparams = {**tiny.hyperparams, "privileged_critic": True}
+    run = train(TrainConfig(ENV, "ppo", tiny.env_kwargs, hyperparams, seed=0, eval_freq=1000, eval_episodes=1), tmp_path, progress=False)
+    env = gym.make(ENV)
+    operator = PolicyOperator.load(run, env)
+    policy, policy_input = operator.model.policy, operator.policy_input
+    assert policy_input is not None
+    obs, _ = env.reset(seed=0)
+    plain = policy_input.observe(obs)
+    assert plain.shape == (policy.actor_observation_dim + 12,) and not plain[policy.actor_observation_dim :].any()
+    privileged = policy_input.observe(obs, unwrap(env, ViaPointReachEnv).privileged_observation())
+    tensors = [torch.as_tensor(operator.normalizer.normalize_obs(x)[None], dtype=torch.float32) for x in (plain, privileged)]
+    with torch.no_grad():
+        means = [policy.get_distribution(t).distribution.mean for t in tensors]
+        values = [policy.predict_values(t) for t in tensors]
+    assert torch.equal(means[0], means[1])
+    assert not torch.equal(values[0], values[1])
+    env.close()
+
+
+def test_a_privileged_critic_is_refused_where_it_means_nothing() -> None:
+    with pytest.raises(ValueError, match="PPO only"):
+        TrainConfig(ENV, "sac", {}, {"privileged_critic": True})
+    with pytest.raises(ValueError, match="true or false"):
+        TrainConfig(ENV, "ppo", {}, {"privileged_critic": "yes"})
+    from learned_operators.policy_input import PolicyInput
+
+    env = gym.make("TeleCoop/DrillWood-v0")
+    with pytest.raises(ValueError, match="no privileged observation"):
+        PolicyInput(env, "TeleCoop/DrillWood-v0", privileged=True)
+    env.close()

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib.util
 import pathlib
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -55,6 +56,52 @@ def test_a_zero_residual_is_the_scripted_operator() -> None:
         twin_obs, *_ = twin.step(action)
     env.close()
     twin.close()
+
+
+def test_a_held_decision_is_one_wrapper_step_of_several_env_steps_and_the_operator_holds_it_too() -> None:
+    """``decision_interval``: one step of the training wrapper is 3 env steps with the
+    policy's correction held, the rewards summed; the operator that acts every env step
+    asks its policy on the first of each 3 and gives the same env actions."""
+    from learned_operators.policy_input import PolicyInputWrapper
+
+    class Recorder(gym.Wrapper):
+        actions: list[np.ndarray] = []
+
+        def step(self, action: np.ndarray) -> Any:
+            self.actions.append(np.array(action))
+            return self.env.step(action)
+
+    spec: dict[str, Any] = {"residual_scale": 0.1, "decision_interval": 3}
+    wrapped = PolicyInputWrapper(Recorder(gym.make(ENV)), ENV, **spec)
+    assert np.all(wrapped.policy_input.action_space.high == pytest.approx(10.0))  # the correction reaches every env action
+    plain = gym.make(ENV)
+    wrapped.reset(seed=2)
+    plain.reset(seed=2)
+    decisions = [np.full(14, 0.5 * k - 1.0, dtype=np.float32) for k in range(4)]
+    rewards = [float(wrapped.step(decision)[1]) for decision in decisions]
+    assert len(Recorder.actions) == 12
+
+    class Decider:  # a policy whose k-th decision is decisions[k]
+        action_space = wrapped.action_space
+        calls = 0
+
+        def predict(self, observation: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
+            Decider.calls += 1
+            return decisions[Decider.calls - 1], None
+
+    operator = PolicyOperator(Decider(), PolicyInput(plain, ENV, **spec))
+    operator.reset()
+    obs, _ = plain.reset(seed=2)
+    per_step = []
+    for recorded in Recorder.actions:
+        action = operator.act(obs)
+        np.testing.assert_array_equal(action, recorded)
+        obs, reward, *_ = plain.step(action)
+        per_step.append(float(reward))
+    assert Decider.calls == 4
+    np.testing.assert_allclose(rewards, np.reshape(per_step, (4, 3)).sum(axis=1))
+    wrapped.close()
+    plain.close()
 
 
 def test_the_evaluation_reports_every_cell_with_its_spread() -> None:

@@ -25,8 +25,9 @@ Hooks named for when they run:
 Readouts, called after ``after_step``: ``task_observation()``, ``get_reward()`` (total and
 named terms, reported in ``info``), ``should_terminate()``, ``task_info()``; and
 ``get_task_state()`` / ``set_task_state(state)``, ``initial_tool_command()``,
-``operator_facts()``. Objects that run in the loop (tick models) are built by the task
-after ``super().__init__()`` and registered with :meth:`TeleCoopEnv.add_tick_model`.
+``operator_facts()``, ``privileged_observation()``. Objects that run in the loop (tick
+models) are built by the task after ``super().__init__()`` and registered with
+:meth:`TeleCoopEnv.add_tick_model`.
 """
 
 from __future__ import annotations
@@ -386,6 +387,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
     def operator_facts(self) -> Any:
         """The task's fixed facts an operator may know (a frozen dataclass), or None."""
         return None
+
+    def privileged_observation(self) -> np.ndarray:
+        """Task state no operator observes, for a training critic only (an asymmetric
+        actor-critic, Pinto et al., RSS 2018): e.g. the task's next random draws, which
+        decide much of the return to come. Never part of the observation. Default: none."""
+        return np.zeros(0)
 
     # ------------------------------------------------------------------ setup helpers
     def _home_configuration(self) -> np.ndarray:

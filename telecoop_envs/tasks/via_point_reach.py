@@ -40,6 +40,18 @@ class ViaPointReachFacts:
     arm_names: tuple[str, ...]
 
 
+@dataclass(frozen=True)
+class ViaPointReachTaskState:
+    """The targets now and next (world positions, m; rotation matrices) and the time of
+    the next switch (s), for :meth:`ViaPointReachEnv.get_task_state`."""
+
+    target_position: np.ndarray
+    target_rotation: np.ndarray
+    upcoming_position: np.ndarray
+    upcoming_rotation: np.ndarray
+    next_switch: float
+
+
 class ViaPointReachEnv(TeleCoopEnv):
     """Both arms reach random synchronous targets.
 
@@ -67,9 +79,14 @@ class ViaPointReachEnv(TeleCoopEnv):
         summed over the arms) plus ``reward_rotation`` (``-rotation_cost_weight`` per rad
         of TCP angle to the target), both in ``info``.
 
+    Privileged Observation
+        ``privileged_observation()``: the targets after the next switch (per arm position
+        and rotation vector, 12 floats), drawn one period in advance. No operator sees
+        them; a training critic may (learned_operators, ``privileged_critic``).
+
     Starting State
         The home posture plus uniform joint noise of ``reset_noise_scale``; the first
-        targets drawn at reset (``np_random``).
+        targets and the ones after them drawn at reset (``np_random``).
 
     Episode End
         Never terminated; truncated by the time limit (200 steps, 20 s) or a divergence
@@ -114,24 +131,35 @@ class ViaPointReachEnv(TeleCoopEnv):
             )
         self.target_position = np.zeros((self.n_arms, 3))
         self.target_rotation = np.tile(np.eye(3), (self.n_arms, 1, 1))
+        self.upcoming_position, self.upcoming_rotation = self.target_position.copy(), self.target_rotation.copy()
         self._next_switch = 0.0
 
-    def _draw_targets(self) -> None:
+    def _draw_target_set(self) -> tuple[np.ndarray, np.ndarray]:
+        """One target pose per arm (world positions, m, and rotation matrices), from ``np_random``."""
         low, high = (np.asarray(corner) for corner in TARGET_BOX_FROM_BASE)
+        positions, rotations = np.zeros((self.n_arms, 3)), np.zeros((self.n_arms, 3, 3))
         for i, arm in enumerate(self.arms):
-            self.target_position[i] = arm.base_position + self.np_random.uniform(low, high)
+            positions[i] = arm.base_position + self.np_random.uniform(low, high)
             direction = self.np_random.normal(size=3)
             direction /= np.linalg.norm(direction)
             angle = self.np_random.uniform(0.0, self.max_target_tilt)
-            self.target_rotation[i] = rotvec_to_matrix(direction * angle) @ self.nominal_rotations[i]
+            rotations[i] = rotvec_to_matrix(direction * angle) @ self.nominal_rotations[i]
+        return positions, rotations
+
+    def _switch_targets(self) -> None:
+        """The upcoming targets become the current ones and the next are drawn; the set
+        after the current one is always drawn in advance (the privileged observation)."""
+        self.target_position, self.target_rotation = self.upcoming_position, self.upcoming_rotation
+        self.upcoming_position, self.upcoming_rotation = self._draw_target_set()
         self._next_switch = self.data.time + self.target_period
 
     def initialize_episode(self) -> None:
-        self._draw_targets()
+        self.upcoming_position, self.upcoming_rotation = self._draw_target_set()
+        self._switch_targets()
 
     def after_step(self) -> None:
         if self.data.time >= self._next_switch - 1e-9:
-            self._draw_targets()
+            self._switch_targets()
 
     def task_observation_fields(self) -> list[ObservationField]:
         fields = []
@@ -149,6 +177,26 @@ class ViaPointReachEnv(TeleCoopEnv):
             values[f"{arm.name}/target_rot"] = orientation_error(self.target_rotation[i], self.nominal_rotations[i])
         values["time_to_switch"] = np.array([self._next_switch - self.data.time])
         return values
+
+    def privileged_observation(self) -> np.ndarray:
+        """The upcoming targets, which no operator observes: per arm the position (world,
+        m) and the orientation from nominal (rotation vector, rad), left first (12 floats)."""
+        rotations = [orientation_error(self.upcoming_rotation[i], self.nominal_rotations[i]) for i in range(self.n_arms)]
+        return np.concatenate([np.concatenate([p, r]) for p, r in zip(self.upcoming_position, rotations, strict=True)])
+
+    def get_task_state(self) -> ViaPointReachTaskState:
+        return ViaPointReachTaskState(
+            target_position=self.target_position.copy(),
+            target_rotation=self.target_rotation.copy(),
+            upcoming_position=self.upcoming_position.copy(),
+            upcoming_rotation=self.upcoming_rotation.copy(),
+            next_switch=self._next_switch,
+        )
+
+    def set_task_state(self, state: ViaPointReachTaskState) -> None:
+        self.target_position, self.target_rotation = state.target_position.copy(), state.target_rotation.copy()
+        self.upcoming_position, self.upcoming_rotation = state.upcoming_position.copy(), state.upcoming_rotation.copy()
+        self._next_switch = state.next_switch
 
     def operator_facts(self) -> ViaPointReachFacts:
         return ViaPointReachFacts(arm_names=tuple(arm.name for arm in self.arms))
