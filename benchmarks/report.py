@@ -406,6 +406,27 @@ def _evaluation_tables(record: dict[str, Any]) -> Sequence[Table]:
     return [metric_table(rows, [*columns, *((m, m, 2) for m in metrics)], "operator / controller / delay (s)")]
 
 
+def _reach_probes_tables(record: dict[str, Any]) -> Sequence[Table]:
+    held = record["held_offset"]
+    cost = record["offset_cost"]
+    blends = list(next(iter(record["anticipation"].values()))["return_by_blend"])
+    return [
+        Table(
+            [f"steps +{held['offset']:g} held", "TCP peak displacement (mm)"],
+            [[k, _f(v)] for k, v in held["tcp_peak_displacement_mm"].items()],
+        ),
+        Table(
+            ["constant offset eps", "return change (mean of directions)"],
+            [[k, _f(v["mean"], 3)] for k, v in cost["by_eps"].items()] + [["fitted exponent", _f(cost["exponent"], 2)]],
+        ),
+        Table(
+            ["delay (s)", "lead time (s)", *(f"blend {b}" for b in blends), "gain per blend at 0"],
+            [[d, _f(c["lead_time_s"]), *(_f(r, 2) for r in c["return_by_blend"].values()), _f(c["gain_per_blend_at_0"])]
+             for d, c in record["anticipation"].items()],
+        ),
+    ]  # fmt: skip
+
+
 def _named(
     title: str, tables: Callable[[dict[str, Any]], Sequence[Table]], image: str | None = None
 ) -> Callable[[dict[str, Any]], Section]:
@@ -441,6 +462,7 @@ MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
         "Learned against scripted operators: ViaPointReach", _evaluation_tables, "evaluation_viapointreach.png"
     ),
     "evaluation_drillwood": _named("Learned against scripted operators: DrillWood", _evaluation_tables, "evaluation_drillwood.png"),
+    "reach_learning_probes": _named("What a learner faces on ViaPointReach (probes of the scripted operator)", _reach_probes_tables),
     "speed": speed_tables,
     "throughput": throughput_tables,
 }

@@ -4,9 +4,10 @@ from scripted_operators.carry_operator import CarryCommand, CarryOperator
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
-from scripted_operators.via_point_reach_operator import ViaPointReachOperator
+from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
 
 __all__ = [
+    "AnticipatingReachOperator",
     "CarryCommand",
     "CarryOperator",
     "DrillingCommand",

@@ -4,6 +4,10 @@ It reads the targets from the observation (the same one a learned policy gets) a
 for them as via-points: in absolute mode it sends the target itself, in delta mode it
 steps the set-point toward the target, one clipped step per action. The orientation
 fields of the observation are rotation vectors from the nominal tool orientation.
+
+:class:`AnticipatingReachOperator` also heads for the target box's centre shortly before
+each switch: a reference for what anticipating the switches is worth (the learned
+operators' target, docs/learned_operators.md).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ class ViaPointReachOperator:
         self._action_map = view.action_map
         self._arms = view.task.arm_names
         self._nominal = view.nominal_rotations
+        self._box_centres = np.asarray(view.task.target_box_centres)
 
     def _poses(self, observation: Observation, kind: str) -> tuple[np.ndarray, np.ndarray]:
         get = self._layout.get
@@ -39,8 +44,39 @@ class ViaPointReachOperator:
         )
         return position, rotation
 
+    def goal(self, observation: Observation) -> tuple[np.ndarray, np.ndarray]:
+        """The poses to ask for, per arm: positions (world, m) and rotation matrices. Here
+        the observed targets."""
+        return self._poses(observation, "target")
+
     def act(self, observation: Observation) -> np.ndarray:
-        target_pos, target_rot = self._poses(observation, "target")
+        target_pos, target_rot = self.goal(observation)
         setpoint_pos, setpoint_rot = self._poses(observation, "setpoint")
         tool = np.stack([self._layout.get(observation, f"{arm}/tool_command")[0] for arm in self._arms])
         return self._action_map.encode(target_pos, target_rot, tool, setpoint_pos, setpoint_rot)
+
+
+class AnticipatingReachOperator(ViaPointReachOperator):
+    """The scripted operator that, in the last ``lead_time`` s before each switch (by the
+    observed ``time_to_switch``), asks for a point ``blend`` of the way from each target to
+    the centre of its arm's target box, where the next target is expected.
+
+    Args:
+        env: a ViaPointReach env.
+        lead_time: how long before a switch it starts heading for the centre, s (>= 0).
+        blend: how far toward the centre, 0 (the plain scripted operator) to 1.
+    """
+
+    def __init__(self, env: gym.Env, lead_time: float = 0.6, blend: float = 1.0) -> None:
+        super().__init__(env)
+        if not (np.isfinite(lead_time) and lead_time >= 0.0):
+            raise ValueError(f"lead_time must be finite and >= 0 s, got {lead_time}")
+        if not (np.isfinite(blend) and 0.0 <= blend <= 1.0):
+            raise ValueError(f"blend must be in [0, 1], got {blend}")
+        self.lead_time, self.blend = float(lead_time), float(blend)
+
+    def goal(self, observation: Observation) -> tuple[np.ndarray, np.ndarray]:
+        position, rotation = super().goal(observation)
+        if self._layout.get(observation, "time_to_switch")[0] < self.lead_time:
+            position = (1.0 - self.blend) * position + self.blend * self._box_centres
+        return position, rotation

@@ -35,9 +35,11 @@ SUCCESS_ROTATION_TOLERANCE = 0.05  # rad
 
 @dataclass(frozen=True)
 class ViaPointReachFacts:
-    """What the reach operator knows of its task: the arms, in action order."""
+    """What the reach operator knows of its task: the arms, in action order, and the centre
+    of each arm's target box (world frame, m), where its next target is expected."""
 
     arm_names: tuple[str, ...]
+    target_box_centres: tuple[tuple[float, ...], ...]
 
 
 @dataclass(frozen=True)
@@ -199,7 +201,11 @@ class ViaPointReachEnv(TeleCoopEnv):
         self._next_switch = state.next_switch
 
     def operator_facts(self) -> ViaPointReachFacts:
-        return ViaPointReachFacts(arm_names=tuple(arm.name for arm in self.arms))
+        centre = np.mean(TARGET_BOX_FROM_BASE, axis=0)
+        return ViaPointReachFacts(
+            arm_names=tuple(arm.name for arm in self.arms),
+            target_box_centres=tuple(tuple(float(x) for x in arm.base_position + centre) for arm in self.arms),
+        )
 
     def target_errors(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-arm distance (m) and angle (rad) from the TCP to the task target."""
