@@ -148,3 +148,13 @@ def test_a_privileged_critic_is_refused_where_it_means_nothing() -> None:
     with pytest.raises(ValueError, match="no privileged observation"):
         PolicyInput(env, "TeleCoop/DrillWood-v0", privileged=True)
     env.close()
+
+
+def test_every_documented_experiment_config_loads() -> None:
+    """The runs docs/learned_operators.md reports rerun from their configs (``--config``)."""
+    folder = pathlib.Path(__file__).parents[1] / "learned_operators" / "experiments"
+    configs = sorted(folder.glob("*.json"))
+    assert configs
+    for path in configs:
+        config = TrainConfig.load(path)
+        assert config.env_id == ENV and config.algo == "ppo", path.name
