@@ -109,7 +109,10 @@ class PolicyOperator:
         policy_input = None
         if config.shapes_policy_input:
             if env is None:
-                raise ValueError("it selects observations, acts as a residual or has a privileged critic: load it with its env")
+                raise ValueError(
+                    "its input differs from the env's (selected fields, a residual, a privileged critic or held decisions): "
+                    "load it with its env"
+                )
             if env.spec is not None and env.spec.id != config.env_id:
                 raise ValueError(f"it was trained on {config.env_id}; this env is {env.spec.id}")
             policy_input = PolicyInput(env, config.env_id, **config.policy_input_kwargs)
