@@ -195,8 +195,11 @@ def test_reach_privileged_observation_is_the_next_targets_and_the_task_state_rou
     layout = u.observation_layout
     obs, _ = env.reset(seed=3)
     hold = np.zeros(14, dtype=np.float32)
-    upcoming = u.privileged_observation()
-    assert upcoming.shape == (12,)
+    privileged = u.privileged_observation()
+    upcoming = privileged[:12]
+    assert privileged.shape == (20,)
+    distance, angle = u.target_errors()
+    np.testing.assert_allclose(privileged[12:16], np.concatenate([distance, angle]))
     assert not np.allclose(upcoming[:3], layout.get(obs, "left/target_pos"))
     state = u.get_task_state()
     for _ in range(5):  # 0.5 s: the switch
@@ -205,5 +208,5 @@ def test_reach_privileged_observation_is_the_next_targets_and_the_task_state_rou
         np.testing.assert_allclose(layout.get(obs, f"{arm}/target_pos"), upcoming[6 * i : 6 * i + 3])
         np.testing.assert_allclose(layout.get(obs, f"{arm}/target_rot"), upcoming[6 * i + 3 : 6 * i + 6], atol=1e-12)
     u.set_task_state(state)
-    np.testing.assert_array_equal(u.privileged_observation(), upcoming)
+    np.testing.assert_array_equal(u.privileged_observation()[:12], upcoming)
     env.close()

@@ -126,7 +126,7 @@ def test_a_privileged_critic_sees_the_next_targets_and_the_actor_never_does(tmp_
     assert policy_input is not None
     obs, _ = env.reset(seed=0)
     plain = policy_input.observe(obs)
-    assert plain.shape == (policy.actor_observation_dim + 12,) and not plain[policy.actor_observation_dim :].any()
+    assert plain.shape == (policy.actor_observation_dim + 20,) and not plain[policy.actor_observation_dim :].any()
     privileged = policy_input.observe(obs, unwrap(env, ViaPointReachEnv).privileged_observation())
     tensors = [torch.as_tensor(operator.normalizer.normalize_obs(x)[None], dtype=torch.float32) for x in (plain, privileged)]
     with torch.no_grad():

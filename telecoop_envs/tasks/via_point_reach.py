@@ -83,8 +83,9 @@ class ViaPointReachEnv(TeleCoopEnv):
 
     Privileged Observation
         ``privileged_observation()``: the targets after the next switch (per arm position
-        and rotation vector, 12 floats), drawn one period in advance. No operator sees
-        them; a training critic may (learned_operators, ``privileged_critic``).
+        and rotation vector, 12 floats), drawn one period in advance, then the TCPs'
+        distances and angles to the current and the upcoming targets (8 floats). No
+        operator sees them; a training critic may (learned_operators, ``privileged_critic``).
 
     Starting State
         The home posture plus uniform joint noise of ``reset_noise_scale``; the first
@@ -181,10 +182,15 @@ class ViaPointReachEnv(TeleCoopEnv):
         return values
 
     def privileged_observation(self) -> np.ndarray:
-        """The upcoming targets, which no operator observes: per arm the position (world,
-        m) and the orientation from nominal (rotation vector, rad), left first (12 floats)."""
+        """For a training critic (20 floats): the upcoming targets, which no operator
+        observes, per arm the position (world, m) and the orientation from nominal
+        (rotation vector, rad), left first; then the TCPs' distances (m) and angles (rad)
+        to the current and to the upcoming targets, the terms the reward and the return to
+        come are made of."""
         rotations = [orientation_error(self.upcoming_rotation[i], self.nominal_rotations[i]) for i in range(self.n_arms)]
-        return np.concatenate([np.concatenate([p, r]) for p, r in zip(self.upcoming_position, rotations, strict=True)])
+        upcoming = [np.concatenate([p, r]) for p, r in zip(self.upcoming_position, rotations, strict=True)]
+        errors = (*self.target_errors(), *self.pose_errors(self.upcoming_position, self.upcoming_rotation))
+        return np.concatenate([*upcoming, *errors])
 
     def get_task_state(self) -> ViaPointReachTaskState:
         return ViaPointReachTaskState(
