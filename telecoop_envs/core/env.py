@@ -389,9 +389,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         return None
 
     def privileged_observation(self) -> np.ndarray:
-        """Task state no operator observes, for a training critic only (an asymmetric
-        actor-critic, Pinto et al., RSS 2018): e.g. the task's next random draws, which
-        decide much of the return to come. Never part of the observation. Default: none."""
+        """What a training critic may read besides the observation (an asymmetric
+        actor-critic, Pinto et al., RSS 2018): task state no operator observes, e.g. the
+        task's next random draws, and the terms the return to come is made of. Never part
+        of the observation, never seen by an operator. Default: none."""
         return np.zeros(0)
 
     # ------------------------------------------------------------------ setup helpers
