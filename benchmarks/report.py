@@ -399,10 +399,16 @@ def throughput_tables(record: dict[str, Any]) -> Sequence[Table]:
     ]
 
 
+def _paired(cell: dict[str, Any]) -> str:
+    d = cell.get("return_minus_scripted")
+    return "-" if d is None else f"{d['mean']:+.2f} (s.e. {_f(d['standard_error'], 2)})"
+
+
 def _evaluation_tables(record: dict[str, Any]) -> Sequence[Table]:
-    columns = [("return", "return", 1), ("success_rate", "success rate", 2), ("diverged", "diverged", 0)]
+    columns = [("return", "return", 1), ("paired", "minus scripted, same seeds", 0)]
+    columns += [("success_rate", "success rate", 2), ("diverged", "diverged", 0)]
     metrics = sorted({m for cell in record["cells"].values() for m in cell.get("metrics", {})})
-    rows = {name: {**cell, **cell.get("metrics", {})} for name, cell in record["cells"].items()}
+    rows = {name: {**cell, **cell.get("metrics", {}), "paired": _paired(cell)} for name, cell in record["cells"].items()}
     return [metric_table(rows, [*columns, *((m, m, 2) for m in metrics)], "operator / controller / delay (s)")]
 
 

@@ -53,6 +53,11 @@ class TrainConfig:
         seed: seeds the envs (``seed + i`` for env i) and the algorithm.
         eval_freq: env steps between evaluations (the best checkpoint is kept).
         eval_episodes: episodes per evaluation (seeds 1000...).
+        env_kwargs_per_env: optional variants of the env: training env ``i`` runs
+            ``env_kwargs`` updated with entry ``i % len`` (e.g. one channel delay per
+            worker, so that one policy trains under several; domain randomisation over
+            the workers). ``n_envs`` must be a multiple of its length, so each variant
+            gets the same share of the samples. The evaluations run ``env_kwargs``.
     """
 
     env_id: str
@@ -62,6 +67,7 @@ class TrainConfig:
     seed: int = 0
     eval_freq: int = 5_000
     eval_episodes: int = 3
+    env_kwargs_per_env: list[dict[str, Any]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.env_id not in telecoop_envs.ENVIRONMENTS:
@@ -93,6 +99,16 @@ class TrainConfig:
             raise ValueError(f"privileged_critic must be true or false, got {privileged!r}")
         if privileged and self.algo != "ppo":
             raise ValueError("privileged_critic gives PPO's state-value critic the privileged observation: PPO only")
+        variants = self.env_kwargs_per_env
+        if not (isinstance(variants, list) and all(isinstance(v, dict) and all(isinstance(k, str) for k in v) for v in variants)):
+            raise ValueError(f"env_kwargs_per_env must be a list of env kwargs dicts, got {variants!r}")
+        if variants and int(self.hyperparams.get("n_envs", 1)) % len(variants):
+            raise ValueError(f"n_envs ({self.hyperparams.get('n_envs', 1)}) must be a multiple of the {len(variants)} env_kwargs_per_env")
+
+    def worker_env_kwargs(self, rank: int) -> dict[str, Any]:
+        """The kwargs of training env ``rank``: ``env_kwargs`` with its variant's."""
+        variant = self.env_kwargs_per_env[rank % len(self.env_kwargs_per_env)] if self.env_kwargs_per_env else {}
+        return {**self.env_kwargs, **variant}
 
     @property
     def log_std_schedule(self) -> tuple[float, float] | None:

@@ -17,6 +17,11 @@ Reported per cell, with the standard deviation over episodes: the return, the su
 rate (``info["is_success"]`` at the episode's end), the episode length, divergences, and
 the task's metrics (:data:`TASK_METRICS`: ViaPointReach's mean distance to the targets;
 the drilling envs' hole error, depth and mean thrust; the carrying envs' return error).
+Each cell keeps its per-episode returns by seed; when ``scripted`` is evaluated too, every
+other cell gets ``return_minus_scripted``: its return minus the scripted operator's on the
+same seed, same controller and delay (mean, standard deviation, standard error). Seeds
+set most of a return's spread (the targets drawn), so this paired difference is what
+says whether an operator beats the scripted one.
 Writes ``<out>/<name>.json`` (the command that made it inside) and ``<out>/<name>.png``.
 """
 
@@ -148,13 +153,18 @@ def _spread(values: list[float]) -> dict[str, float]:
     return {"mean": float(v.mean()) if v.size else float("nan"), "std": float(v.std()) if v.size else float("nan"), "n": int(v.size)}
 
 
+def _cell_key(operator: str, controller: str, delay: float) -> str:
+    return f"{operator}/{controller}/{delay:g}"
+
+
 def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
     """Per cell (``operator/controller/delay``): return, success rate, length and metrics
-    with their spread over episodes; divergences counted."""
+    with their spread over episodes; divergences counted; the returns by seed; and, when
+    the scripted operator ran the same cell's seeds, the paired ``return_minus_scripted``."""
     cells: dict[str, list[EpisodeResult]] = {}
-    for r in results:
-        cells.setdefault(f"{r.operator}/{r.controller}/{r.delay:g}", []).append(r)
-    summary = {}
+    for r in sorted(results, key=lambda r: r.seed):
+        cells.setdefault(_cell_key(r.operator, r.controller, r.delay), []).append(r)
+    summary: dict[str, dict[str, Any]] = {}
     for key, runs in cells.items():
         metric_names = sorted({m for r in runs for m in r.metrics})
         summary[key] = {
@@ -162,8 +172,21 @@ def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
             "return": _spread([r.episode_return for r in runs]), "success_rate": float(np.mean([r.success for r in runs])),
             "length": _spread([float(r.length) for r in runs]), "diverged": sum(r.diverged for r in runs),
             "metrics": {m: _spread([r.metrics.get(m, float("nan")) for r in runs]) for m in metric_names},
+            "returns_by_seed": {str(r.seed): r.episode_return for r in runs},
         }  # fmt: skip
+    for cell in summary.values():
+        scripted = summary.get(_cell_key("scripted", cell["controller"], cell["delay_s"]))
+        paired = scripted is not None and scripted["returns_by_seed"].keys() == cell["returns_by_seed"].keys()
+        if cell["operator"] != "scripted" and scripted is not None and paired:
+            cell["return_minus_scripted"] = _paired_difference(cell["returns_by_seed"], scripted["returns_by_seed"])
     return summary
+
+
+def _paired_difference(returns: dict[str, float], baseline: dict[str, float]) -> dict[str, float]:
+    """Mean, standard deviation and standard error of ``returns - baseline`` seed by seed."""
+    d = np.array([returns[seed] - baseline[seed] for seed in returns], dtype=np.float64)
+    std = float(d.std(ddof=1)) if d.size > 1 else float("nan")
+    return {"mean": float(d.mean()), "std": std, "standard_error": std / float(np.sqrt(d.size)), "n": int(d.size)}
 
 
 def plot(summary: dict[str, Any], title: str, path: pathlib.Path) -> None:
@@ -179,7 +202,7 @@ def plot(summary: dict[str, Any], title: str, path: pathlib.Path) -> None:
     width = 0.8 / max(len(operators), 1)
     for ax, controller in zip(axes[0], controllers, strict=True):
         for k, operator in enumerate(operators):
-            cells = [summary.get(f"{operator}/{controller}/{d:g}") for d in delays]
+            cells = [summary.get(_cell_key(operator, controller, d)) for d in delays]
             means = [c["return"]["mean"] if c else np.nan for c in cells]
             stds = [c["return"]["std"] if c else 0.0 for c in cells]
             ax.bar(np.arange(len(delays)) + k * width, means, width, yerr=stds, label=operator, capsize=2)
@@ -245,8 +268,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     plot(summary, f"{args.env}: {args.episodes} episodes per bar (seeds {EVALUATION_SEED}...)", args.out / f"{name}.png")
     for key, cell in summary.items():
         metrics = ", ".join(f"{m} {v['mean']:.2f}" for m, v in cell["metrics"].items())
-        print(f"{key:36s} return {cell['return']['mean']:8.2f} +- {cell['return']['std']:6.2f}  success {cell['success_rate']:.2f}  "
-              f"diverged {cell['diverged']}  {metrics}")  # fmt: skip
+        paired = cell.get("return_minus_scripted")
+        versus = f"  minus scripted {paired['mean']:+.3f} (s.e. {paired['standard_error']:.3f})" if paired else ""
+        print(f"{key:36s} return {cell['return']['mean']:8.2f} +- {cell['return']['std']:6.2f}{versus}  "
+              f"success {cell['success_rate']:.2f}  diverged {cell['diverged']}  {metrics}")  # fmt: skip
     print(f"wrote {path}")
     return summary
 

@@ -130,6 +130,17 @@ def make_env(env_id: str, policy_input: dict[str, Any] | None = None, **kwargs: 
     return env if policy_input is None else PolicyInputWrapper(env, env_id, **policy_input)
 
 
+def _training_env(config: TrainConfig, rank: int) -> gym.Env:
+    """Training env ``rank`` (its kwargs :meth:`TrainConfig.worker_env_kwargs`), as SB3's
+    ``make_vec_env`` builds one: its action space seeded ``seed + rank``, in a ``Monitor``."""
+    from stable_baselines3.common.monitor import Monitor
+
+    policy_input = config.policy_input_kwargs if config.shapes_policy_input else None
+    env = make_env(config.env_id, policy_input, **config.worker_env_kwargs(rank))
+    env.action_space.seed(config.seed + rank)
+    return Monitor(env)
+
+
 def _checked_algorithm_kwargs(config: TrainConfig, cls: Any) -> dict[str, Any]:
     accepted = set(inspect.signature(cls.__init__).parameters)
     unknown = sorted(set(config.algorithm_kwargs) - accepted)
@@ -142,16 +153,15 @@ def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> path
     """Run ``config``; returns the run folder ``out`` (see the module docstring)."""
     import torch
     from stable_baselines3.common.callbacks import CallbackList
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
     torch.set_num_threads(1)  # the policies are small MLPs: threads only contend with the env workers
     cls = algorithm_class(config.algo)
     kwargs = _checked_algorithm_kwargs(config, cls)
     n_envs, normalize = int(config.hyperparams.get("n_envs", 1)), bool(config.hyperparams.get("normalize", True))
     vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
-    make = functools.partial(make_env, config.env_id, config.policy_input_kwargs if config.shapes_policy_input else None)
-    venv = make_vec_env(make, n_envs=n_envs, seed=config.seed, env_kwargs=config.env_kwargs, vec_env_cls=vec_cls)
+    venv: VecEnv = vec_cls([functools.partial(_training_env, config, rank) for rank in range(n_envs)])
+    venv.seed(config.seed)
     if normalize:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, gamma=float(kwargs.get("gamma", 0.99)))
     out.mkdir(parents=True, exist_ok=True)

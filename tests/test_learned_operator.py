@@ -16,7 +16,7 @@ import telecoop_envs  # noqa: F401  (registers the environments)
 from learned_operators import PolicyOperator, TrainConfig
 from learned_operators.config import default_hyperparams
 from learned_operators.policy_operator import algorithm_class
-from learned_operators.train import train
+from learned_operators.train import _training_env, train
 from telecoop_envs import ViaPointReachEnv, unwrap
 
 needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None, reason="the train extra is not installed")
@@ -80,6 +80,26 @@ def test_bad_configs_raise_naming_what_is_wrong(tmp_path: pathlib.Path) -> None:
     path.write_text(json.dumps({"env_id": ENV, "algo": "sac", "learning_rat": 1e-3}))
     with pytest.raises(ValueError, match="learning_rat"):
         TrainConfig.load(path)
+
+
+@needs_sb3
+def test_each_training_env_runs_its_variant_of_the_env(tmp_path: pathlib.Path) -> None:
+    base = _tiny("ppo")
+    config = TrainConfig(ENV, "ppo", base.env_kwargs, base.hyperparams, eval_freq=100, eval_episodes=1,
+                         env_kwargs_per_env=[{"delay": 0.0}, {"delay": 1.0}])  # fmt: skip
+    delays = []
+    for rank in range(4):
+        env = _training_env(config, rank)
+        delays.append(unwrap(env, ViaPointReachEnv).link.channel.delay)
+        assert unwrap(env, ViaPointReachEnv).controller_name == "fic"  # the shared kwargs stay
+        env.close()
+    assert delays == [0.0, 1.0, 0.0, 1.0]
+    run = train(config, tmp_path, progress=False)
+    assert TrainConfig.load(run / "config.json") == config
+    with pytest.raises(ValueError, match="multiple of the 3 env_kwargs_per_env"):
+        TrainConfig(ENV, "ppo", {}, {"n_envs": 2}, env_kwargs_per_env=[{"delay": 0.0}, {"delay": 0.25}, {"delay": 1.0}])
+    with pytest.raises(ValueError, match="list of env kwargs dicts"):
+        TrainConfig(ENV, "ppo", {}, {"n_envs": 2}, env_kwargs_per_env=[0.5])  # type: ignore[list-item]
 
 
 @needs_sb3

@@ -116,6 +116,16 @@ def test_the_evaluation_reports_every_cell_with_its_spread() -> None:
     assert summary["scripted/fic/0"]["metrics"]["target_error_mm"]["mean"] < summary["random/fic/0"]["metrics"]["target_error_mm"]["mean"]
 
 
+def test_the_evaluation_pairs_every_operator_with_the_scripted_one_seed_by_seed() -> None:
+    summary = evaluate(ENV, ["random", "scripted"], controllers=["fic"], delays=[0.0], episodes=2)
+    scripted, random = summary["scripted/fic/0"], summary["random/fic/0"]
+    assert list(random["returns_by_seed"]) == ["1000", "1001"] and "return_minus_scripted" not in scripted
+    differences = [random["returns_by_seed"][s] - scripted["returns_by_seed"][s] for s in ("1000", "1001")]
+    paired = random["return_minus_scripted"]
+    assert paired["n"] == 2 and paired["mean"] == pytest.approx(np.mean(differences)) and paired["mean"] < -10.0
+    assert paired["standard_error"] == pytest.approx(np.std(differences, ddof=1) / np.sqrt(2))
+
+
 def test_an_unknown_operator_or_a_policy_of_another_env_is_refused() -> None:
     with pytest.raises(FileNotFoundError, match="neither a training run"):
         run_episode(ENV, {}, "no-such-policy", "fic", 0.0, 1000)
