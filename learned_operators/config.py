@@ -57,7 +57,9 @@ class TrainConfig:
             ``env_kwargs`` updated with entry ``i % len`` (e.g. one channel delay per
             worker, so that one policy trains under several; domain randomisation over
             the workers). ``n_envs`` must be a multiple of its length, so each variant
-            gets the same share of the samples. The evaluations run ``env_kwargs``.
+            gets the same share of the samples. The evaluations during training then run
+            every variant (:attr:`evaluation_env_kwargs`), so the best checkpoint is the
+            best over all of them.
     """
 
     env_id: str
@@ -104,6 +106,12 @@ class TrainConfig:
             raise ValueError(f"env_kwargs_per_env must be a list of env kwargs dicts, got {variants!r}")
         if variants and int(self.hyperparams.get("n_envs", 1)) % len(variants):
             raise ValueError(f"n_envs ({self.hyperparams.get('n_envs', 1)}) must be a multiple of the {len(variants)} env_kwargs_per_env")
+
+    @property
+    def evaluation_env_kwargs(self) -> list[dict[str, Any]]:
+        """The env kwargs each evaluation during training runs: ``env_kwargs`` with each
+        variant's, or ``env_kwargs`` alone."""
+        return [{**self.env_kwargs, **variant} for variant in self.env_kwargs_per_env] or [dict(self.env_kwargs)]
 
     def worker_env_kwargs(self, rank: int) -> dict[str, Any]:
         """The kwargs of training env ``rank``: ``env_kwargs`` with its variant's."""

@@ -59,16 +59,18 @@ def score(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.
 def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every: int) -> Any:
     """A callback that, every ``every`` env steps, scores the policy as it is on the fixed
     evaluation seeds (:func:`score`, deterministic actions, the training's normalisation
-    as it is then) and keeps the best, by success rate first and return second (a
+    as it is then) under each of :attr:`TrainConfig.evaluation_env_kwargs`, averages the
+    scores over them, and keeps the best, by success rate first and return second (a
     task's return can rise while its success falls: README): ``best_model.zip`` with its
-    normalisation ``best_vecnormalize.pkl``, and the scores in ``evaluations.json``."""
+    normalisation ``best_vecnormalize.pkl``, and the scores in ``evaluations.json`` (with
+    each variant's when there are several)."""
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     class SeededEvaluation(BaseCallback):
         def __init__(self) -> None:
             super().__init__()
-            self.best, self.history = (-np.inf, -np.inf), list[dict[str, float]]()
+            self.best, self.history = (-np.inf, -np.inf), list[dict[str, Any]]()
             self._next = every
 
         def _on_step(self) -> bool:
@@ -80,8 +82,15 @@ def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every:
             def operator(env: gym.Env) -> PolicyOperator:
                 return PolicyOperator.for_run(self.model, config, env, normalizer)
 
-            success, mean = score(config.env_id, config.env_kwargs, operator, config.eval_episodes)
-            self.history.append({"timesteps": int(self.num_timesteps), "success_rate": success, "mean_return": mean})
+            variants = config.evaluation_env_kwargs
+            scores = [score(config.env_id, kwargs, operator, config.eval_episodes) for kwargs in variants]
+            success, mean = (float(np.mean(column)) for column in zip(*scores, strict=True))
+            entry: dict[str, Any] = {"timesteps": int(self.num_timesteps), "success_rate": success, "mean_return": mean}
+            if len(variants) > 1:
+                entry["variants"] = [
+                    {"env_kwargs": kwargs, "success_rate": s, "mean_return": m} for kwargs, (s, m) in zip(variants, scores, strict=True)
+                ]
+            self.history.append(entry)
             (out / "evaluations.json").write_text(json.dumps(self.history, indent=1))
             self.logger.record("eval/mean_return", mean)
             self.logger.record("eval/success_rate", success)

@@ -96,6 +96,9 @@ def test_each_training_env_runs_its_variant_of_the_env(tmp_path: pathlib.Path) -
     assert delays == [0.0, 1.0, 0.0, 1.0]
     run = train(config, tmp_path, progress=False)
     assert TrainConfig.load(run / "config.json") == config
+    for evaluation in json.loads((run / "evaluations.json").read_text()):  # the best checkpoint is the best over both
+        assert [v["env_kwargs"]["delay"] for v in evaluation["variants"]] == [0.0, 1.0]
+        assert evaluation["mean_return"] == pytest.approx(np.mean([v["mean_return"] for v in evaluation["variants"]]))
     with pytest.raises(ValueError, match="multiple of the 3 env_kwargs_per_env"):
         TrainConfig(ENV, "ppo", {}, {"n_envs": 2}, env_kwargs_per_env=[{"delay": 0.0}, {"delay": 0.25}, {"delay": 1.0}])
     with pytest.raises(ValueError, match="list of env kwargs dicts"):
@@ -175,6 +178,7 @@ def test_every_documented_experiment_config_loads() -> None:
     folder = pathlib.Path(__file__).parents[1] / "learned_operators" / "experiments"
     configs = sorted(folder.glob("*.json"))
     assert configs
+    listed = (folder / "README.md").read_text()
     for path in configs:
         config = TrainConfig.load(path)
-        assert config.env_id == ENV and config.algo == "ppo", path.name
+        assert config.env_id in telecoop_envs.ENVIRONMENTS and f"`{path.name}`" in listed, path.name
