@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import telecoop_envs  # noqa: F401  (registers the environments)
+import telecoop_envs  # registers the environments; its ENVIRONMENTS lists them
 from learned_operators import PolicyOperator, TrainConfig
 from learned_operators.config import default_hyperparams
 from learned_operators.policy_operator import algorithm_class
