@@ -176,8 +176,9 @@ def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
         }  # fmt: skip
     for cell in summary.values():
         scripted = summary.get(_cell_key("scripted", cell["controller"], cell["delay_s"]))
-        paired = scripted is not None and scripted["returns_by_seed"].keys() == cell["returns_by_seed"].keys()
-        if cell["operator"] != "scripted" and scripted is not None and paired:
+        if cell["operator"] == "scripted" or scripted is None:
+            continue
+        if scripted["returns_by_seed"].keys() == cell["returns_by_seed"].keys():
             cell["return_minus_scripted"] = _paired_difference(cell["returns_by_seed"], scripted["returns_by_seed"])
     return summary
 
