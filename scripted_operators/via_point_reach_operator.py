@@ -32,9 +32,9 @@ class ViaPointReachOperator:
             raise TypeError("ViaPointReachOperator sends via-points to both arms; the env is in haptic mode")
         self._layout = view.observation_layout
         self._action_map = view.action_map
+        self._task = view.task
         self._arms = view.task.arm_names
         self._nominal = view.nominal_rotations
-        self._box_centres = np.asarray(view.task.target_box_centres)
 
     def _poses(self, observation: Observation, kind: str) -> tuple[np.ndarray, np.ndarray]:
         get = self._layout.get
@@ -74,6 +74,7 @@ class AnticipatingReachOperator(ViaPointReachOperator):
         if not (np.isfinite(blend) and 0.0 <= blend <= 1.0):
             raise ValueError(f"blend must be in [0, 1], got {blend}")
         self.lead_time, self.blend = float(lead_time), float(blend)
+        self._box_centres = np.asarray(self._task.target_box_centres)
 
     def goal(self, observation: Observation) -> tuple[np.ndarray, np.ndarray]:
         position, rotation = super().goal(observation)
