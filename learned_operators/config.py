@@ -12,6 +12,7 @@ from typing import Any
 import tomllib
 
 import telecoop_envs
+from learned_operators.demonstrations import DemonstrationConfig
 
 ALGORITHMS = ("ppo", "sac")
 HYPERPARAMS_FILE = pathlib.Path(__file__).with_name("hyperparams.toml")
@@ -25,6 +26,7 @@ RUN_KEYS = (
     "log_std_final",
     "privileged_critic",
     "decision_interval",
+    "demonstrations",
 )
 
 
@@ -101,6 +103,10 @@ class TrainConfig:
             raise ValueError(f"privileged_critic must be true or false, got {privileged!r}")
         if privileged and self.algo != "ppo":
             raise ValueError("privileged_critic gives PPO's state-value critic the privileged observation: PPO only")
+        if "demonstrations" in self.hyperparams:
+            DemonstrationConfig.from_dict(self.hyperparams["demonstrations"])
+            if self.algo != "ppo":
+                raise ValueError("demonstrations are cloned into PPO's Gaussian policy: PPO only")
         variants = self.env_kwargs_per_env
         if not (isinstance(variants, list) and all(isinstance(v, dict) and all(isinstance(k, str) for k in v) for v in variants)):
             raise ValueError(f"env_kwargs_per_env must be a list of env kwargs dicts, got {variants!r}")
@@ -143,6 +149,12 @@ class TrainConfig:
     @property
     def decision_interval(self) -> int:
         return int(self.hyperparams.get("decision_interval", 1))
+
+    @property
+    def demonstrations(self) -> DemonstrationConfig | None:
+        """The demonstrations the policy is cloned on before RL, or None."""
+        value = self.hyperparams.get("demonstrations")
+        return None if value is None else DemonstrationConfig.from_dict(value)
 
     @property
     def policy_input_kwargs(self) -> dict[str, Any]:

@@ -7,7 +7,9 @@ with and without channel delay.
         [--backend serial|process|ray --workers 2 --ray-address auto] [--out results] [--name NAME]
 
 An operator is ``scripted`` (the env's scripted operator), ``random`` (uniform actions from
-a generator seeded by the episode's seed), a shipped policy's name
+a generator seeded by the episode's seed), a scripted operator's name
+(:data:`scripted_operators.registry.OPERATORS_BY_NAME`, with its default arguments, e.g.
+``anticipating_reach``), a shipped policy's name
 (:func:`learned_operators.policy_operator.shipped_policies`) or a training run folder.
 Every (operator, controller, delay) cell runs episodes with seeds 1000, 1001... (the seeds
 training never sees), each episode one task of the chosen backend
@@ -41,7 +43,7 @@ from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, 
 from benchmarks.results_io import save_figure, write_json
 from controllers.registry import CONTROLLERS
 from learned_operators.policy_operator import PolicyOperator, shipped_policies
-from scripted_operators.registry import scripted_operator
+from scripted_operators.registry import OPERATORS_BY_NAME, named_operator, scripted_operator
 
 EVALUATION_SEED = 1000
 
@@ -97,6 +99,8 @@ def make_operator(name: str, env_id: str, env: gym.Env, seed: int) -> Any:
         return scripted_operator(env_id, env)
     if name == "random":
         return RandomOperator(env, seed)
+    if name in OPERATORS_BY_NAME:
+        return named_operator(name, env)
     operator = PolicyOperator.load(name, env)
     if operator.config is not None and operator.config.env_id != env_id:
         raise ValueError(f"the policy {name!r} was trained on {operator.config.env_id}, not {env_id}")
@@ -217,10 +221,13 @@ def plot(summary: dict[str, Any], title: str, path: pathlib.Path) -> None:
 
 
 def _operator_name(value: str) -> str:
-    if value in ("scripted", "random") or value in shipped_policies() or (pathlib.Path(value) / "config.json").is_file():
+    if value in ("scripted", "random") or value in OPERATORS_BY_NAME or value in shipped_policies():
+        return value
+    if (pathlib.Path(value) / "config.json").is_file():
         return value
     raise argparse.ArgumentTypeError(
-        f"unknown operator {value!r}: use scripted, random, a shipped policy {list(shipped_policies())} or a training run folder"
+        f"unknown operator {value!r}: use scripted, random, a scripted operator {sorted(OPERATORS_BY_NAME)}, "
+        f"a shipped policy {list(shipped_policies())} or a training run folder"
     )
 
 

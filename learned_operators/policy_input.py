@@ -145,6 +145,17 @@ class PolicyInput:
             return np.asarray(policy_action, dtype=np.float32)
         return np.clip(self._base + self.residual_scale * np.asarray(policy_action, dtype=np.float32), -1.0, 1.0)
 
+    def policy_action_for(self, env_action: np.ndarray) -> np.ndarray:
+        """The policy's action whose :meth:`action` is ``env_action`` on the last observed
+        observation (with a residual: the correction from the scripted operator's action,
+        in policy units, clipped to the policy's action space), e.g. to label a
+        demonstrator's action for behaviour cloning."""
+        env_action = np.asarray(env_action, dtype=np.float32)
+        if self.scripted is None:
+            return env_action
+        space = self.action_space
+        return np.clip((env_action - self._base) / self.residual_scale, space.low, space.high).astype(np.float32)
+
 
 class PolicyInputWrapper(gym.Wrapper):
     """The env as the policy sees it during training (:class:`PolicyInput`, whose keyword

@@ -10,8 +10,9 @@ algorithm, rl-zoo3 style); the command line overrides the step budget and the nu
 envs. The run folder gets ``config.json`` (everything needed to rerun it),
 ``final_model.zip`` with ``vecnormalize.pkl`` (the observation and reward normalisation
 at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize.pkl``
-(the best of the evaluations every ``eval_freq`` steps, each on the same seeds 1000...,
-with the normalisation of that moment), ``evaluations.json`` and ``tb/`` (TensorBoard, in
+(the best of the evaluations at the start and every ``eval_freq`` steps, each on the
+same seeds 1000..., with the normalisation of that moment), ``evaluations.json``,
+``pretraining.json`` (with ``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
 the train extra). Several envs run in
 subprocesses (``SubprocVecEnv``). A progress bar shows the ETA when ``tqdm`` and ``rich``
 are installed. At the end the learned operator's mean return is printed next to the
@@ -35,6 +36,7 @@ import numpy as np
 import telecoop_envs  # noqa: F401  (registers the environments)
 from controllers.registry import CONTROLLERS
 from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
+from learned_operators.demonstrations import clone, record
 from learned_operators.evaluate import EVALUATION_SEED, play
 from learned_operators.policy_input import PolicyInputWrapper
 from learned_operators.policy_operator import PolicyOperator, algorithm_class
@@ -57,7 +59,7 @@ def score(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.
 
 
 def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every: int) -> Any:
-    """A callback that, every ``every`` env steps, scores the policy as it is on the fixed
+    """A callback that, at the start and every ``every`` env steps, scores the policy as it is on the fixed
     evaluation seeds (:func:`score`, deterministic actions, the training's normalisation
     as it is then) under each of :attr:`TrainConfig.evaluation_env_kwargs`, averages the
     scores over them, and keeps the best, by success rate first and return second (a
@@ -73,10 +75,16 @@ def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every:
             self.best, self.history = (-np.inf, -np.inf), list[dict[str, Any]]()
             self._next = every
 
+        def _on_training_start(self) -> None:
+            self._evaluate()  # the policy RL starts from: the scripted operator for a residual, the clone after demonstrations
+
         def _on_step(self) -> bool:
-            if self.num_timesteps < self._next:
-                return True
-            self._next += every
+            if self.num_timesteps >= self._next:
+                self._next += every
+                self._evaluate()
+            return True
+
+        def _evaluate(self) -> None:
             normalizer = venv if isinstance(venv, VecNormalize) else None
 
             def operator(env: gym.Env) -> PolicyOperator:
@@ -99,7 +107,6 @@ def _seeded_evaluation(config: TrainConfig, out: pathlib.Path, venv: Any, every:
                 self.model.save(str(out / "best_model.zip"))
                 if normalizer is not None:
                     normalizer.save(str(out / "best_vecnormalize.pkl"))
-            return True
 
     return SeededEvaluation()
 
@@ -150,6 +157,17 @@ def _training_env(config: TrainConfig, rank: int) -> gym.Env:
     return Monitor(env)
 
 
+def _pretrain(config: TrainConfig, model: Any, normalizer: Any, out: pathlib.Path) -> None:
+    """Record ``config.demonstrations`` under every env variant of the run, behaviour-clone
+    them into ``model`` (:func:`learned_operators.demonstrations.clone`) and write the
+    fit's summary to ``pretraining.json``."""
+    demonstrations = config.demonstrations
+    assert demonstrations is not None
+    recorded = record(config.env_id, config.evaluation_env_kwargs, config.policy_input_kwargs, demonstrations)
+    summary = clone(model, normalizer, recorded, demonstrations, config.seed)
+    (out / "pretraining.json").write_text(json.dumps(summary, indent=1))
+
+
 def _checked_algorithm_kwargs(config: TrainConfig, cls: Any) -> dict[str, Any]:
     accepted = set(inspect.signature(cls.__init__).parameters)
     unknown = sorted(set(config.algorithm_kwargs) - accepted)
@@ -184,6 +202,8 @@ def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> path
         actor_dim = int(venv.get_attr("actor_observation_dim")[0])
         kwargs = {**kwargs, "policy_kwargs": {**kwargs.get("policy_kwargs", {}), "actor_observation_dim": actor_dim}}
     model = cls(policy, venv, seed=config.seed, device="cpu", verbose=0, tensorboard_log=tensorboard, **kwargs)
+    if config.demonstrations is not None:
+        _pretrain(config, model, venv if isinstance(venv, VecNormalize) else None, out)
     total = int(config.hyperparams.get("n_timesteps", 10_000))
     callbacks = [_seeded_evaluation(config, out, venv, config.eval_freq)]
     if config.log_std_schedule is not None:

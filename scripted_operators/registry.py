@@ -1,4 +1,5 @@
-"""Which scripted operator drives which registered env (via-point action mode)."""
+"""Which scripted operator drives which registered env (via-point action mode), and every
+scripted operator by name (for configs that name one, e.g. a training run's demonstrator)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import gymnasium as gym
 from scripted_operators.carry_operator import CarryOperator
 from scripted_operators.drilling_operator import DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator
-from scripted_operators.via_point_reach_operator import ViaPointReachOperator
+from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
 from telecoop_envs.teleop.operator_view import Operator
 
 SCRIPTED_OPERATORS: dict[str, Callable[[gym.Env], Operator]] = {
@@ -28,3 +29,25 @@ def scripted_operator(env_id: str, env: gym.Env) -> Operator:
     if env_id not in SCRIPTED_OPERATORS:
         raise ValueError(f"no scripted operator for {env_id!r}; those with one: {sorted(SCRIPTED_OPERATORS)}")
     return SCRIPTED_OPERATORS[env_id](env)
+
+
+# Every scripted operator class by a name a config can hold; each takes the env first,
+# then its own keyword arguments.
+OPERATORS_BY_NAME: dict[str, Callable[..., Operator]] = {
+    "via_point_reach": ViaPointReachOperator,
+    "anticipating_reach": AnticipatingReachOperator,
+    "drilling": DrillingOperator,
+    "guided_drill": GuidedDrillOperator,
+    "carry": CarryOperator,
+}
+
+
+def named_operator(name: str, env: gym.Env, **kwargs: object) -> Operator:
+    """The scripted operator called ``name`` (:data:`OPERATORS_BY_NAME`) driving ``env``
+    with ``kwargs`` (ValueError for an unknown name or a keyword it does not take)."""
+    if name not in OPERATORS_BY_NAME:
+        raise ValueError(f"unknown scripted operator {name!r}; choose one of {sorted(OPERATORS_BY_NAME)}")
+    try:
+        return OPERATORS_BY_NAME[name](env, **kwargs)
+    except TypeError as exc:
+        raise ValueError(f"scripted operator {name!r}: {exc}") from exc

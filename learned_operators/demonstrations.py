@@ -1,0 +1,231 @@
+"""Demonstrations: a scripted operator's decisions, recorded as the policy would make them,
+and behaviour cloning of them into a PPO policy before its RL starts.
+
+Why: on ViaPointReach the gain a learned operator can make over the scripted one lies in
+anticipating the target switches (docs/learned_operators.md), a move of 8-10 standard
+deviations of the residual's exploration noise that PPO's small steps did not find in
+40k-110k decisions. A demonstrator that anticipates (``AnticipatingReachOperator``) shows
+the move; cloning it starts the policy there, and RL then refines it on the task's
+reward. This is the demonstration-augmented policy gradient of Rajeswaran et al. (RSS
+2018), with plain behaviour cloning as its pretraining stage; where the policy ends up
+above the demonstrator, that part is RL's.
+
+A run's ``hyperparams.demonstrations`` (:class:`DemonstrationConfig`) names the
+demonstrator and how much to record. The recording goes through the run's own
+:class:`~learned_operators.policy_input.PolicyInput`: the same observation fields, the
+same held decisions (the demonstrator's action at each decision is held, as the policy's
+would be) and, for a residual run, the demonstrator's action expressed as a correction of
+the scripted operator's (:meth:`~learned_operators.policy_input.PolicyInput.policy_action_for`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from learned_operators.policy_input import PolicyInput
+from scripted_operators.registry import OPERATORS_BY_NAME, named_operator
+
+DEMONSTRATION_SEED = 5000  # episodes 5000, 5001...: neither the training envs' seeds (0...) nor the evaluations' (1000...)
+
+
+@dataclass(frozen=True)
+class DemonstrationConfig:
+    """What to record and how to clone it.
+
+    Attributes:
+        operator: the demonstrator, a name of :data:`scripted_operators.registry.OPERATORS_BY_NAME`.
+        operator_kwargs: its keyword arguments (e.g. ``lead_time``, s).
+        episodes: episodes recorded per env variant of the run (seeds 5000...).
+        epochs: passes of behaviour cloning over the recording.
+        batch_size: decisions per gradient step.
+        learning_rate: Adam's step size for the cloning.
+        holdout: share of the episodes kept out of the fit, to report how well the clone
+            generalises (0 <= holdout < 1).
+        noise: standard deviation, in the policy's action units, of Gaussian noise added
+            to each executed decision (not to the recorded one), drawn from a generator
+            seeded by the episode's seed. This is DART (Laskey et al., CoRL 2017): the
+            recording then visits the states the noisy policy of RL's first rollouts will,
+            and its observation statistics are theirs. Without it, a field the
+            demonstrator holds constant (an echo of its own command, such as
+            ViaPointReach's ``tool_command``) gets a variance of almost zero, and the
+            first noisy rollout's update of the normalisation throws the clone's input
+            far off (measured: the clone's fit fell from 0.77 to 0.11 of the variance).
+            The default, 1, is the exploration noise of PPO's default ``log_std_init`` of 0.
+    """
+
+    operator: str
+    operator_kwargs: dict[str, Any] = field(default_factory=dict)
+    episodes: int = 40
+    epochs: int = 100
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    holdout: float = 0.1
+    noise: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.operator not in OPERATORS_BY_NAME:
+            raise ValueError(f"unknown demonstrator {self.operator!r}; choose one of {sorted(OPERATORS_BY_NAME)}")
+        if not isinstance(self.operator_kwargs, dict):
+            raise ValueError(f"operator_kwargs must be a dict, got {self.operator_kwargs!r}")
+        for name in ("episodes", "epochs", "batch_size"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise ValueError(f"demonstrations.{name} must be an integer >= 1, got {value!r}")
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0.0):
+            raise ValueError(f"demonstrations.learning_rate must be > 0, got {self.learning_rate!r}")
+        if not (math.isfinite(self.holdout) and 0.0 <= self.holdout < 1.0):
+            raise ValueError(f"demonstrations.holdout must be in [0, 1), got {self.holdout!r}")
+        if not (math.isfinite(self.noise) and self.noise >= 0.0):
+            raise ValueError(f"demonstrations.noise must be >= 0, got {self.noise!r}")
+
+    @classmethod
+    def from_dict(cls, value: Any) -> DemonstrationConfig:
+        """The config of a run's ``hyperparams.demonstrations`` (unknown keys are an error)."""
+        if not isinstance(value, dict):
+            raise ValueError(f"demonstrations must be a table of {[f.name for f in fields(cls)]}, got {value!r}")
+        unknown = sorted(set(value) - {f.name for f in fields(cls)})
+        if unknown:
+            raise ValueError(f"unknown demonstrations key(s) {unknown}; known: {[f.name for f in fields(cls)]}")
+        return cls(**value)
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Demonstrations:
+    """Recorded decisions, in the order played.
+
+    Attributes:
+        observations: (N, d) the policy's observation at each decision (not normalised).
+        actions: (N, m) the demonstrator's decision in the policy's action space.
+        rewards: (N,) the env's reward summed over each decision's held steps.
+        episode: (N,) the index of the episode each decision belongs to.
+        returns: (E,) each episode's undiscounted return.
+    """
+
+    observations: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    episode: np.ndarray
+    returns: np.ndarray
+
+    def discounted_returns(self, rewards: np.ndarray, gamma: float) -> np.ndarray:
+        """(N,) each decision's discounted return to its episode's end, of ``rewards``
+        (one per decision); Monte Carlo, so it stops where the episode does."""
+        out, following = np.empty(len(rewards)), 0.0
+        for i in range(len(rewards) - 1, -1, -1):
+            last = i == len(rewards) - 1 or self.episode[i + 1] != self.episode[i]
+            following = float(rewards[i]) + (0.0 if last else gamma * following)
+            out[i] = following
+        return out
+
+
+def record(env_id: str, env_kwargs: list[dict[str, Any]], policy_input: dict[str, Any], config: DemonstrationConfig) -> Demonstrations:
+    """Play ``config.episodes`` episodes of the demonstrator under each of ``env_kwargs``
+    (seeds 5000... for each), seen and held through :class:`PolicyInput` with
+    ``policy_input`` as its keyword arguments, each executed decision with
+    ``config.noise``."""
+    observations: list[np.ndarray] = []
+    actions: list[np.ndarray] = []
+    rewards: list[float] = []
+    episode: list[int] = []
+    returns: list[float] = []
+    for kwargs in env_kwargs:
+        for seed in range(DEMONSTRATION_SEED, DEMONSTRATION_SEED + config.episodes):
+            env = gym.make(env_id, **kwargs)
+            seen_by = PolicyInput(env, env_id, **policy_input)
+            demonstrator = named_operator(config.operator, env, **config.operator_kwargs)
+            observation, _ = env.reset(seed=seed)
+            seen_by.reset()
+            space, rng = seen_by.action_space, np.random.default_rng(seed)
+            executed, total, done = np.zeros(space.shape or (), dtype=np.float32), 0.0, False
+            while not done:
+                privileged = env.unwrapped.privileged_observation() if seen_by.privileged_size else None  # type: ignore[attr-defined]
+                seen = seen_by.observe(observation, privileged)
+                demonstrated = demonstrator.act(observation)
+                if seen_by.decides:
+                    decision = seen_by.policy_action_for(demonstrated)
+                    noise = rng.normal(0.0, config.noise, decision.shape) if config.noise > 0.0 else 0.0
+                    executed = np.clip(decision + noise, space.low, space.high).astype(np.float32)
+                    observations.append(seen)
+                    actions.append(decision)
+                    rewards.append(0.0)
+                    episode.append(len(returns))
+                observation, reward, terminated, truncated, _ = env.step(seen_by.action(executed))
+                rewards[-1] += float(reward)
+                total += float(reward)
+                done = terminated or truncated
+            env.close()
+            returns.append(total)
+    return Demonstrations(
+        np.asarray(observations), np.asarray(actions, dtype=np.float32), np.asarray(rewards), np.asarray(episode), np.asarray(returns)
+    )
+
+
+def _explained(prediction: np.ndarray, target: np.ndarray) -> float:
+    """The share of ``target``'s variance (summed over its components) that ``prediction`` explains."""
+    variance = float(np.sum(np.var(target, axis=0)))
+    return float("nan") if variance == 0.0 else 1.0 - float(np.sum(np.mean((prediction - target) ** 2, axis=0))) / variance
+
+
+def clone(model: Any, normalizer: Any, demonstrations: Demonstrations, config: DemonstrationConfig, seed: int) -> dict[str, Any]:
+    """Behaviour-clone ``demonstrations`` into the PPO ``model``: its action's mean is
+    fitted to the demonstrated decisions and its critic to their discounted returns
+    (mean squared errors, Adam; the exploration noise is left as configured). With a
+    ``normalizer`` (the run's ``VecNormalize``), its observation and return statistics are
+    first updated from the recording, so that the clone sees its input as training will.
+    Returns the fit's summary: the share of the decisions' variance the clone explains on
+    the fitted and on the held-out episodes, and the demonstrator's mean return."""
+    import torch
+
+    observations, gamma = demonstrations.observations, float(model.gamma)
+    rewards = demonstrations.rewards
+    if normalizer is not None:
+        normalizer.obs_rms.update(observations)
+        running = np.empty(len(rewards))  # the discounted running return VecNormalize scales rewards by
+        for i, reward in enumerate(rewards):
+            continues = i > 0 and demonstrations.episode[i] == demonstrations.episode[i - 1]
+            running[i] = (gamma * running[i - 1] if continues else 0.0) + reward
+        normalizer.ret_rms.update(running)
+        observations = normalizer.normalize_obs(observations)
+        rewards = normalizer.normalize_reward(rewards)
+    values = demonstrations.discounted_returns(rewards, gamma)
+    episodes = int(demonstrations.episode.max()) + 1
+    held_out = np.random.default_rng(seed).permutation(episodes)[: int(config.holdout * episodes)]
+    fit = ~np.isin(demonstrations.episode, held_out)
+
+    policy = model.policy
+    policy.set_training_mode(True)
+    x = torch.as_tensor(observations, dtype=torch.float32)
+    y = torch.as_tensor(demonstrations.actions, dtype=torch.float32)
+    v = torch.as_tensor(values, dtype=torch.float32)
+    trained = [p for name, p in policy.named_parameters() if name != "log_std"]
+    optimiser = torch.optim.Adam(trained, lr=config.learning_rate)
+    generator = torch.Generator().manual_seed(seed)
+    rows = torch.as_tensor(np.flatnonzero(fit))
+    for _ in range(config.epochs):
+        for batch in rows[torch.randperm(len(rows), generator=generator)].split(config.batch_size):
+            mean = policy.get_distribution(x[batch]).distribution.mean
+            loss = torch.mean((mean - y[batch]) ** 2) + torch.mean((policy.predict_values(x[batch]).flatten() - v[batch]) ** 2)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+    policy.set_training_mode(False)
+    with torch.no_grad():
+        predicted = policy.get_distribution(x).distribution.mean.numpy()
+        predicted_values = policy.predict_values(x).flatten().numpy()
+    return {
+        "demonstrator": config.as_dict(),
+        "decisions": len(observations),
+        "demonstrator_mean_return": float(np.mean(demonstrations.returns)),
+        "actions_explained_fit": _explained(predicted[fit], demonstrations.actions[fit]),
+        "actions_explained_held_out": _explained(predicted[~fit], demonstrations.actions[~fit]) if (~fit).any() else None,
+        "values_explained_fit": _explained(predicted_values[fit], values[fit]),
+        "values_explained_held_out": _explained(predicted_values[~fit], values[~fit]) if (~fit).any() else None,
+    }
