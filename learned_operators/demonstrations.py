@@ -4,7 +4,7 @@ and behaviour cloning of them into a PPO policy before its RL starts.
 Why: on ViaPointReach the gain a learned operator can make over the scripted one lies in
 anticipating the target switches (docs/learned_operators.md), a move of 8-10 standard
 deviations of the residual's exploration noise that PPO's small steps did not find in
-40k-110k decisions. A demonstrator that anticipates (``AnticipatingReachOperator``) shows
+40k decisions. A demonstrator that anticipates (``AnticipatingReachOperator``) shows
 the move; cloning it starts the policy there, and RL then refines it on the task's
 reward. This is the demonstration-augmented policy gradient of Rajeswaran et al. (RSS
 2018), with plain behaviour cloning as its pretraining stage; where the policy ends up
