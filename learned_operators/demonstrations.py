@@ -93,9 +93,6 @@ class DemonstrationConfig:
             raise ValueError(f"unknown demonstrations key(s) {unknown}; known: {[f.name for f in fields(cls)]}")
         return cls(**value)
 
-    def as_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
 
 @dataclass(frozen=True)
 class Demonstrations:
@@ -221,7 +218,7 @@ def clone(model: Any, normalizer: Any, demonstrations: Demonstrations, config: D
         predicted = policy.get_distribution(x).distribution.mean.numpy()
         predicted_values = policy.predict_values(x).flatten().numpy()
     return {
-        "demonstrator": config.as_dict(),
+        "demonstrator": asdict(config),
         "decisions": len(observations),
         "demonstrator_mean_return": float(np.mean(demonstrations.returns)),
         "actions_explained_fit": _explained(predicted[fit], demonstrations.actions[fit]),
