@@ -42,6 +42,7 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
+from benchmarks.intervals import mean_interval, proportion_interval
 from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
 from benchmarks.results_io import MAIN_JOB_CONTROLLERS, TankTrace, benchmark_parser, parse_benchmark_args, save_figure, write_json
 from controllers.registry import CONTROLLERS as ALL_CONTROLLERS
@@ -195,16 +196,19 @@ def cell_key(delay: float, bandwidth: float) -> str:
 
 
 def summarise_seeds(runs: list[dict[str, Any]]) -> dict[str, Any]:
-    """Over the seeds of one cell: counts, and mean and standard deviation of each metric
-    (time to finish over the finished runs; the rest over the runs that did not diverge)."""
+    """Over the seeds of one cell: the counts with their 95 % Wilson intervals
+    (``diverged_rate``, ``finished_rate``), and each metric's mean, standard deviation
+    (ddof 1) and 95 % t-interval (``<metric>_interval``): time to finish over the finished
+    runs, the rest over the runs that did not diverge."""
     stable = [r for r in runs if not r["diverged"]]
     finished = [r for r in stable if r["finished"]]
-    summary: dict[str, Any] = {"runs": len(runs), "diverged": len(runs) - len(stable), "finished": len(finished)}
+    summary: dict[str, Any] = {"runs": len(runs), "diverged": len(runs) - len(stable), "finished": len(finished),
+                               "diverged_rate": proportion_interval(len(runs) - len(stable), len(runs)),
+                               "finished_rate": proportion_interval(len(finished), len(runs))}  # fmt: skip
     for key in SPREAD_KEYS:
         pool = finished if key == "time_to_finish_s" else stable
-        values = np.array([r[key] for r in pool], dtype=float)
-        summary[key] = float(values.mean()) if len(values) else float("nan")
-        summary[f"{key}_std"] = float(values.std()) if len(values) else float("nan")
+        interval = mean_interval(r[key] for r in pool)
+        summary[key], summary[f"{key}_std"], summary[f"{key}_interval"] = interval["mean"], interval["std"], interval
     for port in PORTS:
         summary[f"{port}_minimum_J"] = float(min((r[f"{port}_minimum_J"] for r in stable), default=float("nan")))
     for side in CHANNEL_SIDES:

@@ -248,6 +248,8 @@ def box_loading_section(record: dict[str, Any]) -> Section:
 
 
 def _cell(value: Any, digits: int) -> str:
+    if isinstance(value, dict) and "rate" in value:
+        return _count_cell(value, None)
     if isinstance(value, dict) and "mean" in value:
         return _ms(value, digits)
     if isinstance(value, bool) or value is None:
@@ -352,8 +354,12 @@ def exp1_consistency_tables(record: dict[str, Any]) -> Sequence[Table]:
 
 def _haptic_delay_tables(record: dict[str, Any]) -> Sequence[Table]:
     rows = {f"{controller_label(c)}, {cell}": r for c, cells in record["results"].items() for cell, r in cells.items()}
-    columns = [("runs", "runs", 0), ("diverged", "diverged", 0), ("finished", "holes finished", 0),
-               ("time_to_finish_s", "time to finish (s)", 1), ("hole_error_mm", "hole error (mm)", 2),
+    first = next(iter(rows.values()))
+    intervals = "finished_rate" in first  # results written before the intervals have counts and means only
+    columns = [("runs", "runs", 0), ("diverged_rate" if intervals else "diverged", "diverged", 0),
+               ("finished_rate" if intervals else "finished", "holes finished", 0),
+               ("time_to_finish_s_interval" if intervals else "time_to_finish_s", "time to finish (s)", 1),
+               ("hole_error_mm_interval" if intervals else "hole_error_mm", "hole error (mm)", 2),
                ("hole_depth_mm", "depth (mm)", 1), ("channel_master_lowest_margin_J", "channel W, master (J)", 3),
                ("channel_replica_lowest_margin_J", "channel W, replica (J)", 3),
                ("channel_replica_dissipated_J", "TDPA dissipated, replica (J)", 2)]  # fmt: skip
@@ -384,12 +390,14 @@ def _stability_boundary_tables(record: dict[str, Any]) -> Sequence[Table]:
         unfinished = record["first_unfinished"]
         tables.append(Table(["controller", *(f"{f}: first not finished" for f in factors)],
                             [[controller_label(c), *(_cell(unfinished[c].get(f), 2) for f in factors)] for c in unfinished]))  # fmt: skip
-    runs = [[controller_label(c), r["factor"], _cell(r["value"], 2), _cell(r["diverged"], 0), _cell(r.get("finished"), 0),
-             _f(r["peak_joint_speed_rad_s"], 2), _f(r.get("late_tip_speed_mm_s", float("nan")), 1)]
+    runs = [[controller_label(c), r["factor"], _cell(r["value"], 2), _cell(r.get("diverged_rate", r["diverged"]), 0),
+             _cell(r.get("finished_rate", r.get("finished")), 0), _f(r["peak_joint_speed_rad_s"], 2),
+             _cell(r.get("late_tip_speed_mm_s", float("nan")), 1)]
             for c, steps in record["results"].items() for r in steps]  # fmt: skip
-    tables.append(
-        Table(["controller", "factor", "value", "diverged", "finished", "peak joint speed (rad/s)", "late tip speed (mm/s)"], runs)
-    )
+    seeds = f"{record['seeds']} seeds" if "seeds" in record else "seed 0"
+    header = ["controller", "factor", "value", f"diverged ({seeds})", "finished", "highest peak joint speed (rad/s)",
+              "late tip speed (mm/s)"]  # fmt: skip
+    tables.append(Table(header, runs))
     return tables
 
 

@@ -11,16 +11,21 @@ From a base cell (drilling wood through the simulated Sigma.7, one-way delay 0.2
 - hand damping: 2, 0.5, 0 N s/m (default 8: a relaxed grip);
 - packet loss: 50, 80, 95 %.
 
-Each run lasts ``--time`` seconds (seed 0). Reported per run: diverged (and the env's
-reason), the peak joint speed of the replica, whether the hole was finished, and the
-passivity observer's lowest energy at the replica's controller and at the master's
-channel port (negative: the element delivered net energy), and the channel's own lowest
-margins (:mod:`telecoop_envs.teleop.time_domain_passivity`). The boundary per controller
-and factor is the first step that diverged ("none" if none did). A controller with
+Each step runs ``--seeds`` episodes (seeds 0..N-1, each ``--time`` seconds; the seed draws
+the env's noise and the operator's tremor). Reported per step, over its seeds: how many
+diverged and how many finished the hole, each with its 95 % Wilson interval (the env's
+reasons listed), the highest peak joint speed of the replica, the mean late tip speed with
+its 95 % interval, the passivity observer's lowest energy at the replica's controller and
+at the master's channel port (negative: the element delivered net energy), and the
+channel's own lowest margins (:mod:`telecoop_envs.teleop.time_domain_passivity`). The
+boundary per controller and factor is the first step at which any seed diverged ("none"
+if none did): with N seeds, a step reported "none" diverges in fewer than about 3/N of its
+runs (the upper end of the Wilson interval of 0 of N is 28 % for 10). "First not finished"
+is the first step at which fewer than half the seeds finished. A controller with
 ``+tdpa`` runs with the channel's passivity controllers on, ``+tdpa_er`` with them and
 energy reflection.
 
-    python -m benchmarks.stability_boundary [--time 40] [--controllers fic ic ic+tdpa ...]
+    python -m benchmarks.stability_boundary [--seeds 10] [--time 40] [--controllers fic ic ic+tdpa ...]
         [--operator waiting|crossover] [--factors delay_s ...] [--delays 0.1 0.2 ...]
         [--backend process|ray --workers 2] [--out results]
 
@@ -38,6 +43,7 @@ import dataclasses
 from typing import Any
 
 from benchmarks import haptic_delay
+from benchmarks.intervals import mean_interval, proportion_interval
 from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
 from benchmarks.results_io import MAIN_JOB_CONTROLLERS, benchmark_parser, write_json
 from controllers import ControllerParams, FICAxisParams, TaskSpaceGains
@@ -79,17 +85,35 @@ def cell_kwargs(controller: str, factor: str | None, value: float) -> tuple[floa
     return delay, bandwidth, extra
 
 
-def run_step(controller: str, factor: str | None, value: float, seconds: float, operator: str = "waiting") -> dict[str, Any]:
+# what each seed of a step reports
+SEED_KEYS = ("diverged", "failure", "finished", "peak_joint_speed_rad_s", "late_tip_speed_mm_s", "controller_left_minimum_J",
+             "channel_master_minimum_J", "channel_master_lowest_margin_J", "channel_replica_lowest_margin_J")  # fmt: skip
+
+
+def run_seed(controller: str, factor: str | None, value: float, seconds: float, seed: int, operator: str = "waiting") -> dict[str, Any]:
+    """One seed of one step: the metrics of :func:`summarise_step`."""
     delay, bandwidth, extra = cell_kwargs(controller, factor, value)
-    r = haptic_delay.run_cell(controller, delay, bandwidth, seconds, 0, extra, operator)
-    keys = ("diverged", "failure", "finished", "peak_joint_speed_rad_s", "late_tip_speed_mm_s", "hole_error_mm", "hole_depth_mm",
-            "controller_left_minimum_J", "channel_master_minimum_J", "channel_master_lowest_margin_J",
-            "channel_replica_lowest_margin_J")  # fmt: skip
-    return {"factor": factor or "base", "value": value, **{k: r[k] for k in keys}}
+    r = haptic_delay.run_cell(controller, delay, bandwidth, seconds, seed, extra, operator)
+    return {k: r[k] for k in SEED_KEYS}
+
+
+def summarise_step(factor: str | None, value: float, runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Over the seeds of one step: counts with 95 % Wilson intervals, the highest peak joint
+    speed, the mean late tip speed with its 95 % interval, and the lowest energies."""
+    diverged = sum(r["diverged"] for r in runs)
+    finished = sum(r["finished"] for r in runs)
+    lowest = {k: min(r[k] for r in runs) for k in SEED_KEYS if k.endswith("_J")}
+    return {
+        "factor": factor or "base", "value": value, "runs": len(runs), "diverged": diverged, "finished": finished,
+        "diverged_rate": proportion_interval(diverged, len(runs)), "finished_rate": proportion_interval(finished, len(runs)),
+        "failures": [r["failure"] for r in runs if r["diverged"]],
+        "peak_joint_speed_rad_s": max(r["peak_joint_speed_rad_s"] for r in runs),
+        "late_tip_speed_mm_s": mean_interval(r["late_tip_speed_mm_s"] for r in runs), **lowest,
+    }  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
-    parser = benchmark_parser(__doc__, 1, "unused (seed 0)")
+    parser = benchmark_parser(__doc__, 10, "episodes per step (seeds 0..N-1)")
     parser.add_argument("--time", type=float, default=40.0, help="episode length, s of simulated time")
     parser.add_argument("--controllers", nargs="+", default=list(CONTROLLERS), help="controllers, each optionally with +tdpa or +tdpa_er")
     parser.add_argument("--operator", choices=sorted(haptic_delay.OPERATORS), default="waiting", help="the scripted human")
@@ -99,33 +123,42 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = haptic_delay.parse_haptic_args(parser, argv)
     controllers = tuple(args.controllers)
     factors = {f: (tuple(args.delays) if f == "delay_s" and args.delays else FACTORS[f]) for f in args.factors}
-    steps: list[tuple[str, str | None, float, float, str]] = [(c, None, 0.0, args.time, args.operator) for c in controllers]
-    steps += [(c, f, v, args.time, args.operator) for c in controllers for f, values in factors.items() for v in values]
-    runs = map_cells(run_step, steps, parallelism(args, parser))
+    steps: list[tuple[str, str | None, float]] = [(c, None, 0.0) for c in controllers]
+    steps += [(c, f, v) for c in controllers for f, values in factors.items() for v in values]
+    seeds = range(args.seeds)
+    runs = map_cells(run_seed, [(*step, args.time, seed, args.operator) for step in steps for seed in seeds], parallelism(args, parser))
     results: dict[str, list[dict[str, Any]]] = {c: [] for c in controllers}
-    for (c, *_), run in zip(steps, runs, strict=True):
-        results[c].append(run)
+    for i, (c, factor, value) in enumerate(steps):
+        results[c].append(summarise_step(factor, value, runs[i * args.seeds : (i + 1) * args.seeds]))
     boundary = {
         c: {f: next((r["value"] for r in results[c] if r["factor"] == f and r["diverged"]), "none") for f in factors} for c in controllers
     }
-    # the first step at which the hole was not finished (diverged, or a loop that never settles)
+    # the first step at which most seeds did not finish the hole (diverged, or a loop that never settles)
     unfinished = {
-        c: {f: next((r["value"] for r in results[c] if r["factor"] == f and not r["finished"]), "none") for f in factors}
+        c: {f: next((r["value"] for r in results[c] if r["factor"] == f and 2 * r["finished"] < r["runs"]), "none") for f in factors}
         for c in controllers
     }
     for c in controllers:
-        print(c.upper(), "base diverged:", results[c][0]["diverged"], "| boundary:", boundary[c], "| first unfinished:", unfinished[c])
+        print(
+            c.upper(),
+            f"base diverged: {results[c][0]['diverged']}/{args.seeds}",
+            "| boundary:",
+            boundary[c],
+            "| first unfinished:",
+            unfinished[c],
+        )
         for r in results[c]:
             energies = f"controller min {r['controller_left_minimum_J']:.3g} J, channel min {r['channel_master_minimum_J']:.3g} J"
             peak = (
-                f"peak {r['peak_joint_speed_rad_s']:.2f} rad/s, late tip {r['late_tip_speed_mm_s']:.1f} mm/s, finished={r['finished']!s:5s}"
+                f"peak {r['peak_joint_speed_rad_s']:.2f} rad/s, late tip {r['late_tip_speed_mm_s']['mean']:.1f} mm/s, "
+                f"finished {r['finished']}/{r['runs']}"
             )
-            print(f"   {r['factor']:24s} {r['value']:7g}  diverged={r['diverged']!s:5s} {peak}, {energies}")
+            print(f"   {r['factor']:24s} {r['value']:7g}  diverged {r['diverged']}/{r['runs']}, {peak}, {energies}")
     payload = {
         "env": haptic_delay.ENV_ID, "operator": args.operator, "base": BASE, "factors": factors, "episode_s": args.time,
-        "results": results, "boundary": boundary, "first_unfinished": unfinished,
+        "seeds": args.seeds, "results": results, "boundary": boundary, "first_unfinished": unfinished,
     }  # fmt: skip
-    command = f"python -m benchmarks.stability_boundary --time {args.time:g} --controllers {' '.join(controllers)}"
+    command = f"python -m benchmarks.stability_boundary --seeds {args.seeds} --time {args.time:g} --controllers {' '.join(controllers)}"
     if args.operator != "waiting" or list(factors) != list(FACTORS) or args.delays:
         command += f" --operator {args.operator} --factors {' '.join(factors)}"
         command += f" --delays {' '.join(f'{d:g}' for d in args.delays)}" if args.delays else ""

@@ -37,10 +37,18 @@ DEMONSTRATION_SEED = 5000  # episodes 5000, 5001...: neither the training envs' 
 class DemonstrationConfig:
     """What to record and how to clone it.
 
+    The demonstrations come from a live scripted ``operator`` or from a recorded Minari
+    ``dataset`` (:mod:`learned_operators.datasets`: any operator, a person's included),
+    exactly one of the two.
+
     Attributes:
         operator: the demonstrator, a name of :data:`scripted_operators.registry.OPERATORS_BY_NAME`.
         operator_kwargs: its keyword arguments (e.g. ``lead_time``, s).
-        episodes: episodes recorded per env variant of the run (seeds 5000...).
+        dataset: a local Minari dataset of the run's env; its episodes are replayed from
+            their seeds in the env the dataset recorded (its kwargs, not the run's
+            variants), and each recorded action is the demonstrated one.
+        episodes: episodes recorded per env variant of the run (seeds 5000...); with a
+            dataset, its first ``episodes`` episodes.
         epochs: passes of behaviour cloning over the recording.
         batch_size: decisions per gradient step.
         learning_rate: Adam's step size for the cloning.
@@ -56,10 +64,12 @@ class DemonstrationConfig:
             first noisy rollout's update of the normalisation throws the clone's input
             far off (measured: the clone's fit fell from 0.77 to 0.11 of the variance).
             The default, 1, is the exploration noise of PPO's default ``log_std_init`` of 0.
+            A dataset's states are the recorded ones, so with a dataset it must be 0.
     """
 
-    operator: str
+    operator: str | None = None
     operator_kwargs: dict[str, Any] = field(default_factory=dict)
+    dataset: str | None = None
     episodes: int = 40
     epochs: int = 100
     batch_size: int = 256
@@ -68,6 +78,12 @@ class DemonstrationConfig:
     noise: float = 1.0
 
     def __post_init__(self) -> None:
+        if (self.operator is None) == (self.dataset is None):
+            raise ValueError("demonstrations come from an operator or from a dataset: give exactly one")
+        if self.dataset is not None:
+            if self.noise != 0.0:
+                raise ValueError("a dataset's states are the recorded ones: demonstrations.noise must be 0 with a dataset")
+            return
         if self.operator not in OPERATORS_BY_NAME:
             raise ValueError(f"unknown demonstrator {self.operator!r}; choose one of {sorted(OPERATORS_BY_NAME)}")
         if not isinstance(self.operator_kwargs, dict):
@@ -123,46 +139,99 @@ class Demonstrations:
         return out
 
 
+class _Recorder:
+    """The decisions of a run's demonstrations, as its policy would see and make them."""
+
+    def __init__(self) -> None:
+        self.observations: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
+        self.rewards: list[float] = []
+        self.episode: list[int] = []
+        self.returns: list[float] = []
+
+    def play(self, env: gym.Env, seen_by: PolicyInput, seed: int, demonstrated: Any, noise: float, replayed: bool) -> None:
+        """One episode from ``seed``: ``demonstrated(observation)`` is the demonstrator's env
+        action, labelled as the policy's decision at each of its decisions. Live
+        (``replayed`` False), the decision is held and executed with ``noise``; replayed, the
+        demonstrated action itself is executed, so the env revisits the recorded states."""
+        observation, _ = env.reset(seed=seed)
+        seen_by.reset()
+        space, rng = seen_by.action_space, np.random.default_rng(seed)
+        executed, total, done = np.zeros(space.shape or (), dtype=np.float32), 0.0, False
+        while not done:
+            privileged = env.unwrapped.privileged_observation() if seen_by.privileged_size else None  # type: ignore[attr-defined]
+            seen = seen_by.observe(observation, privileged)
+            action = demonstrated(observation)
+            if seen_by.decides:
+                decision = seen_by.policy_action_for(action)
+                perturbation = rng.normal(0.0, noise, decision.shape) if noise > 0.0 else 0.0
+                executed = np.clip(decision + perturbation, space.low, space.high).astype(np.float32)
+                self.observations.append(seen)
+                self.actions.append(decision)
+                self.rewards.append(0.0)
+                self.episode.append(len(self.returns))
+            observation, reward, terminated, truncated, _ = env.step(action if replayed else seen_by.action(executed))
+            self.rewards[-1] += float(reward)
+            total += float(reward)
+            done = terminated or truncated
+        self.returns.append(total)
+
+    def demonstrations(self) -> Demonstrations:
+        return Demonstrations(
+            np.asarray(self.observations), np.asarray(self.actions, dtype=np.float32), np.asarray(self.rewards),
+            np.asarray(self.episode), np.asarray(self.returns),
+        )  # fmt: skip
+
+
 def record(env_id: str, env_kwargs: list[dict[str, Any]], policy_input: dict[str, Any], config: DemonstrationConfig) -> Demonstrations:
     """Play ``config.episodes`` episodes of the demonstrator under each of ``env_kwargs``
     (seeds 5000... for each), seen and held through :class:`PolicyInput` with
     ``policy_input`` as its keyword arguments, each executed decision with
-    ``config.noise``."""
-    observations: list[np.ndarray] = []
-    actions: list[np.ndarray] = []
-    rewards: list[float] = []
-    episode: list[int] = []
-    returns: list[float] = []
+    ``config.noise``; with ``config.dataset``, replay its first ``config.episodes``
+    episodes instead (:func:`replay_dataset`)."""
+    if config.dataset is not None:
+        return replay_dataset(env_id, env_kwargs[0] if env_kwargs else {}, policy_input, config)
+    assert config.operator is not None
+    recorder = _Recorder()
     for kwargs in env_kwargs:
         for seed in range(DEMONSTRATION_SEED, DEMONSTRATION_SEED + config.episodes):
             env = gym.make(env_id, **kwargs)
             seen_by = PolicyInput(env, env_id, **policy_input)
             demonstrator = named_operator(config.operator, env, **config.operator_kwargs)
-            observation, _ = env.reset(seed=seed)
-            seen_by.reset()
-            space, rng = seen_by.action_space, np.random.default_rng(seed)
-            executed, total, done = np.zeros(space.shape or (), dtype=np.float32), 0.0, False
-            while not done:
-                privileged = env.unwrapped.privileged_observation() if seen_by.privileged_size else None  # type: ignore[attr-defined]
-                seen = seen_by.observe(observation, privileged)
-                demonstrated = demonstrator.act(observation)
-                if seen_by.decides:
-                    decision = seen_by.policy_action_for(demonstrated)
-                    noise = rng.normal(0.0, config.noise, decision.shape) if config.noise > 0.0 else 0.0
-                    executed = np.clip(decision + noise, space.low, space.high).astype(np.float32)
-                    observations.append(seen)
-                    actions.append(decision)
-                    rewards.append(0.0)
-                    episode.append(len(returns))
-                observation, reward, terminated, truncated, _ = env.step(seen_by.action(executed))
-                rewards[-1] += float(reward)
-                total += float(reward)
-                done = terminated or truncated
+            recorder.play(env, seen_by, seed, demonstrator.act, config.noise, replayed=False)
             env.close()
-            returns.append(total)
-    return Demonstrations(
-        np.asarray(observations), np.asarray(actions, dtype=np.float32), np.asarray(rewards), np.asarray(episode), np.asarray(returns)
-    )
+    return recorder.demonstrations()
+
+
+def replay_dataset(env_id: str, env_kwargs: dict[str, Any], policy_input: dict[str, Any], config: DemonstrationConfig) -> Demonstrations:
+    """The first ``config.episodes`` episodes of the Minari dataset ``config.dataset``
+    (recorded on ``env_id``, with the spaces of ``env_id`` made with ``env_kwargs``),
+    replayed from their seeds in the env the dataset recovers, seen through
+    :class:`PolicyInput`; the recorded actions are the demonstrated ones.
+    ValueError if the replay leaves the recorded observations (a dataset recorded on
+    another machine or library version can: contact amplifies round-off)."""
+    from learned_operators.datasets import load_dataset_for, recorded_episodes
+
+    assert config.dataset is not None
+    dataset = load_dataset_for(config.dataset, env_id, env_kwargs)
+    recorder = _Recorder()
+    for index, episode in enumerate(recorded_episodes(dataset)):
+        if index == config.episodes:
+            break
+        env = dataset.recover_environment()
+        step = iter(range(len(episode.actions)))
+
+        def demonstrated(observation: np.ndarray, episode: Any = episode, step: Any = step) -> np.ndarray:
+            k = next(step)
+            if not np.allclose(observation, episode.observations[k], rtol=1e-6, atol=1e-9):
+                raise ValueError(f"replaying {config.dataset!r} (seed {episode.seed}) left its recorded states at step {k}")
+            return np.asarray(episode.actions[k])
+
+        recorder.play(env, PolicyInput(env, env_id, **policy_input), episode.seed, demonstrated, 0.0, replayed=True)
+        env.close()
+    if not recorder.returns:
+        raise ValueError(f"the dataset {config.dataset!r} has no episodes")
+    return recorder.demonstrations()
 
 
 def _explained(prediction: np.ndarray, target: np.ndarray) -> float:

@@ -81,7 +81,12 @@ def test_seed_summaries_count_divergences_and_average_the_rest() -> None:
 
     summary = summarise_seeds([run(False, True, 40.0), run(False, True, 50.0), run(True, False, 99.0)])
     assert (summary["runs"], summary["diverged"], summary["finished"]) == (3, 1, 2)
-    assert summary["time_to_finish_s"] == pytest.approx(45.0) and summary["time_to_finish_s_std"] == pytest.approx(5.0)
+    assert summary["time_to_finish_s"] == pytest.approx(45.0)
+    assert summary["time_to_finish_s_std"] == pytest.approx(50**0.5)  # ddof 1 over the two finished runs
+    interval = summary["time_to_finish_s_interval"]
+    assert interval["n"] == 2 and interval["low"] < 45.0 < interval["high"]
+    assert summary["finished_rate"]["count"] == 2 and summary["finished_rate"]["n"] == 3
+    assert 0.0 < summary["diverged_rate"]["low"] < 1 / 3 < summary["diverged_rate"]["high"] < 1.0
     assert summary["hand_minimum_J"] == pytest.approx(-5.0)  # the lowest of the stable runs
     assert summary["channel_master_lowest_margin_J"] == pytest.approx(-0.5)
     assert summary["channel_replica_dissipated_J"] == pytest.approx(45.0)  # the mean of the stable runs

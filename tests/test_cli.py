@@ -17,7 +17,7 @@ import pytest
 from click.testing import CliRunner
 
 import telecoop_envs
-from telecoop_envs.cli import main
+from telecoop.cli import main
 from telecoop_envs.env_docs import env_kwargs
 
 
@@ -73,7 +73,7 @@ def test_bench_lists_the_benchmarks_one_line_each() -> None:
 def test_demo_writes_a_video(tmp_path: pathlib.Path) -> None:
     video = tmp_path / "demo.mp4"
     env = {**os.environ, "MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
-    command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/ViaPointReach-v0", "--video", str(video)]
+    command = [sys.executable, "-m", "telecoop", "demo", "TeleCoop/ViaPointReach-v0", "--video", str(video)]
     result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
     import imageio_ffmpeg
@@ -93,7 +93,7 @@ def test_demo_opens_the_viewer_on_a_display(tmp_path: pathlib.Path) -> None:
     try:
         time.sleep(1.0)
         env = {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
-        command = [sys.executable, "-m", "telecoop_envs", "demo", "TeleCoop/DrillWood-v0", "--viewer", "--overlays", "--max-steps", "100"]
+        command = [sys.executable, "-m", "telecoop", "demo", "TeleCoop/DrillWood-v0", "--viewer", "--overlays", "--max-steps", "100"]
         demo = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         # The episode runs 10 s at real-time pace once the viewer is open (opening it can
         # take a while on a loaded machine): look at the screen until the window shows.

@@ -1,4 +1,4 @@
-"""The ``telecoop`` command (also ``python -m telecoop_envs``), built on click.
+"""The ``telecoop`` command (also ``python -m telecoop``), built on click.
 
     telecoop list                         the envs: ids, one line each, kwargs with defaults
     telecoop docs [--write]               check (or rewrite) the README's generated env tables
@@ -9,6 +9,9 @@
                                           then results/report.md and the README's headline
     telecoop bench NAME [ARGS...]         one benchmark (python -m benchmarks.NAME ARGS...);
                                           with no NAME, or --help, the list, one line each
+    telecoop record TeleCoop/ViaPointReach-v0 --operator scripted --episodes 20
+        [--dataset telecoop/viapointreach/scripted-v0] [--seed 0] [--controller fic]
+                                          record an operator's episodes as a Minari dataset
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
     telecoop evaluate [ARGS...]           python -m learned_operators.evaluate ARGS...
 
@@ -202,6 +205,33 @@ def bench(context: click.Context, name: str | None) -> None:
     if name not in listing:
         raise click.BadParameter(f"{name!r} is not a benchmark; choose one of {', '.join(listing)}", param_hint="NAME")
     importlib.import_module(f"benchmarks.{name}").main(list(context.args))
+
+
+@main.command()
+@click.argument("env_id", type=click.Choice(sorted(telecoop_envs.ENVIRONMENTS)))
+@click.option(
+    "--operator", default="scripted", show_default=True, help="scripted, random, a scripted operator's or a shipped policy's name"
+)
+@click.option("--episodes", type=click.IntRange(min=1), default=20, show_default=True)
+@click.option("--dataset", "dataset_id", default=None, help="the dataset id (default telecoop/<task>/<operator>-v0)")
+@click.option("--seed", type=int, default=0, show_default=True, help="the first episode's reset seed (then seed+1...)")
+@click.option("--controller", type=click.Choice(sorted(CONTROLLERS)), default=None, help="the replica's controller (default: the env's)")
+@click.option("--max-steps", type=click.IntRange(min=1), default=None, help="episode length in steps (default: the registered one)")
+def record(
+    env_id: str, operator: str, episodes: int, dataset_id: str | None, seed: int, controller: str | None, max_steps: int | None
+) -> None:
+    """Record EPISODES episodes of an operator on ENV_ID as a Minari dataset
+    (learned_operators.datasets; needs the datasets extra)."""
+    from learned_operators.datasets import record_dataset
+
+    kwargs = {} if controller is None else {"controller": controller}
+    try:
+        dataset = record_dataset(
+            env_id, operator, episodes, dataset_id=dataset_id, seed=seed, env_kwargs=kwargs, max_episode_steps=max_steps
+        )
+    except (ValueError, FileNotFoundError, ImportError) as exc:
+        raise click.ClickException(str(exc)) from exc
+    click.echo(f"wrote {dataset.spec.dataset_id}: {dataset.total_episodes} episodes, {dataset.total_steps} steps")
 
 
 @main.command(context_settings=PASS_THROUGH)
