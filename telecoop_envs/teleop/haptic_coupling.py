@@ -43,6 +43,7 @@ from controllers.trajectory import TrajectoryLimits
 from telecoop_envs.core.observations import ObservationField
 from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
+from telecoop_envs.teleop.person_at_device import MasterSource, PersonAtDevice
 from telecoop_envs.teleop.time_domain_passivity import (
     ENERGY_PAYLOAD,
     PortObserver,
@@ -94,12 +95,18 @@ class HapticMapping:
 @dataclass(frozen=True)
 class HapticConfig:
     """The haptic mode's setup: the device, the operator's hand, the master controller and
-    the master-to-replica mapping (which arm the master drives is the env's ``haptic_arm``)."""
+    the master-to-replica mapping (which arm the master drives is the env's ``haptic_arm``).
+
+    ``person``: a real device held by a person (:class:`~telecoop_envs.teleop.person_at_device.MasterSource`)
+    in the simulated hand's and handle's place; None (the default) simulates both. With a
+    person, ``device`` still sets the workspace the reading is clipped to and the motor
+    limits ``F_M`` is saturated at, and the env's haptic action is ignored."""
 
     device: HapticDeviceParams = field(default_factory=HapticDeviceParams)
     hand: HumanHandParams = field(default_factory=HumanHandParams)
     control: MasterControlParams = field(default_factory=MasterControlParams)
     mapping: HapticMapping = field(default_factory=HapticMapping)
+    person: MasterSource | None = None
 
 
 # The energy ports this coupling owns, in the order of :meth:`HapticTeleoperation.write_port_powers`.
@@ -137,7 +144,11 @@ class HapticTeleoperation:
         self.nominal_rotation = np.asarray(nominal_rotation, dtype=np.float64).copy()
         self.max_tilt = float(max_tilt)
         self.dt = dt
-        self.master = HapticDevice(config.device, config.hand, config.control, dt)
+        self.master: HapticDevice | PersonAtDevice = (
+            HapticDevice(config.device, config.hand, config.control, dt)
+            if config.person is None
+            else PersonAtDevice(config.person, config.device, config.control, dt)
+        )
         self.command_channel = DelayChannel(channel, _COMMAND_SIZE, dt)
         self.feedback_channel = DelayChannel(channel, _FEEDBACK_SIZE, dt)
         self.master_port = PortObserver.for_mode(channel.passivity)
@@ -278,7 +289,7 @@ class HapticTeleoperation:
         self._command[0:6] = m.pose
         self._command[6:12] = m.velocity
         self._command[12] = 1.0 if m.grasp_pressed else 0.0
-        self._command[13] = self.tool_button
+        self._command[13] = m.tool if isinstance(m, PersonAtDevice) else self.tool_button
         self.master_port.transmit(self._command[14:])
 
     def _update_setpoint(self, command: np.ndarray, elapsed: float, replica_wrench: np.ndarray) -> None:

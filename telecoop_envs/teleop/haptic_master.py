@@ -178,7 +178,7 @@ def _secant_tanh(v: float) -> float:
 
 
 @kernel
-def _motor_wrench(
+def motor_wrench(
     state: np.ndarray, replica_wrench: np.ndarray, params: np.ndarray, scalars: np.ndarray,
     she_axis: np.ndarray, she_continuous: bool, she_passive: bool, she_state: np.ndarray, out: np.ndarray,
 ) -> None:  # fmt: skip
@@ -256,7 +256,7 @@ def device_tick(
         out: (N_WRENCH_ROWS, 6) hand, motor, SHE share and feedback share wrenches.
     """
     dt = scalars[SC_DT]
-    _motor_wrench(state, replica_wrench, params, scalars, she_axis, she_continuous, she_passive, she_state, out)
+    motor_wrench(state, replica_wrench, params, scalars, she_axis, she_continuous, she_passive, she_state, out)
     for i in range(6):
         hand = params[DOF_HAND_K, i] * (hand_target[ROW_POSITION, i] - state[ROW_POSITION, i]) + params[DOF_HAND_D, i] * (
             hand_target[ROW_VELOCITY, i] - state[ROW_VELOCITY, i]

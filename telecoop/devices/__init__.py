@@ -1,0 +1,43 @@
+"""Input and force-feedback devices for a person at the master.
+
+Each device meets :class:`telecoop_envs.teleop.person_at_device.MasterSource` (``read()``
+once per simulation tick, ``send_feedback(wrench)`` where it has motors, ``renders_force``)
+and has ``connect()`` and ``close()``. Pass one as ``HapticConfig(person=device)`` in
+haptic mode, or by name with :func:`make_device`:
+
+- ``keyboard``: keys in MuJoCo's viewer move a virtual handle (:mod:`telecoop.devices.keyboard`);
+- ``scripted``: a pose trajectory played back, recording what it is sent; the test
+  double of a force-feedback device (:mod:`telecoop.devices.scripted`);
+- ``forcedimension``: a Force Dimension device (Sigma.7, Omega...) through the vendor's
+  Python bindings, ``forcedimension-core`` (:mod:`telecoop.devices.forcedimension`).
+
+No device SDK is imported until its device is made, and a missing SDK or device is a
+clear error naming the extra to install or what to check.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from telecoop.devices.forcedimension import ForceDimensionDevice
+from telecoop.devices.keyboard import KeyboardDevice
+from telecoop.devices.scripted import ScriptedDevice
+
+DEVICES: dict[str, Callable[..., Any]] = {
+    "keyboard": KeyboardDevice,
+    "scripted": ScriptedDevice,
+    "forcedimension": ForceDimensionDevice,
+}
+
+
+def make_device(name: str, **kwargs: Any) -> Any:
+    """The device called ``name`` (of :data:`DEVICES`), made with ``kwargs`` and connected."""
+    if name not in DEVICES:
+        raise ValueError(f"unknown device {name!r}; choose one of {sorted(DEVICES)}")
+    device = DEVICES[name](**kwargs)
+    device.connect()
+    return device
+
+
+__all__ = ["DEVICES", "ForceDimensionDevice", "KeyboardDevice", "ScriptedDevice", "make_device"]

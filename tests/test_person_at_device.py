@@ -1,0 +1,122 @@
+"""A person at a real device in the master's place: the device's pose drives the replica
+through the master's mapping, the device receives ``F_M = FIC_SHE + K_A F_FB`` with eq. 5's
+sign and scaling, and bad devices are refused by name. The real devices cannot run here;
+the scripted device stands behind the same protocol."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import telecoop_envs  # noqa: F401  (registers the environments)
+from scripted_operators.station import operator_view
+from telecoop.devices import KeyboardDevice, ScriptedDevice, make_device
+from telecoop.devices import keyboard as keys
+from telecoop_envs.teleop.haptic_coupling import HapticConfig
+from telecoop_envs.teleop.haptic_master import HapticDeviceParams, MasterControlParams
+from telecoop_envs.teleop.person_at_device import MasterReading, PersonAtDevice
+
+DT = 0.001
+
+
+def at(pose: np.ndarray, grasp: bool = False, tool: bool = False) -> ScriptedDevice:
+    device = ScriptedDevice(lambda tick: (pose, grasp, tool), dt=DT)
+    device.connect()
+    return device
+
+
+def test_the_device_receives_the_fed_back_wrench_scaled_by_k_a() -> None:
+    """At the device's centre and at rest FIC_SHE is zero, so ``F_M = K_A F_FB``: the
+    replica's measured wrench, scaled by the authors' 0.5 (force) and 0.015 (torque)."""
+    device = at(np.zeros(6))
+    master = PersonAtDevice(device, HapticDeviceParams(), MasterControlParams(), DT)
+    replica_wrench = np.array([2.0, 0.0, -4.0, 0.1, 0.0, -0.2])
+    master.tick(np.zeros(6), np.zeros(6), False, replica_wrench)
+    np.testing.assert_allclose(device.feedback[-1], np.array([0.5, 0.5, 0.5, 0.015, 0.015, 0.015]) * replica_wrench)
+    np.testing.assert_allclose(master.feedback_wrench, device.feedback[-1])
+
+
+def test_fic_she_pulls_the_handle_back_to_its_centre() -> None:
+    """Displaced by 2 cm along +x with nothing fed back, the device is pushed along -x
+    only (the safety and haptic-enhancement FIC of eq. 5), within the motor limits."""
+    device = at(np.array([0.02, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    limits = HapticDeviceParams()
+    master = PersonAtDevice(device, limits, MasterControlParams(), DT)
+    master.tick(np.zeros(6), np.zeros(6), False, np.zeros(6))
+    sent = device.feedback[-1]
+    assert sent[0] < 0.0 and np.allclose(sent[1:], 0.0)
+    assert abs(sent[0]) <= limits.force_limit
+
+
+def test_a_person_at_a_device_drives_the_replica_and_feels_its_wrench() -> None:
+    """DrillWood in haptic mode with a scripted device in the master's place: the clutch
+    closes, the handle moves 2 cm along +x over 1 s, and the replica's set-point follows
+    by the mapping's scale (x3: 6 cm); every step, the device was sent the master's
+    ``F_M`` (its last value is the info's), and the env's action is ignored."""
+
+    def trajectory(tick: int) -> tuple[np.ndarray, bool, bool]:
+        s = min(max((tick - 200) / 1000.0, 0.0), 1.0)  # at rest for 0.2 s, then 1 s to 2 cm
+        return np.array([0.02 * s, 0.0, 0.0, 0.0, 0.0, 0.0]), tick >= 100, False
+
+    device = ScriptedDevice(trajectory, dt=DT)
+    device.connect()
+    env = gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", haptic_config=HapticConfig(person=device))
+    layout = operator_view(env).observation_layout
+    observation, _ = env.reset(seed=0)
+    start = layout.get(observation, "left/setpoint_pos").copy()
+    rng = np.random.default_rng(0)
+    ticks_per_step = round(float(env.unwrapped.dt) / DT)  # type: ignore[attr-defined]
+    steps = round(3.0 / float(env.unwrapped.dt))  # type: ignore[attr-defined]
+    for _ in range(steps):  # 3 s; random actions, which the person overrides
+        observation, _, terminated, truncated, info = env.step(rng.uniform(-1.0, 1.0, env.action_space.shape).astype(np.float32))
+        assert not (terminated or truncated)
+        np.testing.assert_allclose(device.feedback[-1], info["master"]["motor_wrench"])
+    moved = layout.get(observation, "left/setpoint_pos") - start
+    env.close()
+    assert moved[0] == pytest.approx(0.06, abs=2e-3)
+    assert np.abs(moved[1:]).max() < 2e-3
+    assert len(device.feedback) == steps * ticks_per_step  # one F_M per 1 ms tick
+
+
+def test_bad_devices_and_readings_are_refused_by_name() -> None:
+    with pytest.raises(TypeError, match="read\\(\\) and send_feedback"):
+        PersonAtDevice(object(), HapticDeviceParams(), MasterControlParams(), DT)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="pose must be 6 finite numbers"):
+        MasterReading(pose=np.array([np.nan, 0, 0, 0, 0, 0]), velocity=np.zeros(6), grasp=False, tool=False)
+    with pytest.raises(ValueError, match="unknown device 'joystick'"):
+        make_device("joystick")
+
+
+@pytest.mark.skipif(importlib.util.find_spec("forcedimension_core") is not None, reason="the Force Dimension bindings are installed")
+def test_a_force_dimension_device_without_its_bindings_names_the_package() -> None:
+    with pytest.raises(ImportError, match="pip install forcedimension-core"):
+        make_device("forcedimension")
+
+
+def test_key_presses_move_the_keyboard_handle_as_mapped() -> None:
+    """Presses only (the viewer reports no releases): two Up presses set +x at two speed
+    steps until End; Left then Right cancel; Page Down moves -z; Enter and Insert toggle."""
+    device = KeyboardDevice(dt=0.01)
+    device.connect()
+    for key in (keys.KEY_UP, keys.KEY_UP, keys.KEY_LEFT, keys.KEY_RIGHT, keys.KEY_PAGE_DOWN, keys.KEY_ENTER):
+        device.on_key(key)
+    for _ in range(100):  # 1 s
+        reading = device.read()
+    np.testing.assert_allclose(reading.pose[:3], [2 * keys.SPEED_STEP, 0.0, -keys.SPEED_STEP], atol=1e-12)
+    assert reading.grasp and not reading.tool
+    device.on_key(keys.KEY_END)
+    device.on_key(keys.KEY_INSERT)
+    still = device.read()
+    np.testing.assert_allclose(still.pose, reading.pose)
+    np.testing.assert_allclose(still.velocity, 0.0)
+    assert still.tool
+    for _ in range(20):  # pressing on past the travel: the handle stops at the Sigma.7's reach
+        device.on_key(keys.KEY_UP)
+    for _ in range(1000):
+        end = device.read()
+    assert end.pose[0] == pytest.approx(keys.REACH) and end.velocity[0] == 0.0
+    device.on_key(keys.KEY_HOME)
+    np.testing.assert_allclose(device.read().pose, 0.0)
