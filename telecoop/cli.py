@@ -12,6 +12,9 @@
     telecoop record TeleCoop/ViaPointReach-v0 --operator scripted --episodes 20
         [--dataset telecoop/viapointreach/scripted-v0] [--seed 0] [--controller fic]
                                           record an operator's episodes as a Minari dataset
+    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|scripted|forcedimension [--arm left]
+        [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
+                                          a person at a device drives one arm, in real time
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
     telecoop evaluate [ARGS...]           python -m learned_operators.evaluate ARGS...
 
@@ -232,6 +235,35 @@ def record(
     except (ValueError, FileNotFoundError, ImportError) as exc:
         raise click.ClickException(str(exc)) from exc
     click.echo(f"wrote {dataset.spec.dataset_id}: {dataset.total_episodes} episodes, {dataset.total_steps} steps")
+
+
+@main.command()
+@click.argument("env_id", type=click.Choice(sorted(telecoop_envs.ENVIRONMENTS)))
+@click.option("--device", type=click.Choice(["keyboard", "scripted", "forcedimension"]), default="keyboard", show_default=True)
+@click.option("--arm", type=click.Choice(["left", "right"]), default="left", show_default=True, help="the arm the person drives")
+@click.option("--controller", type=click.Choice(sorted(CONTROLLERS)), default="fic", show_default=True)
+@click.option("--delay", type=click.FloatRange(min=0.0), default=0.0, show_default=True, help="added one-way delay, s")
+@click.option("--bandwidth", type=click.FloatRange(min=0.0, min_open=True), default=1000.0, show_default=True, help="channel rate, Hz")
+@click.option("--loss", type=click.FloatRange(min=0.0, max=1.0, max_open=True), default=0.0, show_default=True, help="packet loss")
+@click.option("--passivity", type=click.Choice(["none", "tdpa", "tdpa_er"]), default="none", show_default=True)
+@click.option("--seconds", type=click.FloatRange(min=0.0, min_open=True), default=60.0, show_default=True, help="session length")
+@click.option("--viewer/--no-viewer", default=True, help="show MuJoCo's viewer (needs a display)")
+def teleop(
+    env_id: str, device: str, arm: str, controller: str, delay: float, bandwidth: float, loss: float, passivity: str, seconds: float,
+    viewer: bool,
+) -> None:  # fmt: skip
+    """A person at DEVICE drives one arm of ENV_ID in haptic mode, paced to the wall clock
+    (telecoop.teleop; keys for the keyboard device: telecoop.devices.keyboard)."""
+    from telecoop.teleop import run_teleop
+
+    try:
+        report = run_teleop(
+            env_id, device=device, arm=arm, controller=controller, delay=delay, bandwidth=bandwidth, loss=loss,
+            passivity=passivity, seconds=seconds, viewer=viewer, status=click.echo,
+        )  # fmt: skip
+    except (ValueError, ImportError, RuntimeError) as exc:
+        raise click.ClickException(str(exc)) from exc
+    click.echo(report.summary())
 
 
 @main.command(context_settings=PASS_THROUGH)

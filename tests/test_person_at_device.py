@@ -6,6 +6,11 @@ the scripted device stands behind the same protocol."""
 from __future__ import annotations
 
 import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import time
 
 import gymnasium as gym
 import numpy as np
@@ -120,3 +125,76 @@ def test_key_presses_move_the_keyboard_handle_as_mapped() -> None:
     assert end.pose[0] == pytest.approx(keys.REACH) and end.velocity[0] == 0.0
     device.on_key(keys.KEY_HOME)
     np.testing.assert_allclose(device.read().pose, 0.0)
+
+
+def test_keys_pressed_in_the_viewer_move_the_replica_set_point_as_mapped() -> None:
+    """The env hands the viewer's key presses to the keyboard device: clutch on, two Up
+    presses (+x at 2 cm/s), 2 s later End; the replica's set-point has moved 3 x 4 cm
+    (the mapping's scale) along +x, within the time the channel's samples add."""
+    device = KeyboardDevice(dt=DT)
+    device.connect()
+    env = gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", haptic_config=HapticConfig(person=device))
+    env.unwrapped.viewer_key_callback = device.on_key  # type: ignore[attr-defined]
+    press = env.unwrapped._on_viewer_key  # type: ignore[attr-defined]  # what the viewer calls
+    layout = operator_view(env).observation_layout
+    observation, _ = env.reset(seed=0)
+    start = layout.get(observation, "left/setpoint_pos").copy()
+    action = np.zeros(env.action_space.shape or (), dtype=np.float32)  # ignored: the person drives the arm
+    steps_per_s = round(1.0 / float(env.unwrapped.dt))  # type: ignore[attr-defined]
+    for key in (keys.KEY_ENTER, keys.KEY_UP, keys.KEY_UP):
+        press(key)
+    for _ in range(2 * steps_per_s):
+        env.step(action)
+    press(keys.KEY_END)
+    for _ in range(steps_per_s):
+        observation, *_ = env.step(action)
+    moved = layout.get(observation, "left/setpoint_pos") - start
+    env.close()
+    assert moved[0] == pytest.approx(3 * 2 * 2 * keys.SPEED_STEP, abs=3e-3)
+    assert np.abs(moved[1:]).max() < 3e-3
+
+
+def test_a_teleop_session_reports_the_measured_delay_and_its_pace() -> None:
+    from click.testing import CliRunner
+
+    from telecoop.cli import main
+
+    command = ["teleop", "TeleCoop/DrillWood-v0", "--device", "scripted", "--seconds", "1", "--no-viewer", "--delay", "0.25",
+               "--bandwidth", "100"]  # fmt: skip
+    result = CliRunner().invoke(main, command)
+    assert result.exit_code == 0, result.output
+    summary = result.output.strip().splitlines()[-1]
+    assert "1.0 s simulated" in summary and "steps late" in summary
+    measured = int(summary.split("measured delay: command ")[1].split(" ms")[0])
+    assert 250 <= measured <= 261  # 0.25 s plus at most one 10 ms sample of the 100 Hz channel
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None or shutil.which("xdotool") is None, reason="Xvfb or xdotool not installed")
+def test_keys_typed_into_the_real_viewer_drive_the_replica() -> None:
+    """Under Xvfb, ``telecoop teleop --device keyboard`` opens MuJoCo's viewer; xdotool
+    types Enter (clutch on) and Up twice into its window, and the replica's set-point moves
+    along +x only."""
+    display = f":{80 + os.getpid() % 9}"
+    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(1.0)
+        env = {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
+        command = [sys.executable, "-m", "telecoop", "teleop", "TeleCoop/DrillWood-v0", "--device", "keyboard", "--seconds", "8"]
+        session = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        window = ""
+        deadline = time.monotonic() + 120.0
+        while not window and session.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.5)
+            found = subprocess.run(["xdotool", "search", "--name", "MuJoCo"], env=env, capture_output=True, text=True)
+            window = found.stdout.split()[0] if found.stdout.split() else ""
+        assert window, "no viewer window appeared"
+        for key in ("Return", "Up", "Up"):
+            subprocess.run(["xdotool", "key", "--window", window, key], env=env, check=True)
+            time.sleep(0.1)
+        stdout, stderr = session.communicate(timeout=180)
+        assert session.returncode == 0, stderr[-2000:]
+    finally:
+        server.terminate()
+    summary = stdout.strip().splitlines()[-1]
+    moved = [float(v) for v in summary.split("set-point moved [")[1].split("]")[0].split(",")]
+    assert moved[0] > 20.0 and abs(moved[1]) < 5.0 and abs(moved[2]) < 5.0, summary  # mm

@@ -227,8 +227,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                 width=render_width,
                 height=render_height,
                 overlays=self._overlays if render_overlays else None,
+                key_callback=self._on_viewer_key,
             )
         )
+        # what a key press in the viewer does (GLFW key code -> None), e.g. a keyboard
+        # device's on_key; set before the first render
+        self.viewer_key_callback: Callable[[int], None] | None = None
 
     # ------------------------------------------------------------------ builders
     def _check_options(self, *, controller: str, frame_skip: int, reset_noise_scale: float, render_mode: str | None) -> None:
@@ -690,6 +694,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         m; ``human``: the scene shown in MuJoCo's passive viewer (opened on the first call;
         it needs a display); None without a render mode."""
         return None if self._renderer is None else self._renderer.render()
+
+    def _on_viewer_key(self, keycode: int) -> None:
+        if self.viewer_key_callback is not None:
+            self.viewer_key_callback(keycode)
 
     def _overlays(self) -> list[ArmOverlay]:
         ref = self.trajectory.reference

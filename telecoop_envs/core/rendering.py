@@ -106,6 +106,7 @@ class SceneRenderer:
         width: int,
         height: int,
         overlays: Callable[[], Sequence[ArmOverlay]] | None = None,
+        key_callback: Callable[[int], None] | None = None,
     ) -> None:
         if mode not in RENDER_MODES:
             raise ValueError(f"unknown render_mode {mode!r}; choose one of {RENDER_MODES}")
@@ -117,6 +118,7 @@ class SceneRenderer:
         self.mode, self.camera = mode, camera
         self._size = (height, width)
         self._overlays = overlays
+        self._key_callback = key_callback  # the viewer's key presses (GLFW codes), human mode
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None  # mujoco.viewer.Handle in render_mode="human"
 
@@ -145,7 +147,9 @@ class SceneRenderer:
 
             before = set(threading.enumerate())
             try:
-                viewer = mujoco.viewer.launch_passive(self.model, self.data, show_left_ui=False, show_right_ui=False)
+                viewer = mujoco.viewer.launch_passive(
+                    self.model, self.data, show_left_ui=False, show_right_ui=False, key_callback=self._key_callback
+                )
             except Exception as exc:  # no display, no GL: say so instead of failing inside GLFW
                 raise RuntimeError(f'render_mode="human" could not open MuJoCo\'s viewer (is there a display?): {exc}') from exc
             viewer.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED

@@ -187,9 +187,11 @@ class HapticTeleoperation:
         self._hand_rate = np.zeros(6)
         self.drives_replica = True  # False while another source commands the arm (shared mode)
         self._last_pose = np.zeros(6)  # the newest master pose received at the replica
+        self._tick = 0  # the last tick run
 
     # ------------------------------------------------------------------ episode / step
     def reset(self, tick: int, replica_position: np.ndarray, replica_rotation: np.ndarray) -> None:
+        self._tick = tick
         self.master.reset()
         self._hand_from[:] = 0.0
         self._hand_to[:] = 0.0
@@ -249,6 +251,7 @@ class HapticTeleoperation:
     def tick(self, tick: int, replica_wrench: np.ndarray, reference: TaskReference) -> None:
         """One tick: feedback channel, master dynamics (its port's passivity controller
         first), command channel, replica reference."""
+        self._tick = tick
         self._feedback[:6] = replica_wrench
         self.replica_port.transmit(self._feedback[6:])
         self.feedback_channel.send_if_due(tick, self._feedback)
@@ -369,6 +372,10 @@ class HapticTeleoperation:
             "replica_following": self.pressed and self.drives_replica,
             "drives_replica": self.drives_replica,
             "received_wrench": self.received_wrench.copy(),
+            # how old, at the last tick, the master state the replica follows and the wrench
+            # the master renders are (s): the channel's delay as measured, not as configured
+            "command_age_s": (self._tick - self.command_channel.held_since) * self.dt,
+            "feedback_age_s": (self._tick - self.feedback_channel.held_since) * self.dt,
             "channel_ports": {"master": self.master_port.report(), "replica": self.replica_port.report()},
         }
 

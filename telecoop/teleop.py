@@ -1,0 +1,174 @@
+"""The operator station: a person at a device drives one arm of an env in haptic mode, in
+real time.
+
+    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|scripted|forcedimension
+        [--arm left] [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
+
+The device (:mod:`telecoop.devices`) takes the simulated hand's and master's place
+(``HapticConfig(person=device)``); the other arm follows its scripted haptic operator
+where the task has one (the drilling tasks' pad arm) and otherwise holds its set-point.
+The viewer shows the replica with the F/T (red) and commanded-force (blue) arrows, and a
+status line in the terminal gives, once per simulated second, the master state's measured
+age at the replica and the wrench's at the master (the channel's delay as it is, not as
+configured) and the lowest TDPA margins on each side.
+
+Real time: each env step is paced to the wall clock; a step that ends late is counted,
+and the run's report says how many did and by how much (the simulation falls behind when
+a step takes longer to compute than it simulates).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from controllers.so3 import rotvec_to_matrix
+from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
+from scripted_operators.station import operator_view
+from telecoop.devices import make_device
+from telecoop_envs.tasks.drilling import DrillingFacts
+from telecoop_envs.teleop.haptic_coupling import HAPTIC_ARM_ACTION_SIZE, HapticConfig
+
+TICK_S = 0.001  # the simulation's tick: the rate a device is read at
+STATUS_PERIOD_S = 1.0  # s of simulated time between status lines
+
+
+class HoldOtherArm:
+    """The via-point block of the haptic action that holds the other arm at its set-point."""
+
+    def __init__(self, env: gym.Env, master_arm: str) -> None:
+        view = operator_view(env)
+        self._layout, self._map = view.observation_layout, view.action_map
+        arms = list(view.task.arm_names)
+        self._others = [(arm, view.nominal_rotations[i]) for i, arm in enumerate(arms) if arm != master_arm]
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        get = self._layout.get
+        position = np.stack([get(observation, f"{arm}/setpoint_pos") for arm, _ in self._others])
+        rotation = np.stack([rotvec_to_matrix(get(observation, f"{arm}/setpoint_rot")) @ nominal for arm, nominal in self._others])
+        via = self._map.encode(position, rotation, np.full(len(self._others), -1.0))
+        return np.concatenate([np.zeros(HAPTIC_ARM_ACTION_SIZE), via]).astype(np.float32)
+
+
+def other_arm_operator(env: gym.Env, master_arm: str) -> Any:
+    """The drilling tasks' scripted haptic operator (its pad arm), else :class:`HoldOtherArm`."""
+    if isinstance(operator_view(env).task, DrillingFacts) and master_arm == "left":
+        return HapticDrillingOperator(env)
+    return HoldOtherArm(env, master_arm)
+
+
+@dataclass
+class TeleopReport:
+    """What a session measured: its length, how far the simulation fell behind the wall
+    clock, and the channel as measured (times in s, the TDPA margins in J)."""
+
+    steps: int
+    simulated_s: float
+    wall_s: float
+    late_steps: int
+    largest_lag_s: float
+    command_age_s: float
+    feedback_age_s: float
+    lowest_master_margin: float
+    lowest_replica_margin: float
+    setpoint_moved_m: np.ndarray  # (3,) the driven arm's set-point, end minus start, world frame
+    outcome: str
+
+    def summary(self) -> str:
+        return (
+            f"{self.simulated_s:.1f} s simulated in {self.wall_s:.1f} s; {self.late_steps} of {self.steps} steps late "
+            f"(largest lag {1e3 * self.largest_lag_s:.0f} ms); measured delay: command {1e3 * self.command_age_s:.0f} ms, "
+            f"feedback {1e3 * self.feedback_age_s:.0f} ms; lowest TDPA margin master {self.lowest_master_margin:.3g} J, "
+            f"replica {self.lowest_replica_margin:.3g} J; set-point moved "
+            f"[{', '.join(f'{1e3 * v:.0f}' for v in self.setpoint_moved_m)}] mm; {self.outcome}"
+        )
+
+
+def _margins(info: dict[str, Any]) -> tuple[float, float]:
+    """The channel's passivity margins now (J), the lowest of each side's ports."""
+    ports = info["master"]["channel_ports"]
+    return float(min(ports["master"]["margin_J"])), float(min(ports["replica"]["margin_J"]))
+
+
+def run_teleop(
+    env_id: str,
+    *,
+    device: str,
+    arm: str = "left",
+    controller: str = "fic",
+    delay: float = 0.0,
+    bandwidth: float = 1000.0,
+    loss: float = 0.0,
+    passivity: str = "none",
+    seconds: float = 60.0,
+    viewer: bool = True,
+    seed: int = 0,
+    device_kwargs: dict[str, Any] | None = None,
+    status: Callable[[str], None] = print,
+) -> TeleopReport:
+    """One real-time session of a person at ``device`` driving ``arm`` of ``env_id`` for at
+    most ``seconds`` of simulated time (or until the episode ends)."""
+    if not seconds > 0.0:
+        raise ValueError(f"seconds must be > 0, got {seconds}")
+    kwargs = dict(device_kwargs or {})
+    if device in ("keyboard", "scripted"):
+        kwargs.setdefault("dt", TICK_S)
+    person = make_device(device, **kwargs)
+    env = gym.make(
+        env_id, action_mode="haptic", haptic_arm=arm, haptic_config=HapticConfig(person=person), controller=controller,
+        delay=delay, bandwidth=bandwidth, loss=loss, passivity=passivity,
+        render_mode="human" if viewer else None, render_overlays=viewer,
+    )  # fmt: skip
+    try:
+        if hasattr(person, "on_key"):
+            env.unwrapped.viewer_key_callback = person.on_key  # type: ignore[attr-defined]
+        other = other_arm_operator(env, arm)
+        observation, info = env.reset(seed=seed)
+        layout = operator_view(env).observation_layout
+        start_setpoint = layout.get(observation, f"{arm}/setpoint_pos").copy()
+        if hasattr(other, "reset"):
+            other.reset()
+        dt = float(env.unwrapped.dt)  # type: ignore[attr-defined]
+        steps = int(round(seconds / dt))
+        late, largest_lag, outcome, done_steps = 0, 0.0, "time up", 0
+        lowest = (float("inf"), float("inf"))
+        start = time.perf_counter()
+        for k in range(steps):
+            observation, _, terminated, truncated, info = env.step(other.act(observation))
+            if viewer:
+                env.render()
+            done_steps = k + 1
+            margins = _margins(info)
+            lowest = (min(lowest[0], margins[0]), min(lowest[1], margins[1]))
+            lag = time.perf_counter() - (start + done_steps * dt)
+            if lag > 0.0:
+                late, largest_lag = late + 1, max(largest_lag, lag)
+            else:
+                time.sleep(-lag)
+            if done_steps % max(1, round(STATUS_PERIOD_S / dt)) == 0:
+                master = info["master"]
+                status(
+                    f"t {done_steps * dt:6.1f} s  delay: command {1e3 * master['command_age_s']:4.0f} ms, "
+                    f"feedback {1e3 * master['feedback_age_s']:4.0f} ms  TDPA margin: master {margins[0]:.3g} J, "
+                    f"replica {margins[1]:.3g} J  clutch {'on' if master['grasp_pressed'] else 'off'}"
+                    + (f"  behind by {1e3 * lag:.0f} ms" if lag > 0.0 else "")
+                )
+            if terminated or truncated:
+                outcome = info.get("failure") or ("success" if info.get("is_success") else "episode over")
+                break
+        wall = time.perf_counter() - start
+        master = info["master"]
+        return TeleopReport(
+            steps=done_steps, simulated_s=done_steps * dt, wall_s=wall, late_steps=late, largest_lag_s=largest_lag,
+            command_age_s=float(master["command_age_s"]), feedback_age_s=float(master["feedback_age_s"]),
+            lowest_master_margin=lowest[0], lowest_replica_margin=lowest[1],
+            setpoint_moved_m=layout.get(observation, f"{arm}/setpoint_pos") - start_setpoint, outcome=str(outcome),
+        )  # fmt: skip
+    finally:
+        env.close()
+        person.close()
