@@ -12,7 +12,7 @@
     telecoop record TeleCoop/ViaPointReach-v0 --operator scripted --episodes 20
         [--dataset telecoop/viapointreach/scripted-v0] [--seed 0] [--controller fic]
                                           record an operator's episodes as a Minari dataset
-    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|scripted|forcedimension [--arm left]
+    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|scripted [--arm left]
         [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
                                           a person at a device drives one arm, in real time
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
@@ -239,7 +239,9 @@ def record(
 
 @main.command()
 @click.argument("env_id", type=click.Choice(sorted(telecoop_envs.ENVIRONMENTS)))
-@click.option("--device", type=click.Choice(["keyboard", "scripted", "forcedimension"]), default="keyboard", show_default=True)
+@click.option(
+    "--device", type=click.Choice(["keyboard", "spacemouse", "forcedimension", "scripted"]), default="keyboard", show_default=True
+)
 @click.option("--arm", type=click.Choice(["left", "right"]), default="left", show_default=True, help="the arm the person drives")
 @click.option("--controller", type=click.Choice(sorted(CONTROLLERS)), default="fic", show_default=True)
 @click.option("--delay", type=click.FloatRange(min=0.0), default=0.0, show_default=True, help="added one-way delay, s")

@@ -1,7 +1,7 @@
 """The operator station: a person at a device drives one arm of an env in haptic mode, in
 real time.
 
-    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|scripted|forcedimension
+    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|scripted
         [--arm left] [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
 
 The device (:mod:`telecoop.devices`) takes the simulated hand's and master's place
@@ -116,7 +116,7 @@ def run_teleop(
     if not seconds > 0.0:
         raise ValueError(f"seconds must be > 0, got {seconds}")
     kwargs = dict(device_kwargs or {})
-    if device in ("keyboard", "scripted"):
+    if device in ("keyboard", "spacemouse", "scripted"):
         kwargs.setdefault("dt", TICK_S)
     person = make_device(device, **kwargs)
     env = gym.make(

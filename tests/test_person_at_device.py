@@ -198,3 +198,25 @@ def test_keys_typed_into_the_real_viewer_drive_the_replica() -> None:
     summary = stdout.strip().splitlines()[-1]
     moved = [float(v) for v in summary.split("set-point moved [")[1].split("]")[0].split(",")]
     assert moved[0] > 20.0 and abs(moved[1]) < 5.0 and abs(moved[2]) < 5.0, summary  # mm
+
+
+def test_the_spacemouse_cap_is_read_as_the_handles_velocity() -> None:
+    """Full +x deflection for 1 s moves the handle MAX_SPEED along x; a deflection inside
+    the dead-zone does nothing; each button press (not hold) toggles clutch and tool."""
+    from telecoop.devices import SpaceMouseDevice
+    from telecoop.devices import spacemouse as sm
+
+    states = iter([((1.0, 0.02, 0.0, 0.0, 0.0, 0.0), (1, 0))] * 100 + [((0.0,) * 6, (1, 1))] * 5 + [((0.0,) * 6, (0, 0))] * 5)
+    device = SpaceMouseDevice(dt=0.01, reader=lambda: next(states))
+    device.connect()
+    readings = [device.read() for _ in range(110)]
+    np.testing.assert_allclose(readings[99].pose[:3], [sm.MAX_SPEED, 0.0, 0.0], atol=1e-12)
+    assert readings[0].grasp and readings[104].grasp  # toggled once by the first press, held since
+    assert not readings[99].tool and readings[100].tool and readings[109].tool
+    np.testing.assert_allclose(readings[109].velocity, 0.0)
+
+
+@pytest.mark.skipif(importlib.util.find_spec("pyspacemouse") is not None, reason="pyspacemouse is installed")
+def test_a_spacemouse_without_its_library_names_the_package() -> None:
+    with pytest.raises(ImportError, match="pip install pyspacemouse"):
+        make_device("spacemouse")

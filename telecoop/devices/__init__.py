@@ -6,6 +6,8 @@ and has ``connect()`` and ``close()``. Pass one as ``HapticConfig(person=device)
 haptic mode, or by name with :func:`make_device`:
 
 - ``keyboard``: keys in MuJoCo's viewer move a virtual handle (:mod:`telecoop.devices.keyboard`);
+- ``spacemouse``: a 3Dconnexion SpaceMouse through pyspacemouse, a 6-DoF rate device
+  (:mod:`telecoop.devices.spacemouse`);
 - ``scripted``: a pose trajectory played back, recording what it is sent; the test
   double of a force-feedback device (:mod:`telecoop.devices.scripted`);
 - ``forcedimension``: a Force Dimension device (Sigma.7, Omega...) through the vendor's
@@ -23,10 +25,12 @@ from typing import Any
 from telecoop.devices.forcedimension import ForceDimensionDevice
 from telecoop.devices.keyboard import KeyboardDevice
 from telecoop.devices.scripted import ScriptedDevice
+from telecoop.devices.spacemouse import SpaceMouseDevice
 
 DEVICES: dict[str, Callable[..., Any]] = {
     "keyboard": KeyboardDevice,
     "scripted": ScriptedDevice,
+    "spacemouse": SpaceMouseDevice,
     "forcedimension": ForceDimensionDevice,
 }
 
@@ -40,4 +44,4 @@ def make_device(name: str, **kwargs: Any) -> Any:
     return device
 
 
-__all__ = ["DEVICES", "ForceDimensionDevice", "KeyboardDevice", "ScriptedDevice", "make_device"]
+__all__ = ["DEVICES", "ForceDimensionDevice", "KeyboardDevice", "ScriptedDevice", "SpaceMouseDevice", "make_device"]
