@@ -13,7 +13,7 @@ ARGS ?=
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.telecoop-installed
 TORCH := torch==2.13.0
-EXTRAS := bench,train,test,dev,ray,video,render,datasets
+EXTRAS := bench,train,test,dev,ray,video,render,datasets,teleop
 
 .PHONY: setup bench test check
 
