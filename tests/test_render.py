@@ -61,12 +61,57 @@ env.render()
 print("rendered, not closed")
 """
 
+COWORKER_SCRIPT = """
+import gymnasium as gym, numpy as np, telecoop_envs
+from scripted_operators.registry import scripted_operator
+
+def rollout(env_id, steps, render):
+    env = gym.make(env_id, render_mode="rgb_array" if render else None, render_width=96, render_height=72)
+    operator = scripted_operator(env_id, env)
+    observation, _ = env.reset(seed=0)
+    observations, frame = [observation], None
+    for _ in range(steps):
+        observation, *_ = env.step(operator.act(observation))
+        observations.append(observation)
+        if render:
+            frame = env.render()
+    visuals = env.unwrapped.coworker_visuals()
+    without = None
+    if render:
+        env.unwrapped.coworker_visuals = lambda: []
+        without = env.render()
+    env.close()
+    return np.array(observations), frame, without, visuals
+
+# the drilling person's hand, the guiding person's push, two items in the box
+for env_id, steps in (("TeleCoop/HumanHeldDrill-v0", 5), ("TeleCoop/GuidedDrill-v0", 70), ("TeleCoop/BoxLoading-v0", 176)):
+    drawn, frame, without, visuals = rollout(env_id, steps, True)
+    plain, _, _, _ = rollout(env_id, steps, False)
+    assert np.array_equal(drawn, plain), (env_id, "rendering changed the rollout")
+    person = visuals[0]
+    assert person.hand is not None or len(person.items) >= 2, (env_id, visuals)
+    if person.hand is not None:
+        assert np.linalg.norm(person.force) > 2.0, (env_id, person.force)
+    assert np.abs(frame.astype(int) - without.astype(int)).sum() > 0, (env_id, "the co-worker is not in the frame")
+print("co-workers drawn")
+"""
+
 needs_osmesa = pytest.mark.skipif(ctypes.util.find_library("OSMesa") is None, reason="libOSMesa not installed")
 OSMESA = {**os.environ, "MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
 
 
 def _run(script: str, *args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-c", script, *args], env=OSMESA, capture_output=True, text=True, timeout=300)
+
+
+@needs_osmesa
+def test_the_people_next_to_the_robots_are_drawn_and_rendering_changes_no_rollout() -> None:
+    """The drilling person's hand and its force, the guiding person's hand while it
+    pushes, and the loaded items as they land, are in the frame (it changes when they are
+    left out), and a rollout rendered every step is the rollout not rendered."""
+    result = _run(COWORKER_SCRIPT)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert "co-workers drawn" in result.stdout
 
 
 @needs_osmesa

@@ -52,7 +52,7 @@ from telecoop_envs.core.divergence import DivergenceDetector
 from telecoop_envs.core.ft_sensors import FlangeWrenchSensors
 from telecoop_envs.core.observations import Observation, ObservationField, ObservationLayout
 from telecoop_envs.core.passivity_observer import ArmPortInputs, PassivityObserver
-from telecoop_envs.core.rendering import RENDER_MODES, ArmOverlay, SceneRenderer
+from telecoop_envs.core.rendering import RENDER_MODES, ArmOverlay, CoworkerVisual, SceneRenderer
 from telecoop_envs.core.robot_state import MujocoRobotState
 from telecoop_envs.core.scene import ARM_NAMES, FINGER_TRAVEL, TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, build_scene
 from telecoop_envs.core.tick_model import TickModel
@@ -227,6 +227,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                 width=render_width,
                 height=render_height,
                 overlays=self._overlays if render_overlays else None,
+                coworkers=lambda: self.coworker_visuals(),
                 key_callback=self._on_viewer_key,
             )
         )
@@ -694,6 +695,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         m; ``human``: the scene shown in MuJoCo's passive viewer (opened on the first call;
         it needs a display); None without a render mode."""
         return None if self._renderer is None else self._renderer.render()
+
+    def coworker_visuals(self) -> list[CoworkerVisual]:
+        """Hook: what a rendered frame shows of the task's co-workers (none by default)."""
+        return []
 
     def _on_viewer_key(self, keycode: int) -> None:
         if self.viewer_key_callback is not None:

@@ -7,6 +7,11 @@ of the scene's named cameras (:func:`camera_names`): ``overview``, ``left/tool``
 ``right/tool`` everywhere, plus the task's own (``workpiece`` in the drilling envs,
 ``object`` in the carrying envs); each task names the one that frames its work.
 
+The people next to the robots are drawn in every rendered frame (not in the physics):
+each co-worker's hand (a skin-coloured sphere) with an arrow for the force it applies
+(orange, 1 cm per N), and the items a person has loaded into a box, which appear as
+each lands (their physics is the added mass of the box's load body).
+
 Overlays (optional) are drawn into the frame, not into the physics: per arm, the
 reference pose of the path (a small sphere), the via-point goal (a translucent sphere),
 and arrows from the tool centre point for the wrench the environment applies to the tool
@@ -32,6 +37,10 @@ _MEASURED_RGBA = np.array([0.85, 0.1, 0.1, 1.0], dtype=np.float32)
 _COMMANDED_RGBA = np.array([0.1, 0.3, 0.9, 1.0], dtype=np.float32)
 _REFERENCE_RGBA = np.array([0.1, 0.7, 0.2, 1.0], dtype=np.float32)
 _GOAL_RGBA = np.array([0.1, 0.7, 0.2, 0.35], dtype=np.float32)
+_HAND_RGBA = np.array([0.87, 0.67, 0.53, 1.0], dtype=np.float32)
+_HAND_FORCE_RGBA = np.array([0.95, 0.55, 0.1, 1.0], dtype=np.float32)
+_ITEM_RGBA = np.array([0.85, 0.85, 0.9, 1.0], dtype=np.float32)  # light grey: apart from the brown box
+HAND_RADIUS = 0.045  # m: about a palm's half-width (an adult hand is ~8-9 cm across)
 
 
 @dataclass(frozen=True)
@@ -43,6 +52,21 @@ class ArmOverlay:
     goal: np.ndarray  # (3,) m, the via-point the path goes to
     measured_force: np.ndarray  # (3,) N, on the tool from the environment
     commanded_force: np.ndarray  # (3,) N, by the controller
+
+
+@dataclass(frozen=True)
+class CoworkerVisual:
+    """What a rendered frame shows of one person next to the robots (world frame).
+
+    Attributes:
+        hand: where the person's hand is, m (None: not in the scene's work now).
+        force: the force the hand applies there, N (an arrow from the hand).
+        items: the items the person has put in place: centre (m), rotation (3x3), edge (m).
+    """
+
+    hand: np.ndarray | None = None
+    force: np.ndarray | None = None
+    items: tuple[tuple[np.ndarray, np.ndarray, float], ...] = ()
 
 
 def camera_names(model: mujoco.MjModel) -> tuple[str, ...]:
@@ -69,6 +93,30 @@ def _add_geom(scene: mujoco.MjvScene) -> mujoco.MjvGeom | None:
     return geom
 
 
+def _draw_arrow(scene: mujoco.MjvScene, start: np.ndarray, force: np.ndarray, rgba: np.ndarray) -> None:
+    if np.linalg.norm(force) * FORCE_ARROW_SCALE < 1e-3:
+        return
+    geom = _add_geom(scene)
+    if geom is not None:
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, _ARROW_WIDTH, start, start + FORCE_ARROW_SCALE * force)
+
+
+def draw_coworkers(scene: mujoco.MjvScene, coworkers: Sequence[CoworkerVisual]) -> None:
+    """Append the people of ``coworkers`` to ``scene``: hands, their forces, loaded items."""
+    for person in coworkers:
+        if person.hand is not None:
+            geom = _add_geom(scene)
+            if geom is not None:
+                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, HAND_RADIUS), person.hand, np.eye(3).ravel(), _HAND_RGBA)
+            if person.force is not None:
+                _draw_arrow(scene, person.hand, person.force, _HAND_FORCE_RGBA)
+        for centre, rotation, edge in person.items:
+            geom = _add_geom(scene)
+            if geom is not None:
+                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_BOX, np.full(3, edge / 2.0), centre, rotation.ravel(), _ITEM_RGBA)
+
+
 def draw_overlays(scene: mujoco.MjvScene, arms: Sequence[ArmOverlay]) -> None:
     """Append the overlays of ``arms`` to ``scene`` (after ``mjv_updateScene``)."""
     identity = np.eye(3).ravel()
@@ -78,12 +126,7 @@ def draw_overlays(scene: mujoco.MjvScene, arms: Sequence[ArmOverlay]) -> None:
             if geom is not None:
                 mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, radius), position, identity, rgba)
         for force, rgba in ((arm.measured_force, _MEASURED_RGBA), (arm.commanded_force, _COMMANDED_RGBA)):
-            if np.linalg.norm(force) * FORCE_ARROW_SCALE < 1e-3:
-                continue
-            geom = _add_geom(scene)
-            if geom is not None:
-                mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), identity, rgba)
-                mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_ARROW, _ARROW_WIDTH, arm.tcp, arm.tcp + FORCE_ARROW_SCALE * force)
+            _draw_arrow(scene, arm.tcp, force, rgba)
 
 
 def _close_viewer(viewer: Any, threads: list[threading.Thread]) -> None:
@@ -106,6 +149,7 @@ class SceneRenderer:
         width: int,
         height: int,
         overlays: Callable[[], Sequence[ArmOverlay]] | None = None,
+        coworkers: Callable[[], Sequence[CoworkerVisual]] | None = None,
         key_callback: Callable[[int], None] | None = None,
     ) -> None:
         if mode not in RENDER_MODES:
@@ -118,6 +162,7 @@ class SceneRenderer:
         self.mode, self.camera = mode, camera
         self._size = (height, width)
         self._overlays = overlays
+        self._coworkers = coworkers
         self._key_callback = key_callback  # the viewer's key presses (GLFW codes), human mode
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None  # mujoco.viewer.Handle in render_mode="human"
@@ -137,9 +182,14 @@ class SceneRenderer:
             # while the GL library is loaded (later, its teardown prints a traceback)
             self._renderer_finalizer = weakref.finalize(self, self._renderer.close)
         self._renderer.update_scene(self.data, camera=self.camera)
-        if self._overlays is not None:
-            draw_overlays(self._renderer.scene, self._overlays())
+        self._draw_extras(self._renderer.scene)
         return self._renderer.render()
+
+    def _draw_extras(self, scene: mujoco.MjvScene) -> None:
+        if self._coworkers is not None:
+            draw_coworkers(scene, self._coworkers())
+        if self._overlays is not None:
+            draw_overlays(scene, self._overlays())
 
     def _show_in_viewer(self) -> None:
         if self._viewer is None:
@@ -163,10 +213,10 @@ class SceneRenderer:
             # terminates the library under it (a crash). Exit handlers run last-registered
             # first, and GLFW registered its handler when the viewer imported it.
             atexit.register(self._viewer_finalizer)
-        if self._overlays is not None:
+        if self._overlays is not None or self._coworkers is not None:
             with self._viewer.lock():
                 self._viewer.user_scn.ngeom = 0
-                draw_overlays(self._viewer.user_scn, self._overlays())
+                self._draw_extras(self._viewer.user_scn)
         self._viewer.sync()
 
     def close(self) -> None:

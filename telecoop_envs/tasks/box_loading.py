@@ -12,6 +12,7 @@ import numpy as np
 
 from controllers.validation import checked_positive
 from telecoop_envs.core.observations import ObservationField
+from telecoop_envs.core.rendering import CoworkerVisual
 from telecoop_envs.core.scene import ARM_NAMES, TABLE_TOP_HEIGHT
 from telecoop_envs.physics.coworkers import BoxLoader, LoaderParams
 from telecoop_envs.tasks.bimanual_carry import OBJECT_BODY, PAD_FRICTION, BimanualCarryEnv, CarriedObject
@@ -149,6 +150,10 @@ class BoxLoadingEnv(BimanualCarryEnv):
             (self._loaded_tracking if self.loader.placed else self._empty_tracking).append(errors)
 
     # ------------------------------------------------------------------ readouts
+    def coworker_visuals(self) -> list[CoworkerVisual]:
+        """The items the loading person has put in the box so far."""
+        return [CoworkerVisual(items=tuple(self.loader.placed_items()))]
+
     def task_observation_fields(self) -> list[ObservationField]:
         return [
             *self.carry_observation_fields(),

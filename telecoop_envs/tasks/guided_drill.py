@@ -15,6 +15,7 @@ import numpy as np
 from controllers import ControllerParams, FICAxisParams, TaskSpaceGains
 from controllers.validation import checked_positive
 from telecoop_envs.core.observations import ObservationField
+from telecoop_envs.core.rendering import CoworkerVisual
 from telecoop_envs.physics.coworkers import LinkPusher, PushParams
 from telecoop_envs.tasks.drilling import DRILL_ARM, DrillingEnv, DrillingTaskState
 
@@ -157,6 +158,11 @@ class GuidedDrillEnv(DrillingEnv):
             done = self.target_index >= len(self.targets) or self._target_hole_depth() >= self.target_depth
             if done or off_mark > PUSH_RELEASE_OFFSET:
                 self.pusher.finish()
+
+    def coworker_visuals(self) -> list[CoworkerVisual]:
+        """The guiding person's hand on the drilling arm's link while it pushes."""
+        hand = self.pusher.hand()
+        return [] if hand is None else [CoworkerVisual(hand=hand[0], force=hand[1])]
 
     def task_observation_fields(self) -> list[ObservationField]:
         return [*super().task_observation_fields(), ObservationField("coworker_push", 1, "the person's push along the drilling axis, N")]

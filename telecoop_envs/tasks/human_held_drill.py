@@ -14,6 +14,7 @@ import numpy as np
 import assets
 from controllers.validation import checked_positive
 from telecoop_envs.core.observations import ObservationField
+from telecoop_envs.core.rendering import CoworkerVisual
 from telecoop_envs.core.scene import TABLE_TOP_HEIGHT
 from telecoop_envs.physics.coworkers import HandDrillParams, HandHeldDrill
 from telecoop_envs.physics.coworkers.hand_drill import PHASES as COWORKER_PHASES
@@ -200,6 +201,11 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
     def drilling_done(self) -> bool:
         """The hole is done and the co-worker's bit is out and back at rest."""
         return self._finished and self.coworker.phase == "rest"
+
+    def coworker_visuals(self) -> list[CoworkerVisual]:
+        """The drilling person's hand on the Dremel's grip, with the force it applies."""
+        hand, force = self.coworker.hand()
+        return [CoworkerVisual(hand=hand, force=force)]
 
     def task_observation_fields(self) -> list[ObservationField]:
         return [

@@ -237,6 +237,15 @@ class BoxLoader:
         """Items in the box so far."""
         return int(self._state[S_PLACED])
 
+    def placed_items(self) -> list[tuple[np.ndarray, np.ndarray, float]]:
+        """The items in the box so far, for the viewer: centre (world, m), the box's
+        rotation (world) and edge (m); drawn only, their physics is the load body's mass."""
+        R = self.data.xmat[self.body].reshape(3, 3).copy()
+        edge = float(self.params.item_size)
+        lift = np.array([0.0, 0.0, 0.5 * edge])
+        points = self._items[: self.placed, IT_POINT : IT_POINT + 3] + lift
+        return [(self.data.xpos[self.body] + R @ p, R, edge) for p in points]
+
     @property
     def loaded_mass(self) -> float:
         """Mass the model's box carries now, kg: read from the load body's mass, which the

@@ -53,9 +53,10 @@ PL_PEAK, PL_RISE, PL_HOLD, PL_FALL, PL_SLIP_AT, PL_FREQUENCY, PL_PHASE, N_PLAN =
 # State (S_*): phase, time in phase (s), time (s), slipped (0/1), the segment's start and
 # the aim point and axis (world), the hand's target rotation (row-major 3x3), the rest
 # point, the aim point in the workpiece frame, the workpiece's aim point at push start,
-# the tremor scale of this step.
+# the tremor scale of this step, the force the hand applied at the grip in the last tick
+# (world, N, the tool's weight carried included; for the viewer, not the physics).
 (S_PHASE, S_PHASE_TIME, S_TIME, S_SLIPPED, S_START, S_AIM, S_AXIS, S_ROTATION, S_REST, S_AIM_LOCAL, S_PUSH_ORIGIN,
- S_TREMOR_SCALE, N_STATE) = (0, 1, 2, 3, 4, 7, 10, 13, 22, 25, 28, 31, 32)  # fmt: skip
+ S_TREMOR_SCALE, S_HAND_FORCE, N_STATE) = (0, 1, 2, 3, 4, 7, 10, 13, 22, 25, 28, 31, 32, 35)  # fmt: skip
 # Statistics (ST_*): hand thrust sum (N) and ticks pushing, peak thrust (N), hand work on
 # the tool (J), largest workpiece displacement at the aim point while pushed (m), time of
 # the slip (s, -1 none), peak workpiece speed and largest rise along -axis after it (m/s, m).
@@ -201,6 +202,7 @@ def hand_drill_tick(
     add_force_at_point(xfrc, xipos, tool, force, grip)
     xfrc[tool, 3:6] += torque
     xfrc[tool, 0:3] -= params[P_TOOL_WEIGHT_X : P_TOOL_WEIGHT_Z + 1]  # the hand carries the tool's weight
+    state[S_HAND_FORCE : S_HAND_FORCE + 3] = force - params[P_TOOL_WEIGHT_X : P_TOOL_WEIGHT_Z + 1]
     # measurements
     stats[ST_WORK] += dt * (dot(force, v_grip) + dot(torque, cvel[tool, 0:3]))
     if thrust > 0.0:
@@ -327,6 +329,11 @@ class HandHeldDrill:
         plan, state, stats, spindle = snapshot
         self._plan[:], self._state[:], self._stats[:] = plan, state, stats
         self.spindle_on = bool(spindle)
+
+    def hand(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the person's hand is (the Dremel's grip, world, m) and the force it applied
+        there in the last tick (world, N), for the viewer."""
+        return self.data.site_xpos[self._ids[ID_GRIP]].copy(), self._state[S_HAND_FORCE : S_HAND_FORCE + 3].copy()
 
     def info(self) -> dict[str, Any]:
         """The person's push and the workpiece's response so far (SI)."""

@@ -47,7 +47,7 @@ P_PEAK, P_RISE, P_FALL, P_SPREAD, P_CORRELATION, P_DAMPING, P_DT, P_STIFFNESS, P
 # State (S_*): pushing (0/1), time since the start (s), time of the finish (s, -1: not
 # yet), the push's magnitude now and at the finish (N), the two wandering angles (rad),
 # the axis (3), the bias torque (3, world, N m), the aim point (3, world, m).
-S_PUSHING, S_TIME, S_FINISH, S_LEVEL, S_FINISH_LEVEL, S_ANGLE, S_AXIS, S_BIAS, S_AIM, N_STATE = 0, 1, 2, 3, 4, 5, 7, 10, 13, 16
+S_PUSHING, S_TIME, S_FINISH, S_LEVEL, S_FINISH_LEVEL, S_ANGLE, S_AXIS, S_BIAS, S_AIM, S_FORCE, N_STATE = 0, 1, 2, 3, 4, 5, 7, 10, 13, 16, 19
 # Statistics (ST_*): axial push sum (N), ticks pushing, peak axial push (N), hand work (J).
 ST_PUSH_SUM, ST_TICKS, ST_PUSH_PEAK, ST_WORK, N_STATS = range(5)
 
@@ -143,6 +143,7 @@ def push_tick(
     if guide_norm > params[P_MAX_GUIDE]:  # a hand steers with a bounded force
         guide *= params[P_MAX_GUIDE] / guide_norm
     force = magnitude * direction + scale * guide - params[P_DAMPING] * velocity
+    state[S_FORCE : S_FORCE + 3] = force  # for the viewer, not the physics
     add_force_at_point(xfrc, xipos, body, force, grip)
     xfrc[body, 3:6] += scale * state[S_BIAS : S_BIAS + 3]
     along = dot(force, axis)
@@ -208,6 +209,13 @@ class LinkPusher:
         if self._state[S_PUSHING] and self._state[S_FINISH] < 0.0:
             self._state[S_FINISH] = self._state[S_TIME]
             self._state[S_FINISH_LEVEL] = self._state[S_LEVEL]
+
+    def hand(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """While pushing: where the person's hand is (the grip on the link, world, m) and the
+        force it applied there in the last tick (world, N), for the viewer; else None."""
+        if not self._state[S_PUSHING]:
+            return None
+        return self.data.site_xpos[self._grip].copy(), self._state[S_FORCE : S_FORCE + 3].copy()
 
     @property
     def pushing(self) -> bool:
