@@ -220,3 +220,70 @@ def test_the_spacemouse_cap_is_read_as_the_handles_velocity() -> None:
 def test_a_spacemouse_without_its_library_names_the_package() -> None:
     with pytest.raises(ImportError, match="pip install pyspacemouse"):
         make_device("spacemouse")
+
+
+class FakeDHD:
+    """The calls the Force Dimension driver makes, as forcedimension-core 1.0 documents
+    them (out-parameter reads, ``ID`` last), on a device at a fixed pose."""
+
+    def __init__(self, opens: bool = True) -> None:
+        self.opens, self.closed = opens, False
+        self.forces: list[tuple[list[float], list[float], float]] = []
+
+    def open(self) -> int:
+        return 0 if self.opens else -1
+
+    def errorGetLastStr(self) -> str:  # noqa: N802 (the SDK's name)
+        return "no device found"
+
+    def getPositionAndOrientationRad(self, p_out: list, o_out: list, ID: int = -1) -> int:  # noqa: N802
+        p_out[:] = [0.01, -0.02, 0.03]
+        o_out[:] = [0.1, 0.0, -0.1]
+        return 0
+
+    def getLinearVelocity(self, out: list, ID: int = -1) -> int:  # noqa: N802
+        out[:] = [0.0, 0.1, 0.0]
+        return 0
+
+    def getAngularVelocityRad(self, out: list, ID: int = -1) -> int:  # noqa: N802
+        out[:] = [0.0, 0.0, 0.5]
+        return 0
+
+    def getButton(self, index: int, ID: int = -1) -> int:  # noqa: N802
+        return 1 if index == 0 else 0
+
+    def setForceAndTorqueAndGripperForce(self, f: list, t: list, fg: float, ID: int = -1) -> int:  # noqa: N802
+        self.forces.append((list(f), list(t), fg))
+        return 0
+
+    def close(self, ID: int = -1) -> int:
+        self.closed = True
+        return 0
+
+
+def _with_fake_sdk(monkeypatch: pytest.MonkeyPatch, dhd: FakeDHD) -> None:
+    import types
+
+    package = types.ModuleType("forcedimension_core")
+    package.dhd = dhd  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "forcedimension_core", package)
+
+
+def test_the_force_dimension_driver_reads_and_renders_through_the_sdk(monkeypatch: pytest.MonkeyPatch) -> None:
+    dhd = FakeDHD()
+    _with_fake_sdk(monkeypatch, dhd)
+    device = make_device("forcedimension")
+    reading = device.read()
+    np.testing.assert_allclose(reading.pose, [0.01, -0.02, 0.03, 0.1, 0.0, -0.1])
+    np.testing.assert_allclose(reading.velocity, [0.0, 0.1, 0.0, 0.0, 0.0, 0.5])
+    assert reading.grasp and not reading.tool  # button 0 is the clutch, button 1 the tool
+    device.send_feedback(np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]))
+    assert dhd.forces[-1] == ([1.0, 2.0, 3.0], [0.1, 0.2, 0.3], 0.0)
+    device.close()
+    assert dhd.closed and dhd.forces[-1] == ([0.0] * 3, [0.0] * 3, 0.0)  # the motors are released first
+
+
+def test_a_force_dimension_device_that_cannot_be_opened_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
+    _with_fake_sdk(monkeypatch, FakeDHD(opens=False))
+    with pytest.raises(RuntimeError, match="no Force Dimension device could be opened: no device found"):
+        make_device("forcedimension")
