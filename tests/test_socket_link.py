@@ -46,6 +46,12 @@ def wait_for(condition: Callable[[], Any], timeout: float = 5.0) -> bool:
     return False
 
 
+def delivered(sender: Any, receiver: Any, payload: np.ndarray) -> bool:
+    """Send ``payload`` once and take in what ``receiver`` has: whether it got something new."""
+    sender.send(payload)
+    return bool(receiver.poll())
+
+
 def endpoints(port: int, **kwargs: dict[str, Any]) -> tuple[Any, Any]:
     """A replica and a master on ``port``, each with its ``kwargs`` entry."""
     from telecoop.link import LinkEndpoint
@@ -59,7 +65,7 @@ def test_samples_cross_both_ways_and_the_newest_is_held() -> None:
     replica, master = endpoints(free_port())
     try:
         command = np.arange(COMMAND_SIZE, dtype=float)
-        assert wait_for(lambda: (master.send(command), replica.poll())[1])
+        assert wait_for(lambda: delivered(master, replica, command))
         np.testing.assert_array_equal(replica.held, command)
         assert 0.0 <= replica.age_s < 1.0 and not replica.stale
         for k in range(1, 51):  # a burst: CONFLATE keeps the newest only
@@ -67,7 +73,7 @@ def test_samples_cross_both_ways_and_the_newest_is_held() -> None:
         assert wait_for(lambda: (replica.poll(), replica.held[0] == 50.0)[1])
         np.testing.assert_array_equal(replica.held, command + 50)
         feedback = np.full(FEEDBACK_SIZE, -2.5)
-        assert wait_for(lambda: (replica.send(feedback), master.poll())[1])
+        assert wait_for(lambda: delivered(replica, master, feedback))
         np.testing.assert_array_equal(master.held, feedback)
         with pytest.raises(ValueError, match="a master sends 14 values"):
             master.send(np.zeros(3))
@@ -92,7 +98,7 @@ def test_a_fuzzing_sender_never_moves_the_replica() -> None:
     rng = np.random.default_rng(0)
     try:
         valid = np.linspace(-1.0, 1.0, COMMAND_SIZE)
-        assert wait_for(lambda: (master.send(valid), replica.poll())[1])
+        assert wait_for(lambda: delivered(master, replica, valid))
         good = encode(COMMAND, 10**6, time.time(), valid + 1.0)
         bad = [
             rng.bytes(int(rng.integers(0, 400))) for _ in range(30)
@@ -115,7 +121,7 @@ def test_a_fuzzing_sender_never_moves_the_replica() -> None:
         time.sleep(0.05)
         replica.poll()
         np.testing.assert_array_equal(replica.held, valid)
-        assert wait_for(lambda: (master.send(valid + 2.0), replica.poll())[1])  # the real master is unaffected
+        assert wait_for(lambda: delivered(master, replica, valid + 2.0))  # the real master is unaffected
         np.testing.assert_array_equal(replica.held, valid + 2.0)
     finally:
         fuzzer.close(0)
@@ -143,7 +149,7 @@ def test_curve_refuses_a_master_whose_key_the_replica_does_not_know() -> None:
     )  # fmt: skip
     try:
         command = np.ones(COMMAND_SIZE)
-        assert wait_for(lambda: (master.send(command), replica.poll())[1])  # the known master gets through
+        assert wait_for(lambda: delivered(master, replica, command))  # the known master gets through
         time.sleep(0.05)
         replica.poll()  # what the known master sent in flight
         received = replica.received
@@ -200,3 +206,95 @@ def test_the_watchdog_trips_when_the_master_process_is_killed() -> None:
     finally:
         master.kill()
         replica.close()
+
+
+STATION_SCRIPT = """
+import sys
+import numpy as np
+from telecoop.devices import ScriptedDevice
+from telecoop.station import run_station
+
+def trajectory(tick):  # at rest 0.2 s, then 2 cm along +x in 1 s, the clutch closed from 0.1 s
+    s = min(max((tick - 200) / 1000.0, 0.0), 1.0)
+    return np.array([0.02 * s, 0.0, 0.0, 0.0, 0.0, 0.0]), tick >= 100, False
+
+report = run_station(ScriptedDevice(trajectory), address=sys.argv[1], seconds=float(sys.argv[2]))
+print("late ticks", int(report["late_ticks"]), flush=True)
+"""
+
+
+def station_trajectory(tick: int) -> tuple[np.ndarray, bool, bool]:
+    s = min(max((tick - 200) / 1000.0, 0.0), 1.0)
+    return np.array([0.02 * s, 0.0, 0.0, 0.0, 0.0, 0.0]), tick >= 100, False
+
+
+def setpoints(env: Any, steps: int, paced: bool) -> np.ndarray:
+    """The driven arm's set-point after each of ``steps`` steps (zero actions: the master
+    drives), paced to the wall clock if ``paced``."""
+    from scripted_operators.station import operator_view
+
+    layout = operator_view(env).observation_layout
+    dt = float(env.unwrapped.dt)
+    out = []
+    start = time.perf_counter()
+    for k in range(steps):
+        observation, *_ = env.step(np.zeros(env.action_space.shape or (), dtype=np.float32))
+        out.append(layout.get(observation, "left/setpoint_pos").copy())
+        if paced:
+            time.sleep(max(0.0, start + (k + 1) * dt - time.perf_counter()))
+    return np.array(out)
+
+
+def test_a_master_process_over_the_loopback_link_drives_the_replica_as_the_simulated_channel_does() -> None:
+    """A scripted master in its own process, over the socket on this machine, with the
+    simulated channel's 0.1 s / 100 Hz added at the replica, moves the replica's set-point
+    as the same master does through the simulated channel alone: the final displacement
+    within 1 mm (both 6 cm: the x3 mapping of 2 cm) and the path within 5 mm at every
+    10 ms step. The socket adds its own latency (well under 1 ms here) and both sides run
+    on the wall clock, so the replica sees the master's samples a few ms off the
+    simulated channel's: that, and not the physics, is what the tolerance covers
+    (measured: 0.12 mm at most along the path). When the master process ends, the
+    watchdog trips and the replica holds its set-point, saying so in info."""
+    import gymnasium as gym
+
+    import telecoop_envs  # noqa: F401
+    from telecoop.devices import ScriptedDevice
+    from telecoop.link import LinkEndpoint
+    from telecoop_envs.teleop.haptic_coupling import COMMAND_SIZE as COMMAND
+    from telecoop_envs.teleop.haptic_coupling import FEEDBACK_SIZE as FEEDBACK
+    from telecoop_envs.teleop.haptic_coupling import HapticConfig
+
+    channel: dict[str, Any] = {"delay": 0.1, "bandwidth": 100.0, "frame_skip": 10}
+    steps = 300  # 3 s
+    device = ScriptedDevice(station_trajectory)
+    device.connect()
+    simulated_env = gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", haptic_config=HapticConfig(person=device), **channel)
+    simulated_env.reset(seed=0)
+    simulated = setpoints(simulated_env, steps, paced=False)
+    simulated_env.close()
+
+    port = free_port()
+    link = LinkEndpoint("replica", port=port, command_size=COMMAND, feedback_size=FEEDBACK, watchdog_s=0.5)
+    remote_env = gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", haptic_config=HapticConfig(remote=link), **channel)
+    station = subprocess.Popen([sys.executable, "-c", STATION_SCRIPT, f"tcp://127.0.0.1:{port}", "4.0"], stdout=subprocess.PIPE, text=True)
+    try:
+        remote_env.reset(seed=0)
+        # the handshake: feedback out until the master answers, then both clocks start
+        assert wait_for(lambda: delivered(link, link, np.zeros(FEEDBACK)), timeout=60.0), "the master process never answered"
+        remote = setpoints(remote_env, steps, paced=True)
+        info_stale = remote_env.unwrapped.link.haptic.link_stale  # type: ignore[attr-defined]
+        stdout, _ = station.communicate(timeout=60)
+        # the master process has ended: past the watchdog the replica holds and says so
+        after = setpoints(remote_env, 80, paced=True)
+        _, _, _, _, info = remote_env.step(np.zeros(remote_env.action_space.shape or (), dtype=np.float32))
+    finally:
+        station.kill()
+        remote_env.close()
+        link.close()
+    assert "late ticks" in stdout and not info_stale
+    assert info["master"]["link_stale"]
+    np.testing.assert_allclose(after[-20:] - after[-1], 0.0, atol=1e-9)  # held
+    moved_simulated, moved_remote = simulated[-1] - simulated[0], remote[-1] - remote[0]
+    assert moved_simulated[0] == pytest.approx(0.06, abs=2e-3)
+    np.testing.assert_allclose(moved_remote, moved_simulated, atol=1e-3)
+    assert np.abs(remote - simulated).max() < 5e-3

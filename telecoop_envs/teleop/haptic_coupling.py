@@ -44,6 +44,7 @@ from telecoop_envs.core.observations import ObservationField
 from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
 from telecoop_envs.teleop.person_at_device import MasterSource, PersonAtDevice
+from telecoop_envs.teleop.remote_master import RemoteMaster
 from telecoop_envs.teleop.time_domain_passivity import (
     ENERGY_PAYLOAD,
     PortObserver,
@@ -57,8 +58,8 @@ HAPTIC_ARM_ACTION_SIZE = 8  # hand position (3), hand rotation (3), grasp, tool
 # command payload: master pose (6), velocity (6), grasp pressed (1), tool (1), the master
 # side's transmitted channel energies (ENERGY_PAYLOAD: incoming and reflected per port);
 # feedback payload: the wrench (6), the replica side's transmitted channel energies
-_COMMAND_SIZE = 14 + ENERGY_PAYLOAD
-_FEEDBACK_SIZE = 6 + ENERGY_PAYLOAD
+COMMAND_SIZE = 14 + ENERGY_PAYLOAD
+FEEDBACK_SIZE = 6 + ENERGY_PAYLOAD
 # The hand's target may lie this many device half-extents (translation) from centre, pushing
 # against the handle's stops or the FIC_SHE's rising stiffness (up to ~30 N of hand force),
 # and within the wrist's range in rotation.
@@ -100,13 +101,17 @@ class HapticConfig:
     ``person``: a real device held by a person (:class:`~telecoop_envs.teleop.person_at_device.MasterSource`)
     in the simulated hand's and handle's place; None (the default) simulates both. With a
     person, ``device`` still sets the workspace the reading is clipped to and the motor
-    limits ``F_M`` is saturated at, and the env's haptic action is ignored."""
+    limits ``F_M`` is saturated at, and the env's haptic action is ignored.
+
+    ``remote``: the master runs in another process (:mod:`telecoop_envs.teleop.remote_master`)
+    and this link carries both directions; the env's haptic action is then ignored too."""
 
     device: HapticDeviceParams = field(default_factory=HapticDeviceParams)
     hand: HumanHandParams = field(default_factory=HumanHandParams)
     control: MasterControlParams = field(default_factory=MasterControlParams)
     mapping: HapticMapping = field(default_factory=HapticMapping)
     person: MasterSource | None = None
+    remote: RemoteMaster | None = None
 
 
 # The energy ports this coupling owns, in the order of :meth:`HapticTeleoperation.write_port_powers`.
@@ -149,11 +154,11 @@ class HapticTeleoperation:
             if config.person is None
             else PersonAtDevice(config.person, config.device, config.control, dt)
         )
-        self.command_channel = DelayChannel(channel, _COMMAND_SIZE, dt)
-        self.feedback_channel = DelayChannel(channel, _FEEDBACK_SIZE, dt)
+        self.command_channel = DelayChannel(channel, COMMAND_SIZE, dt)
+        self.feedback_channel = DelayChannel(channel, FEEDBACK_SIZE, dt)
         self.master_port = PortObserver.for_mode(channel.passivity)
         self.replica_port = PortObserver.for_mode(channel.passivity)
-        self._feedback = np.zeros(_FEEDBACK_SIZE)
+        self._feedback = np.zeros(FEEDBACK_SIZE)
         self._rendered = np.zeros(6)
         self._twist_at_tick = np.zeros(6)
         self._step = np.zeros(6)
@@ -170,7 +175,7 @@ class HapticTeleoperation:
         self.tool_button = -1.0
         self._step_start = 0
         self._step_ticks = 1
-        self._command = np.zeros(_COMMAND_SIZE)
+        self._command = np.zeros(COMMAND_SIZE)
         # replica side
         self.pressed = False
         self.received_tool = -1.0
@@ -188,10 +193,12 @@ class HapticTeleoperation:
         self.drives_replica = True  # False while another source commands the arm (shared mode)
         self._last_pose = np.zeros(6)  # the newest master pose received at the replica
         self._tick = 0  # the last tick run
+        self.link_stale = False  # a remote master's link has gone quiet
 
     # ------------------------------------------------------------------ episode / step
     def reset(self, tick: int, replica_position: np.ndarray, replica_rotation: np.ndarray) -> None:
         self._tick = tick
+        self.link_stale = False
         self.master.reset()
         self._hand_from[:] = 0.0
         self._hand_to[:] = 0.0
@@ -208,7 +215,7 @@ class HapticTeleoperation:
         self.replica_port.reset()
         self._fill_command()
         self.command_channel.reset(self._command, tick)
-        self.feedback_channel.reset(np.zeros(_FEEDBACK_SIZE), tick)
+        self.feedback_channel.reset(np.zeros(FEEDBACK_SIZE), tick)
         self.received_wrench[:] = 0.0
         self.drives_replica = True
         self._last_pose[:] = 0.0
@@ -250,14 +257,31 @@ class HapticTeleoperation:
     # ------------------------------------------------------------------ tick
     def tick(self, tick: int, replica_wrench: np.ndarray, reference: TaskReference) -> None:
         """One tick: feedback channel, master dynamics (its port's passivity controller
-        first), command channel, replica reference."""
+        first), command channel, replica reference. With a remote master the master's
+        half runs in its process and the link carries both directions."""
         self._tick = tick
         self._feedback[:6] = replica_wrench
         self.replica_port.transmit(self._feedback[6:])
         self.feedback_channel.send_if_due(tick, self._feedback)
         received = self.feedback_channel.receive(tick)
-        self.received_wrench = received[:6]
-        self.master_port.receive(received[6:])
+        remote = self.config.remote
+        if remote is None:
+            self.command_channel.send_if_due(tick, self.master_tick(tick, received))
+        else:
+            remote.send(received)
+            remote.poll()
+            self.link_stale = remote.stale
+            if not self.link_stale:
+                self.command_channel.send_if_due(tick, remote.held)
+        self._replica_tick(tick, replica_wrench, reference)
+
+    def master_tick(self, tick: int, feedback: np.ndarray) -> np.ndarray:
+        """The master's half of a tick: take the received ``feedback`` payload (the
+        replica's wrench and channel energies), advance the master and its port's
+        passivity controller, and return the command payload to send. A master process
+        (``telecoop.station``) runs this alone."""
+        self.received_wrench = feedback[:6]
+        self.master_port.receive(feedback[6:])
         alpha = min(1.0, (tick - self._step_start + 1) / self._step_ticks)
         np.multiply(alpha, self._hand_to - self._hand_from, out=self._hand_pose)
         self._hand_pose += self._hand_from
@@ -273,13 +297,19 @@ class HapticTeleoperation:
         if position_mode:
             master_port_account(self.master_port.side, m.feedback_wrench, m.feedback_gain, self._flow_map, self._twist_at_tick, self.dt)
         self._fill_command()
-        self.command_channel.send_if_due(tick, self._command)
+        return self._command
+
+    def _replica_tick(self, tick: int, replica_wrench: np.ndarray, reference: TaskReference) -> None:
+        """The replica's half: the newest command the channel delivers sets the reference."""
         command = self.command_channel.receive(tick)
         self.replica_port.receive(command[14:])
         if self.command_channel.held_since != self._driven_by:  # a newer master state arrived
             elapsed = (self.command_channel.held_since - self._driven_by) * self.dt
             self._driven_by = self.command_channel.held_since
             self._update_setpoint(command, elapsed, replica_wrench)
+        if self.link_stale:  # the master is gone: hold the set-point, push nothing
+            self._twist[:] = 0.0
+            self._feedforward[:] = 0.0
         if self.drives_replica:
             i = self.arm_index
             reference.position[i] = self.held_position
@@ -365,13 +395,14 @@ class HapticTeleoperation:
         """The master's state for the env's ``info["master"]``."""
         m = self.master
         return {
-            "pose": m.pose.copy(),
+            "pose": (m.pose if self.config.remote is None else self._last_pose).copy(),  # a remote master's: as received
             "motor_wrench": m.motor_wrench.copy(),
             "hand_wrench": m.hand_wrench.copy(),
             "grasp_pressed": m.grasp_pressed,
             "replica_following": self.pressed and self.drives_replica,
             "drives_replica": self.drives_replica,
             "received_wrench": self.received_wrench.copy(),
+            "link_stale": self.link_stale,
             # how old, at the last tick, the master state the replica follows and the wrench
             # the master renders are (s): the channel's delay as measured, not as configured
             "command_age_s": (self._tick - self.command_channel.held_since) * self.dt,

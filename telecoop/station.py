@@ -1,0 +1,99 @@
+"""The master's side of a real link: the operator station as its own process.
+
+    python -m telecoop.station --device spacemouse|forcedimension [--address tcp://127.0.0.1:5757]
+        [--seconds 60] [--passivity none|tdpa|tdpa_er]
+
+The replica (an env made with ``action_mode="haptic"`` and
+``HapticConfig(remote=LinkEndpoint("replica", ...))``) binds the link and runs the robots;
+this process connects, reads the person's device at 1 kHz paced to the wall clock, runs
+the master's half of the haptic coupling (the same code as in one process:
+:meth:`telecoop_envs.teleop.haptic_coupling.HapticTeleoperation.master_tick`: FIC_SHE,
+``K_A F_FB``, the master port's passivity controller), sends the master's state and
+renders the replica's fed-back wrench on the device. The master's clock starts at the
+first feedback packet, so both sides' tick counts start together.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from typing import Any
+
+import numpy as np
+
+from telecoop.link import CurveKeys, LinkEndpoint
+from telecoop_envs.teleop.channel import ChannelConfig
+from telecoop_envs.teleop.haptic_coupling import COMMAND_SIZE, FEEDBACK_SIZE, HapticConfig, HapticTeleoperation
+from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
+
+TICK_S = 0.001
+FIRST_PACKET_TIMEOUT_S = 30.0
+
+
+def master_side(config: HapticConfig, passivity: str = "none") -> HapticTeleoperation:
+    """The master's half of the coupling (its replica half is never run here)."""
+    haptic = HapticTeleoperation(
+        config=config, channel=ChannelConfig(passivity=passivity), arm_index=0,
+        workspace=WorkspaceBounds(low=(-1.0, -1.0, -1.0), high=(1.0, 1.0, 1.0)), nominal_rotation=np.eye(3), max_tilt=1.0,
+        dt=TICK_S,
+    )  # fmt: skip
+    haptic.reset(0, np.zeros(3), np.eye(3))
+    return haptic
+
+
+def run_station(
+    device: Any,
+    *,
+    address: str = "tcp://127.0.0.1:5757",
+    seconds: float = 60.0,
+    passivity: str = "none",
+    keys: CurveKeys | None = None,
+    config: HapticConfig | None = None,
+) -> dict[str, float]:
+    """Run the master for ``seconds`` of wall time after the replica's first packet, with
+    the person at ``device`` (a :class:`~telecoop_envs.teleop.person_at_device.MasterSource`).
+    Returns what it measured: ticks run, late ticks, the largest lag (s)."""
+    haptic = master_side(HapticConfig(person=device) if config is None else config, passivity)
+    link = LinkEndpoint.for_address("master", address, command_size=COMMAND_SIZE, feedback_size=FEEDBACK_SIZE, keys=keys)
+    try:
+        waited = time.monotonic()
+        while not link.poll():  # announce ourselves and wait for the replica's first feedback
+            link.send(haptic.master_tick(0, np.zeros(FEEDBACK_SIZE)))
+            if time.monotonic() - waited > FIRST_PACKET_TIMEOUT_S:
+                raise TimeoutError(f"no replica answered at {address} within {FIRST_PACKET_TIMEOUT_S:g} s")
+            time.sleep(TICK_S)
+        haptic.reset(0, np.zeros(3), np.eye(3))
+        if hasattr(device, "connect"):
+            device.connect()  # the device's own clock starts with the replica's
+        ticks = int(round(seconds / TICK_S))
+        late, largest = 0, 0.0
+        start = time.perf_counter()
+        for tick in range(ticks):
+            link.poll()
+            link.send(haptic.master_tick(tick, link.held))
+            lag = time.perf_counter() - (start + (tick + 1) * TICK_S)
+            if lag > 0.0:
+                late, largest = late + 1, max(largest, lag)
+            else:
+                time.sleep(-lag)
+        return {"ticks": float(ticks), "late_ticks": float(late), "largest_lag_s": largest}
+    finally:
+        link.close()
+
+
+def main(argv: list[str] | None = None) -> None:
+    from telecoop.devices import make_device
+
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--device", choices=["spacemouse", "forcedimension"], default="spacemouse")
+    parser.add_argument("--address", default="tcp://127.0.0.1:5757", help="the replica's link address")
+    parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--passivity", choices=["none", "tdpa", "tdpa_er"], default="none")
+    args = parser.parse_args(argv)
+    kwargs = {} if args.device == "forcedimension" else {"dt": TICK_S}
+    report = run_station(make_device(args.device, **kwargs), address=args.address, seconds=args.seconds, passivity=args.passivity)
+    print(f"{report['ticks']:.0f} ticks, {report['late_ticks']:.0f} late (largest lag {1e3 * report['largest_lag_s']:.1f} ms)")
+
+
+if __name__ == "__main__":
+    main()
