@@ -12,7 +12,7 @@
     telecoop record TeleCoop/ViaPointReach-v0 --operator scripted --episodes 20
         [--dataset telecoop/viapointreach/scripted-v0] [--seed 0] [--controller fic]
                                           record an operator's episodes as a Minari dataset
-    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|scripted [--arm left]
+    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|scripted [--link tcp://H:P] [--arm left]
         [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
                                           a person at a device drives one arm, in real time
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
@@ -240,8 +240,10 @@ def record(
 @main.command()
 @click.argument("env_id", type=click.Choice(sorted(telecoop_envs.ENVIRONMENTS)))
 @click.option(
-    "--device", type=click.Choice(["keyboard", "spacemouse", "forcedimension", "scripted"]), default="keyboard", show_default=True
-)
+    "--device", type=click.Choice(["keyboard", "spacemouse", "forcedimension", "scripted"]), default=None,
+    help="the person's device here [default: keyboard, unless --link]",
+)  # fmt: skip
+@click.option("--link", default=None, help="tcp://host:port: the master runs in another process (python -m telecoop.station)")
 @click.option("--arm", type=click.Choice(["left", "right"]), default="left", show_default=True, help="the arm the person drives")
 @click.option("--controller", type=click.Choice(sorted(CONTROLLERS)), default="fic", show_default=True)
 @click.option("--delay", type=click.FloatRange(min=0.0), default=0.0, show_default=True, help="added one-way delay, s")
@@ -251,19 +253,22 @@ def record(
 @click.option("--seconds", type=click.FloatRange(min=0.0, min_open=True), default=60.0, show_default=True, help="session length")
 @click.option("--viewer/--no-viewer", default=True, help="show MuJoCo's viewer (needs a display)")
 def teleop(
-    env_id: str, device: str, arm: str, controller: str, delay: float, bandwidth: float, loss: float, passivity: str, seconds: float,
-    viewer: bool,
+    env_id: str, device: str | None, link: str | None, arm: str, controller: str, delay: float, bandwidth: float, loss: float,
+    passivity: str, seconds: float, viewer: bool,
 ) -> None:  # fmt: skip
-    """A person at DEVICE drives one arm of ENV_ID in haptic mode, paced to the wall clock
-    (telecoop.teleop; keys for the keyboard device: telecoop.devices.keyboard)."""
+    """A person at DEVICE (or a master process across --link) drives one arm of ENV_ID in
+    haptic mode, paced to the wall clock (telecoop.teleop; keys for the keyboard device:
+    telecoop.devices.keyboard)."""
     from telecoop.teleop import run_teleop
 
+    if device is None and link is None:
+        device = "keyboard"
     try:
         report = run_teleop(
-            env_id, device=device, arm=arm, controller=controller, delay=delay, bandwidth=bandwidth, loss=loss,
+            env_id, device=device, link=link, arm=arm, controller=controller, delay=delay, bandwidth=bandwidth, loss=loss,
             passivity=passivity, seconds=seconds, viewer=viewer, status=click.echo,
         )  # fmt: skip
-    except (ValueError, ImportError, RuntimeError) as exc:
+    except (ValueError, ImportError, RuntimeError, TimeoutError) as exc:
         raise click.ClickException(str(exc)) from exc
     click.echo(report.summary())
 

@@ -32,10 +32,14 @@ from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.station import operator_view
 from telecoop.devices import make_device
 from telecoop_envs.tasks.drilling import DrillingFacts
-from telecoop_envs.teleop.haptic_coupling import HAPTIC_ARM_ACTION_SIZE, HapticConfig
+from telecoop_envs.teleop.haptic_coupling import FEEDBACK_SIZE, HAPTIC_ARM_ACTION_SIZE, HapticConfig
 
 TICK_S = 0.001  # the simulation's tick: the rate a device is read at
 STATUS_PERIOD_S = 1.0  # s of simulated time between status lines
+# ticks per env step in a session: 10 ms, so the replica takes the master's samples at
+# 100 Hz in real time (a longer step computes its ticks in one burst and sees the master
+# as it was at the burst) and the viewer is redrawn at 100 Hz
+SESSION_FRAME_SKIP = 10
 
 
 class HoldOtherArm:
@@ -95,10 +99,43 @@ def _margins(info: dict[str, Any]) -> tuple[float, float]:
     return float(min(ports["master"]["margin_J"])), float(min(ports["replica"]["margin_J"]))
 
 
+def _session_master(device: str | None, link: str | None, device_kwargs: dict[str, Any] | None) -> tuple[HapticConfig, Any, Any]:
+    """The haptic config of a session, its device (or None) and its link (or None): a
+    person at ``device`` here, or a master process at the other end of ``link``."""
+    if (device is None) == (link is None):
+        raise ValueError("a session has a device here or a master across a link: give exactly one")
+    if link is not None:
+        from telecoop.link import LinkEndpoint
+        from telecoop_envs.teleop.haptic_coupling import COMMAND_SIZE
+
+        endpoint = LinkEndpoint.for_address("replica", link, command_size=COMMAND_SIZE, feedback_size=FEEDBACK_SIZE)
+        return HapticConfig(remote=endpoint), None, endpoint
+    assert device is not None
+    kwargs = dict(device_kwargs or {})
+    if device in ("keyboard", "spacemouse", "scripted"):
+        kwargs.setdefault("dt", TICK_S)
+    person = make_device(device, **kwargs)
+    return HapticConfig(person=person), person, None
+
+
+def _await_master(link: Any, status: Callable[[str], None], timeout: float = 120.0) -> None:
+    """Send feedback until the master process answers (both clocks then start together)."""
+    status("waiting for the master (python -m telecoop.station ...)")
+    deadline = time.monotonic() + timeout
+    while True:
+        link.send(np.zeros(FEEDBACK_SIZE))
+        if link.poll():
+            return
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"no master connected within {timeout:g} s")
+        time.sleep(TICK_S)
+
+
 def run_teleop(
     env_id: str,
     *,
-    device: str,
+    device: str | None = None,
+    link: str | None = None,
     arm: str = "left",
     controller: str = "fic",
     delay: float = 0.0,
@@ -111,21 +148,21 @@ def run_teleop(
     device_kwargs: dict[str, Any] | None = None,
     status: Callable[[str], None] = print,
 ) -> TeleopReport:
-    """One real-time session of a person at ``device`` driving ``arm`` of ``env_id`` for at
-    most ``seconds`` of simulated time (or until the episode ends)."""
+    """One real-time session driving ``arm`` of ``env_id`` for at most ``seconds`` of
+    simulated time (or until the episode ends): a person at ``device`` here, or a master
+    process (``telecoop.station``) across the socket ``link`` (``tcp://host:port``, this
+    side binds), with ``delay``, ``bandwidth`` and ``loss`` simulated on top."""
     if not seconds > 0.0:
         raise ValueError(f"seconds must be > 0, got {seconds}")
-    kwargs = dict(device_kwargs or {})
-    if device in ("keyboard", "spacemouse", "scripted"):
-        kwargs.setdefault("dt", TICK_S)
-    person = make_device(device, **kwargs)
+    config, person, endpoint = _session_master(device, link, device_kwargs)
     env = gym.make(
-        env_id, action_mode="haptic", haptic_arm=arm, haptic_config=HapticConfig(person=person), controller=controller,
+        env_id, action_mode="haptic", haptic_arm=arm, haptic_config=config, controller=controller, frame_skip=SESSION_FRAME_SKIP,
+        max_episode_steps=int(round(seconds / (SESSION_FRAME_SKIP * TICK_S))),
         delay=delay, bandwidth=bandwidth, loss=loss, passivity=passivity,
         render_mode="human" if viewer else None, render_overlays=viewer,
     )  # fmt: skip
     try:
-        if hasattr(person, "on_key"):
+        if person is not None and hasattr(person, "on_key"):
             env.unwrapped.viewer_key_callback = person.on_key  # type: ignore[attr-defined]
         other = other_arm_operator(env, arm)
         observation, info = env.reset(seed=seed)
@@ -133,6 +170,8 @@ def run_teleop(
         start_setpoint = layout.get(observation, f"{arm}/setpoint_pos").copy()
         if hasattr(other, "reset"):
             other.reset()
+        if endpoint is not None:
+            _await_master(endpoint, status)
         dt = float(env.unwrapped.dt)  # type: ignore[attr-defined]
         steps = int(round(seconds / dt))
         late, largest_lag, outcome, done_steps = 0, 0.0, "time up", 0
@@ -156,6 +195,7 @@ def run_teleop(
                     f"t {done_steps * dt:6.1f} s  delay: command {1e3 * master['command_age_s']:4.0f} ms, "
                     f"feedback {1e3 * master['feedback_age_s']:4.0f} ms  TDPA margin: master {margins[0]:.3g} J, "
                     f"replica {margins[1]:.3g} J  clutch {'on' if master['grasp_pressed'] else 'off'}"
+                    + (f"  link {1e3 * endpoint.age_s:.1f} ms{' STALE' if endpoint.stale else ''}" if endpoint is not None else "")
                     + (f"  behind by {1e3 * lag:.0f} ms" if lag > 0.0 else "")
                 )
             if terminated or truncated:
@@ -171,4 +211,6 @@ def run_teleop(
         )  # fmt: skip
     finally:
         env.close()
-        person.close()
+        for end in (person, endpoint):
+            if end is not None:
+                end.close()

@@ -298,3 +298,26 @@ def test_a_master_process_over_the_loopback_link_drives_the_replica_as_the_simul
     assert moved_simulated[0] == pytest.approx(0.06, abs=2e-3)
     np.testing.assert_allclose(moved_remote, moved_simulated, atol=1e-3)
     assert np.abs(remote - simulated).max() < 5e-3
+
+
+def test_a_teleop_session_across_the_link_reports_the_socket_and_the_move() -> None:
+    """``telecoop teleop ID --link tcp://...`` with the master in ``telecoop.station``:
+    the session waits for the master, and the set-point moves the master's 2 cm x3."""
+    from click.testing import CliRunner
+
+    from telecoop.cli import main
+
+    port = free_port()
+    station = subprocess.Popen([sys.executable, "-c", STATION_SCRIPT, f"tcp://127.0.0.1:{port}", "4.0"], stdout=subprocess.PIPE, text=True)
+    try:
+        command = ["teleop", "TeleCoop/DrillWood-v0", "--link", f"tcp://127.0.0.1:{port}", "--seconds", "3", "--no-viewer",
+                   "--delay", "0.1", "--bandwidth", "100"]  # fmt: skip
+        result = CliRunner().invoke(main, command)
+        station.communicate(timeout=60)
+    finally:
+        station.kill()
+    assert result.exit_code == 0, result.output
+    assert "waiting for the master" in result.output and " link " in result.output
+    summary = result.output.strip().splitlines()[-1]
+    moved = [float(v) for v in summary.split("set-point moved [")[1].split("]")[0].split(",")]
+    assert moved[0] == pytest.approx(60.0, abs=2.0) and "3.0 s simulated" in summary

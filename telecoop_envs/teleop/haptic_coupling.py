@@ -398,7 +398,7 @@ class HapticTeleoperation:
             "pose": (m.pose if self.config.remote is None else self._last_pose).copy(),  # a remote master's: as received
             "motor_wrench": m.motor_wrench.copy(),
             "hand_wrench": m.hand_wrench.copy(),
-            "grasp_pressed": m.grasp_pressed,
+            "grasp_pressed": m.grasp_pressed if self.config.remote is None else self.pressed,  # a remote master's: as received
             "replica_following": self.pressed and self.drives_replica,
             "drives_replica": self.drives_replica,
             "received_wrench": self.received_wrench.copy(),
