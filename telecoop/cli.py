@@ -15,6 +15,7 @@
     telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|scripted [--link tcp://H:P] [--arm left]
         [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
                                           a person at a device drives one arm, in real time
+    telecoop keys FOLDER --name replica|master   a CURVE key pair for the link
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
     telecoop evaluate [ARGS...]           python -m learned_operators.evaluate ARGS...
 
@@ -244,6 +245,7 @@ def record(
     help="the person's device here [default: keyboard, unless --link]",
 )  # fmt: skip
 @click.option("--link", default=None, help="tcp://host:port: the master runs in another process (python -m telecoop.station)")
+@click.option("--keys", type=click.Path(file_okay=False), default=None, help="CURVE keys for --link: replica.key_secret, masters' *.key")
 @click.option("--arm", type=click.Choice(["left", "right"]), default="left", show_default=True, help="the arm the person drives")
 @click.option("--controller", type=click.Choice(sorted(CONTROLLERS)), default="fic", show_default=True)
 @click.option("--delay", type=click.FloatRange(min=0.0), default=0.0, show_default=True, help="added one-way delay, s")
@@ -253,8 +255,8 @@ def record(
 @click.option("--seconds", type=click.FloatRange(min=0.0, min_open=True), default=60.0, show_default=True, help="session length")
 @click.option("--viewer/--no-viewer", default=True, help="show MuJoCo's viewer (needs a display)")
 def teleop(
-    env_id: str, device: str | None, link: str | None, arm: str, controller: str, delay: float, bandwidth: float, loss: float,
-    passivity: str, seconds: float, viewer: bool,
+    env_id: str, device: str | None, link: str | None, keys: str | None, arm: str, controller: str, delay: float, bandwidth: float,
+    loss: float, passivity: str, seconds: float, viewer: bool,
 ) -> None:  # fmt: skip
     """A person at DEVICE (or a master process across --link) drives one arm of ENV_ID in
     haptic mode, paced to the wall clock (telecoop.teleop; keys for the keyboard device:
@@ -265,12 +267,24 @@ def teleop(
         device = "keyboard"
     try:
         report = run_teleop(
-            env_id, device=device, link=link, arm=arm, controller=controller, delay=delay, bandwidth=bandwidth, loss=loss,
+            env_id, device=device, link=link, keys=keys, arm=arm, controller=controller, delay=delay, bandwidth=bandwidth, loss=loss,
             passivity=passivity, seconds=seconds, viewer=viewer, status=click.echo,
         )  # fmt: skip
     except (ValueError, ImportError, RuntimeError, TimeoutError) as exc:
         raise click.ClickException(str(exc)) from exc
     click.echo(report.summary())
+
+
+@main.command()
+@click.argument("folder", type=click.Path(file_okay=False, path_type=pathlib.Path))
+@click.option("--name", type=click.Choice(["replica", "master"]), required=True, help="whose key pair")
+def keys(folder: pathlib.Path, name: str) -> None:
+    """Write a CURVE key pair for one side of a link into FOLDER: NAME.key (public: copy it
+    to the other side's folder) and NAME.key_secret (keep it)."""
+    from telecoop.link import write_key_pair
+
+    public, secret = write_key_pair(folder, name)
+    click.echo(f"wrote {public} (public) and {secret} (secret)")
 
 
 @main.command(context_settings=PASS_THROUGH)

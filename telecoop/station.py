@@ -1,7 +1,7 @@
 """The master's side of a real link: the operator station as its own process.
 
     python -m telecoop.station --device spacemouse|forcedimension [--address tcp://127.0.0.1:5757]
-        [--seconds 60] [--passivity none|tdpa|tdpa_er]
+        [--seconds 60] [--passivity none|tdpa|tdpa_er] [--keys FOLDER]
 
 The replica (an env made with ``action_mode="haptic"`` and
 ``HapticConfig(remote=LinkEndpoint("replica", ...))``) binds the link and runs the robots;
@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from telecoop.link import CurveKeys, LinkEndpoint
+from telecoop.link import CurveKeys, LinkEndpoint, keys_from_folder
 from telecoop_envs.teleop.channel import ChannelConfig
 from telecoop_envs.teleop.haptic_coupling import COMMAND_SIZE, FEEDBACK_SIZE, HapticConfig, HapticTeleoperation
 from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
@@ -89,9 +89,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--address", default="tcp://127.0.0.1:5757", help="the replica's link address")
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--passivity", choices=["none", "tdpa", "tdpa_er"], default="none")
+    parser.add_argument("--keys", default=None, help="a folder with master.key_secret and replica.key (telecoop keys)")
     args = parser.parse_args(argv)
     kwargs = {} if args.device == "forcedimension" else {"dt": TICK_S}
-    report = run_station(make_device(args.device, **kwargs), address=args.address, seconds=args.seconds, passivity=args.passivity)
+    keys = None if args.keys is None else keys_from_folder(args.keys, "master")
+    device = make_device(args.device, **kwargs)
+    report = run_station(device, address=args.address, seconds=args.seconds, passivity=args.passivity, keys=keys)
     print(f"{report['ticks']:.0f} ticks, {report['late_ticks']:.0f} late (largest lag {1e3 * report['largest_lag_s']:.1f} ms)")
 
 

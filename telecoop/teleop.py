@@ -99,16 +99,19 @@ def _margins(info: dict[str, Any]) -> tuple[float, float]:
     return float(min(ports["master"]["margin_J"])), float(min(ports["replica"]["margin_J"]))
 
 
-def _session_master(device: str | None, link: str | None, device_kwargs: dict[str, Any] | None) -> tuple[HapticConfig, Any, Any]:
+def _session_master(
+    device: str | None, link: str | None, device_kwargs: dict[str, Any] | None, keys: str | None = None
+) -> tuple[HapticConfig, Any, Any]:
     """The haptic config of a session, its device (or None) and its link (or None): a
     person at ``device`` here, or a master process at the other end of ``link``."""
     if (device is None) == (link is None):
         raise ValueError("a session has a device here or a master across a link: give exactly one")
     if link is not None:
-        from telecoop.link import LinkEndpoint
+        from telecoop.link import LinkEndpoint, keys_from_folder
         from telecoop_envs.teleop.haptic_coupling import COMMAND_SIZE
 
-        endpoint = LinkEndpoint.for_address("replica", link, command_size=COMMAND_SIZE, feedback_size=FEEDBACK_SIZE)
+        curve = None if keys is None else keys_from_folder(keys, "replica")
+        endpoint = LinkEndpoint.for_address("replica", link, command_size=COMMAND_SIZE, feedback_size=FEEDBACK_SIZE, keys=curve)
         return HapticConfig(remote=endpoint), None, endpoint
     assert device is not None
     kwargs = dict(device_kwargs or {})
@@ -136,6 +139,7 @@ def run_teleop(
     *,
     device: str | None = None,
     link: str | None = None,
+    keys: str | None = None,
     arm: str = "left",
     controller: str = "fic",
     delay: float = 0.0,
@@ -151,10 +155,11 @@ def run_teleop(
     """One real-time session driving ``arm`` of ``env_id`` for at most ``seconds`` of
     simulated time (or until the episode ends): a person at ``device`` here, or a master
     process (``telecoop.station``) across the socket ``link`` (``tcp://host:port``, this
-    side binds), with ``delay``, ``bandwidth`` and ``loss`` simulated on top."""
+    side binds; CURVE keys from the folder ``keys``), with ``delay``, ``bandwidth`` and
+    ``loss`` simulated on top."""
     if not seconds > 0.0:
         raise ValueError(f"seconds must be > 0, got {seconds}")
-    config, person, endpoint = _session_master(device, link, device_kwargs)
+    config, person, endpoint = _session_master(device, link, device_kwargs, keys)
     env = gym.make(
         env_id, action_mode="haptic", haptic_arm=arm, haptic_config=config, controller=controller, frame_skip=SESSION_FRAME_SKIP,
         max_episode_steps=int(round(seconds / (SESSION_FRAME_SKIP * TICK_S))),

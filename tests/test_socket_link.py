@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import pathlib
 import signal
 import socket
 import subprocess
@@ -321,3 +322,34 @@ def test_a_teleop_session_across_the_link_reports_the_socket_and_the_move() -> N
     summary = result.output.strip().splitlines()[-1]
     moved = [float(v) for v in summary.split("set-point moved [")[1].split("]")[0].split(",")]
     assert moved[0] == pytest.approx(60.0, abs=2.0) and "3.0 s simulated" in summary
+
+
+def test_key_folders_made_by_telecoop_keys_authenticate_the_link(tmp_path: pathlib.Path) -> None:
+    """``telecoop keys`` writes each side's pair; with the public keys exchanged, the
+    folders' keys open an encrypted link; a missing key is named."""
+    import shutil as files
+
+    from click.testing import CliRunner
+
+    from telecoop.cli import main
+    from telecoop.link import keys_from_folder
+
+    replica_dir, master_dir = tmp_path / "replica", tmp_path / "master"
+    for folder, name in ((replica_dir, "replica"), (master_dir, "master")):
+        result = CliRunner().invoke(main, ["keys", str(folder), "--name", name])
+        assert result.exit_code == 0, result.output
+    with pytest.raises(ValueError, match="no master public keys"):
+        keys_from_folder(replica_dir, "replica")
+    with pytest.raises(ValueError, match=r"replica\.key: copy the replica.s public key"):
+        keys_from_folder(master_dir, "master")
+    files.copy(master_dir / "master.key", replica_dir)
+    files.copy(replica_dir / "replica.key", master_dir)
+    replica, master = endpoints(
+        free_port(), replica={"keys": keys_from_folder(replica_dir, "replica")}, master={"keys": keys_from_folder(master_dir, "master")}
+    )
+    try:
+        assert wait_for(lambda: delivered(master, replica, np.full(COMMAND_SIZE, 7.0)))
+        np.testing.assert_array_equal(replica.held, 7.0)
+    finally:
+        replica.close()
+        master.close()

@@ -2,6 +2,6 @@
 ZeroMQ endpoints with CURVE authentication and a watchdog (:mod:`.socket_link`)."""
 
 from telecoop.link.packets import COMMAND, FEEDBACK, PacketReader, encode
-from telecoop.link.socket_link import CurveKeys, LinkEndpoint, make_keys
+from telecoop.link.socket_link import CurveKeys, LinkEndpoint, keys_from_folder, make_keys, write_key_pair
 
-__all__ = ["COMMAND", "FEEDBACK", "CurveKeys", "LinkEndpoint", "PacketReader", "encode", "make_keys"]
+__all__ = ["COMMAND", "FEEDBACK", "CurveKeys", "LinkEndpoint", "PacketReader", "encode", "keys_from_folder", "make_keys", "write_key_pair"]

@@ -13,7 +13,8 @@ Safety, because a socket that moves a robot must let no one in by accident:
 - **Authenticated and encrypted when keys are given** (ZeroMQ's CURVE, RFC 26): the
   replica is the CURVE server with its secret key and accepts only the master public keys
   it is given (a ZAP handler refuses any other); the master needs the replica's public
-  key. Make keys with :func:`make_keys`.
+  key. Make keys with :func:`make_keys`, or as certificate files with
+  :func:`write_key_pair` (``telecoop keys``), and load a side's with :func:`keys_from_folder`.
 - **Packets are checked** (:mod:`telecoop.link.packets`): malformed, oversized,
   non-finite, or out-of-order packets are dropped and counted, and the held sample does
   not change. ZeroMQ itself drops a peer that sends a message over ``MAX_MESSAGE_BYTES``.
@@ -29,6 +30,8 @@ from __future__ import annotations
 
 import contextlib
 import ipaddress
+import os
+import pathlib
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -79,6 +82,42 @@ def make_keys() -> tuple[bytes, bytes]:
     """A new CURVE key pair (public, secret), Z85 text."""
     public, secret = _zmq().curve_keypair()
     return bytes(public), bytes(secret)
+
+
+def write_key_pair(folder: str | os.PathLike[str], name: str) -> tuple[pathlib.Path, pathlib.Path]:
+    """Write a new CURVE key pair as ZeroMQ certificates, ``<name>.key`` (public, to hand
+    to the other side) and ``<name>.key_secret`` (keep it); returns their paths."""
+    from zmq import auth
+
+    pathlib.Path(folder).mkdir(parents=True, exist_ok=True)
+    public, secret = auth.create_certificates(str(folder), name)
+    return pathlib.Path(public), pathlib.Path(secret)
+
+
+def keys_from_folder(folder: str | os.PathLike[str], role: str) -> CurveKeys:
+    """A side's keys from a folder of certificates: its own pair ``<role>.key_secret``,
+    and the peers' public keys, for the replica every ``*.key`` but its own (the masters
+    it accepts), for the master ``replica.key``. ValueError naming a missing file."""
+    if role not in ROLES:
+        raise ValueError(f"unknown role {role!r}; choose one of {ROLES}")
+    from zmq import auth
+
+    root = pathlib.Path(folder)
+    own = root / f"{role}.key_secret"
+    if not own.is_file():
+        raise ValueError(f"no {own} (make it with: telecoop keys {root} --name {role})")
+    public, secret = auth.load_certificate(str(own))
+    if role == "master":
+        peer = root / "replica.key"
+        if not peer.is_file():
+            raise ValueError(f"no {peer}: copy the replica's public key there")
+        peers: tuple[bytes, ...] = (bytes(auth.load_certificate(str(peer))[0]),)
+    else:
+        peers = tuple(bytes(auth.load_certificate(str(p))[0]) for p in sorted(root.glob("*.key")) if p.name != "replica.key")
+        if not peers:
+            raise ValueError(f"no master public keys (*.key) in {root}: copy each master's there")
+    assert secret is not None
+    return CurveKeys(bytes(public), bytes(secret), peers)
 
 
 def _is_loopback(host: str) -> bool:
