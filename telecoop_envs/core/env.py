@@ -155,7 +155,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             ``info["master"]["channel_ports"]``;
             :mod:`telecoop_envs.teleop.time_domain_passivity`).
         haptic_arm: the arm the haptic master drives ("left" or "right").
-        haptic_config: master device, hand, master controller and mapping (haptic mode).
+        haptic_config: master device, hand, master controller and mapping (haptic mode);
+            its ``person`` (a real device) or ``remote`` (a master process across a link)
+            takes the simulated hand's and master's place.
         joint_friction: the Panda's identified joint friction (Gaz et al. 2019) on every arm
             joint: False (frictionless joints), True (the published values) or a
             :class:`telecoop_envs.physics.JointFrictionParams`.
