@@ -12,7 +12,7 @@
     telecoop record TeleCoop/ViaPointReach-v0 --operator scripted --episodes 20
         [--dataset telecoop/viapointreach/scripted-v0] [--seed 0] [--controller fic]
                                           record an operator's episodes as a Minari dataset
-    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|scripted [--link tcp://H:P] [--arm left]
+    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|haply|scripted [--link tcp://H:P] [--arm left]
         [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
                                           a person at a device drives one arm, in real time
     telecoop keys FOLDER --name replica|master   a CURVE key pair for the link
@@ -241,7 +241,7 @@ def record(
 @main.command()
 @click.argument("env_id", type=click.Choice(sorted(telecoop_envs.ENVIRONMENTS)))
 @click.option(
-    "--device", type=click.Choice(["keyboard", "spacemouse", "forcedimension", "scripted"]), default=None,
+    "--device", type=click.Choice(["keyboard", "spacemouse", "forcedimension", "haply", "scripted"]), default=None,
     help="the person's device here [default: keyboard, unless --link]",
 )  # fmt: skip
 @click.option("--link", default=None, help="tcp://host:port: the master runs in another process (python -m telecoop.station)")

@@ -1,6 +1,6 @@
 """The master's side of a real link: the operator station as its own process.
 
-    python -m telecoop.station --device spacemouse|forcedimension [--address tcp://127.0.0.1:5757]
+    python -m telecoop.station --device spacemouse|forcedimension|haply [--address tcp://127.0.0.1:5757]
         [--seconds 60] [--passivity none|tdpa|tdpa_er] [--keys FOLDER]
 
 The replica (an env made with ``action_mode="haptic"`` and
@@ -85,13 +85,13 @@ def main(argv: list[str] | None = None) -> None:
     from telecoop.devices import make_device
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--device", choices=["spacemouse", "forcedimension"], default="spacemouse")
+    parser.add_argument("--device", choices=["spacemouse", "forcedimension", "haply"], default="spacemouse")
     parser.add_argument("--address", default="tcp://127.0.0.1:5757", help="the replica's link address")
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--passivity", choices=["none", "tdpa", "tdpa_er"], default="none")
     parser.add_argument("--keys", default=None, help="a folder with master.key_secret and replica.key (telecoop keys)")
     args = parser.parse_args(argv)
-    kwargs = {} if args.device == "forcedimension" else {"dt": TICK_S}
+    kwargs = {"dt": TICK_S} if args.device == "spacemouse" else {}
     keys = None if args.keys is None else keys_from_folder(args.keys, "master")
     device = make_device(args.device, **kwargs)
     report = run_station(device, address=args.address, seconds=args.seconds, passivity=args.passivity, keys=keys)

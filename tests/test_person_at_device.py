@@ -287,3 +287,45 @@ def test_a_force_dimension_device_that_cannot_be_opened_says_so(monkeypatch: pyt
     _with_fake_sdk(monkeypatch, FakeDHD(opens=False))
     with pytest.raises(RuntimeError, match="no Force Dimension device could be opened: no device found"):
         make_device("forcedimension")
+
+
+class FakeInverse3:
+    """The calls the Haply driver makes, as Haply's samples use them; the handle 1 cm
+    off its connect position along the device's x."""
+
+    def __init__(self, stream: object) -> None:
+        self.sent: list[list[float]] = []
+        self.calls = 0
+
+    def device_wakeup_dict(self) -> dict[str, int]:
+        return {"device_id": 1}
+
+    def end_effector_force(self, forces: list[float]) -> tuple[list[float], list[float]]:
+        self.sent.append(list(forces))
+        self.calls += 1
+        x = 0.1 if self.calls == 1 else 0.11  # the connect read, then 1 cm further
+        return [x, -0.15, 0.2], [0.05, 0.0, 0.0]
+
+
+def test_the_haply_driver_reads_relative_to_connect_and_sends_the_force(monkeypatch: pytest.MonkeyPatch) -> None:
+    import types
+
+    api = types.ModuleType("HaplyHardwareAPI")
+    made: list[FakeInverse3] = []
+    api.detect_inverse3s = lambda: ["/dev/ttyACM0"]  # type: ignore[attr-defined]
+    api.SerialStream = lambda port: port  # type: ignore[attr-defined]
+    def inverse3(stream: object) -> FakeInverse3:
+        made.append(FakeInverse3(stream))
+        return made[-1]
+
+    api.Inverse3 = inverse3  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "HaplyHardwareAPI", api)
+    device = make_device("haply")
+    device.send_feedback(np.array([1.0, -2.0, 3.0, 0.5, 0.5, 0.5]))
+    reading = device.read()
+    np.testing.assert_allclose(reading.pose, [0.01, 0.0, 0.0, 0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(reading.velocity[:3], [0.05, 0.0, 0.0])
+    assert reading.grasp and not reading.tool  # no buttons: the clutch held closed
+    assert made[0].sent[-1] == [1.0, -2.0, 3.0]  # the force only: the Inverse3 renders no torque
+    with pytest.raises(ValueError, match="signed 3x3 permutation"):
+        make_device("haply", axes=np.full((3, 3), 0.5))

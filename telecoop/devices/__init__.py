@@ -10,6 +10,8 @@ haptic mode, or by name with :func:`make_device`:
   (:mod:`telecoop.devices.spacemouse`);
 - ``scripted``: a pose trajectory played back, recording what it is sent; the test
   double of a force-feedback device (:mod:`telecoop.devices.scripted`);
+- ``haply``: a Haply Inverse3 (position and force, 3 DoF) through Haply's API
+  (:mod:`telecoop.devices.haply`);
 - ``forcedimension``: a Force Dimension device (Sigma.7, Omega...) through the vendor's
   Python bindings, ``forcedimension-core`` (:mod:`telecoop.devices.forcedimension`).
 
@@ -23,6 +25,7 @@ from collections.abc import Callable
 from typing import Any
 
 from telecoop.devices.forcedimension import ForceDimensionDevice
+from telecoop.devices.haply import HaplyInverse3Device
 from telecoop.devices.keyboard import KeyboardDevice
 from telecoop.devices.scripted import ScriptedDevice
 from telecoop.devices.spacemouse import SpaceMouseDevice
@@ -32,6 +35,7 @@ DEVICES: dict[str, Callable[..., Any]] = {
     "scripted": ScriptedDevice,
     "spacemouse": SpaceMouseDevice,
     "forcedimension": ForceDimensionDevice,
+    "haply": HaplyInverse3Device,
 }
 
 
@@ -44,4 +48,4 @@ def make_device(name: str, **kwargs: Any) -> Any:
     return device
 
 
-__all__ = ["DEVICES", "ForceDimensionDevice", "KeyboardDevice", "ScriptedDevice", "SpaceMouseDevice", "make_device"]
+__all__ = ["DEVICES", "ForceDimensionDevice", "HaplyInverse3Device", "KeyboardDevice", "ScriptedDevice", "SpaceMouseDevice", "make_device"]
