@@ -314,6 +314,7 @@ def test_the_haply_driver_reads_relative_to_connect_and_sends_the_force(monkeypa
     made: list[FakeInverse3] = []
     api.detect_inverse3s = lambda: ["/dev/ttyACM0"]  # type: ignore[attr-defined]
     api.SerialStream = lambda port: port  # type: ignore[attr-defined]
+
     def inverse3(stream: object) -> FakeInverse3:
         made.append(FakeInverse3(stream))
         return made[-1]
