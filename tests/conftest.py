@@ -8,6 +8,9 @@ a skip there means an install step broke, not that a feature is absent.
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+import time
 from collections.abc import Generator, Iterator
 
 import gymnasium as gym
@@ -26,6 +29,22 @@ def reach_env() -> Iterator[gym.Env]:
     env = gym.make("TeleCoop/ViaPointReach-v0")
     yield env
     env.close()
+
+
+@pytest.fixture
+def display_env() -> Iterator[dict[str, str]]:
+    """A virtual X display (Xvfb) for the viewer tests: the environment to run a viewer
+    under it (``DISPLAY``, ``MUJOCO_GL=glfw``); skipped where Xvfb is not installed."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb not installed")
+    display = f":{80 + os.getpid() % 19}"
+    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(1.0)
+        yield {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
 
 
 @pytest.hookimpl(hookwrapper=True)

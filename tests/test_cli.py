@@ -7,7 +7,6 @@ import importlib.util
 import json
 import os
 import pathlib
-import shutil
 import subprocess
 import sys
 import time
@@ -82,33 +81,25 @@ def test_demo_writes_a_video(tmp_path: pathlib.Path) -> None:
     assert frames == 200  # one frame per step of the 200-step episode
 
 
-@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb not installed")
-def test_demo_opens_the_viewer_on_a_display(tmp_path: pathlib.Path) -> None:
+def test_demo_opens_the_viewer_on_a_display(display_env: dict[str, str]) -> None:
     """Under Xvfb, ``telecoop demo TeleCoop/DrillWood-v0 --viewer --overlays`` opens MuJoCo's
     viewer window and shows the scene."""
     from PIL import ImageGrab
 
-    display = f":{90 + os.getpid() % 9}"
-    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        time.sleep(1.0)
-        env = {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
-        command = [sys.executable, "-m", "telecoop", "demo", "TeleCoop/DrillWood-v0", "--viewer", "--overlays", "--max-steps", "100"]
-        demo = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        # The episode runs 10 s at real-time pace once the viewer is open (opening it can
-        # take a while on a loaded machine): look at the screen until the window shows.
-        shown = 0.0
-        deadline = time.monotonic() + 120.0
-        while demo.poll() is None and time.monotonic() < deadline and shown <= 5.0:
-            time.sleep(0.5)
-            shown = float(np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB")).std())
-        _, stderr = demo.communicate(timeout=120)
-        assert demo.returncode == 0, stderr[-2000:]
-        assert "X Error" not in stderr, stderr[-2000:]
-        assert shown > 5.0, "the screen stayed blank: no viewer window"
-    finally:
-        server.terminate()
-        server.wait(timeout=10)
+    display = display_env["DISPLAY"]
+    command = [sys.executable, "-m", "telecoop", "demo", "TeleCoop/DrillWood-v0", "--viewer", "--overlays", "--max-steps", "100"]
+    demo = subprocess.Popen(command, env=display_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # The episode runs 10 s at real-time pace once the viewer is open (opening it can
+    # take a while on a loaded machine): look at the screen until the window shows.
+    shown = 0.0
+    deadline = time.monotonic() + 120.0
+    while demo.poll() is None and time.monotonic() < deadline and shown <= 5.0:
+        time.sleep(0.5)
+        shown = float(np.asarray(ImageGrab.grab(xdisplay=display).convert("RGB")).std())
+    _, stderr = demo.communicate(timeout=120)
+    assert demo.returncode == 0, stderr[-2000:]
+    assert "X Error" not in stderr, stderr[-2000:]
+    assert shown > 5.0, "the screen stayed blank: no viewer window"
 
 
 def test_the_readme_env_tables_match_the_code() -> None:

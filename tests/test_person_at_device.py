@@ -6,7 +6,6 @@ the scripted device stands behind the same protocol."""
 from __future__ import annotations
 
 import importlib.util
-import os
 import shutil
 import subprocess
 import sys
@@ -169,32 +168,26 @@ def test_a_teleop_session_reports_the_measured_delay_and_its_pace() -> None:
     assert 250 <= measured <= 261  # 0.25 s plus at most one 10 ms sample of the 100 Hz channel
 
 
-@pytest.mark.skipif(shutil.which("Xvfb") is None or shutil.which("xdotool") is None, reason="Xvfb or xdotool not installed")
-def test_keys_typed_into_the_real_viewer_drive_the_replica() -> None:
+@pytest.mark.skipif(shutil.which("xdotool") is None, reason="xdotool not installed")
+def test_keys_typed_into_the_real_viewer_drive_the_replica(display_env: dict[str, str]) -> None:
     """Under Xvfb, ``telecoop teleop --device keyboard`` opens MuJoCo's viewer; xdotool
     types Enter (clutch on) and Up twice into its window, and the replica's set-point moves
     along +x only."""
-    display = f":{80 + os.getpid() % 9}"
-    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        time.sleep(1.0)
-        env = {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
-        command = [sys.executable, "-m", "telecoop", "teleop", "TeleCoop/DrillWood-v0", "--device", "keyboard", "--seconds", "8"]
-        session = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        window = ""
-        deadline = time.monotonic() + 120.0
-        while not window and session.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.5)
-            found = subprocess.run(["xdotool", "search", "--name", "MuJoCo"], env=env, capture_output=True, text=True)
-            window = found.stdout.split()[0] if found.stdout.split() else ""
-        assert window, "no viewer window appeared"
-        for key in ("Return", "Up", "Up"):
-            subprocess.run(["xdotool", "key", "--window", window, key], env=env, check=True)
-            time.sleep(0.1)
-        stdout, stderr = session.communicate(timeout=180)
-        assert session.returncode == 0, stderr[-2000:]
-    finally:
-        server.terminate()
+    env = display_env
+    command = [sys.executable, "-m", "telecoop", "teleop", "TeleCoop/DrillWood-v0", "--device", "keyboard", "--seconds", "8"]
+    session = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    window = ""
+    deadline = time.monotonic() + 120.0
+    while not window and session.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.5)
+        found = subprocess.run(["xdotool", "search", "--name", "MuJoCo"], env=env, capture_output=True, text=True)
+        window = found.stdout.split()[0] if found.stdout.split() else ""
+    assert window, "no viewer window appeared"
+    for key in ("Return", "Up", "Up"):
+        subprocess.run(["xdotool", "key", "--window", window, key], env=env, check=True)
+        time.sleep(0.1)
+    stdout, stderr = session.communicate(timeout=180)
+    assert session.returncode == 0, stderr[-2000:]
     summary = stdout.strip().splitlines()[-1]
     moved = [float(v) for v in summary.split("set-point moved [")[1].split("]")[0].split(",")]
     assert moved[0] > 20.0 and abs(moved[1]) < 5.0 and abs(moved[2]) < 5.0, summary  # mm

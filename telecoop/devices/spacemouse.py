@@ -21,12 +21,11 @@ from typing import Any
 
 import numpy as np
 
+from telecoop.devices.keyboard import MAX_SPEED, REACH  # full deflection is the keyboard's top speed; the same reach
 from telecoop_envs.teleop.person_at_device import MasterReading
 
-MAX_SPEED = 0.05  # m/s at full deflection (the keyboard's top speed)
 MAX_ANGULAR_SPEED = 0.5  # rad/s at full deflection
 DEADZONE = 0.05  # of full deflection
-REACH = 0.095  # m: the Sigma.7's +-9.5 cm
 ANGULAR_REACH = 0.6  # rad: within the simulated wrist's range
 # (six axes in [-1, 1], buttons) of the device's newest state
 StateReader = Callable[[], tuple[Sequence[float], Sequence[int]]]
