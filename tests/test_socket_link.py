@@ -110,10 +110,10 @@ def test_a_fuzzing_sender_never_moves_the_replica() -> None:
             encode(COMMAND, 1, time.time(), valid + 1.0),  # a replay of an old sequence number
         ]  # fmt: skip
         before = dict(replica.reader.dropped)
-        for message in bad:
+        for message in bad:  # one at a time, each judged before the next (CONFLATE would merge a burst)
+            judged = sum(replica.reader.dropped.values())
             fuzzer.send(message)
-            time.sleep(0.002)  # CONFLATE would merge a burst; each must be judged
-            replica.poll()
+            assert wait_for(lambda: (replica.poll(), sum(replica.reader.dropped.values()) > judged)[1])  # noqa: B023 (called at once)
         np.testing.assert_array_equal(replica.held, valid)
         dropped = sum(replica.reader.dropped.values()) - sum(before.values())
         assert dropped == len(bad), replica.reader.dropped
