@@ -12,7 +12,7 @@
     telecoop record TeleCoop/ViaPointReach-v0 --operator scripted --episodes 20
         [--dataset telecoop/viapointreach/scripted-v0] [--seed 0] [--controller fic]
                                           record an operator's episodes as a Minari dataset
-    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|haply|scripted [--link tcp://H:P] [--arm left]
+    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|mouse|spacemouse|forcedimension|haply|scripted [--link tcp://H:P] [--arm left]
         [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
                                           a person at a device drives one arm, in real time
     telecoop keys FOLDER --name replica|master   a CURVE key pair for the link
@@ -241,7 +241,7 @@ def record(
 @main.command()
 @click.argument("env_id", type=click.Choice(sorted(telecoop_envs.ENVIRONMENTS)))
 @click.option(
-    "--device", type=click.Choice(["keyboard", "spacemouse", "forcedimension", "haply", "scripted"]), default=None,
+    "--device", type=click.Choice(["keyboard", "mouse", "spacemouse", "forcedimension", "haply", "scripted"]), default=None,
     help="the person's device here [default: keyboard, unless --link]",
 )  # fmt: skip
 @click.option("--link", default=None, help="tcp://host:port: the master runs in another process (python -m telecoop.station)")
@@ -254,13 +254,14 @@ def record(
 @click.option("--passivity", type=click.Choice(["none", "tdpa", "tdpa_er"]), default="none", show_default=True)
 @click.option("--seconds", type=click.FloatRange(min=0.0, min_open=True), default=60.0, show_default=True, help="session length")
 @click.option("--viewer/--no-viewer", default=True, help="show MuJoCo's viewer (needs a display)")
+@click.option("--camera", default=None, help="the viewer's camera [default: the task's; the overview for the mouse]")
 def teleop(
     env_id: str, device: str | None, link: str | None, keys: str | None, arm: str, controller: str, delay: float, bandwidth: float,
-    loss: float, passivity: str, seconds: float, viewer: bool,
+    loss: float, passivity: str, seconds: float, viewer: bool, camera: str | None,
 ) -> None:  # fmt: skip
     """A person at DEVICE (or a master process across --link) drives one arm of ENV_ID in
     haptic mode, paced to the wall clock (telecoop.teleop; keys for the keyboard device:
-    telecoop.devices.keyboard)."""
+    telecoop.devices.keyboard; for the mouse: telecoop.devices.mouse)."""
     from telecoop.teleop import run_teleop
 
     if device is None and link is None:
@@ -268,7 +269,7 @@ def teleop(
     try:
         report = run_teleop(
             env_id, device=device, link=link, keys=keys, arm=arm, controller=controller, delay=delay, bandwidth=bandwidth, loss=loss,
-            passivity=passivity, seconds=seconds, viewer=viewer, status=click.echo,
+            passivity=passivity, seconds=seconds, viewer=viewer, camera=camera, status=click.echo,
         )  # fmt: skip
     except (ValueError, ImportError, RuntimeError, TimeoutError) as exc:
         raise click.ClickException(str(exc)) from exc

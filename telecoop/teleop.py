@@ -1,7 +1,7 @@
 """The operator station: a person at a device drives one arm of an env in haptic mode, in
 real time.
 
-    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|spacemouse|forcedimension|scripted
+    telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|mouse|spacemouse|forcedimension|haply|scripted
         [--arm left] [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
 
 The device (:mod:`telecoop.devices`) takes the simulated hand's and master's place
@@ -31,6 +31,7 @@ from controllers.so3 import rotvec_to_matrix
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.station import operator_view
 from telecoop.devices import make_device
+from telecoop_envs.core.scene import ARM_NAMES
 from telecoop_envs.tasks.drilling import DrillingFacts
 from telecoop_envs.teleop.haptic_coupling import FEEDBACK_SIZE, HAPTIC_ARM_ACTION_SIZE, HapticConfig
 
@@ -40,6 +41,7 @@ STATUS_PERIOD_S = 1.0  # s of simulated time between status lines
 # 100 Hz in real time (a longer step computes its ticks in one burst and sees the master
 # as it was at the burst) and the viewer is redrawn at 100 Hz
 SESSION_FRAME_SKIP = 10
+MOUSE_CAMERA = "overview"  # every task's; it shows both arms' tools, where the mouse's handle starts
 
 
 class HoldOtherArm:
@@ -48,8 +50,7 @@ class HoldOtherArm:
     def __init__(self, env: gym.Env, master_arm: str) -> None:
         view = operator_view(env)
         self._layout, self._map = view.observation_layout, view.action_map
-        arms = list(view.task.arm_names)
-        self._others = [(arm, view.nominal_rotations[i]) for i, arm in enumerate(arms) if arm != master_arm]
+        self._others = [(arm, view.nominal_rotations[i]) for i, arm in enumerate(ARM_NAMES) if arm != master_arm]
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         get = self._layout.get
@@ -115,7 +116,7 @@ def _session_master(
         return HapticConfig(remote=endpoint), None, endpoint
     assert device is not None
     kwargs = dict(device_kwargs or {})
-    if device in ("keyboard", "spacemouse", "scripted"):
+    if device in ("keyboard", "mouse", "spacemouse", "scripted"):
         kwargs.setdefault("dt", TICK_S)
     person = make_device(device, **kwargs)
     return HapticConfig(person=person), person, None
@@ -149,6 +150,7 @@ def run_teleop(
     seconds: float = 60.0,
     viewer: bool = True,
     seed: int = 0,
+    camera: str | None = None,
     device_kwargs: dict[str, Any] | None = None,
     status: Callable[[str], None] = print,
 ) -> TeleopReport:
@@ -156,7 +158,8 @@ def run_teleop(
     simulated time (or until the episode ends): a person at ``device`` here, or a master
     process (``telecoop.station``) across the socket ``link`` (``tcp://host:port``, this
     side binds; CURVE keys from the folder ``keys``), with ``delay``, ``bandwidth`` and
-    ``loss`` simulated on top."""
+    ``loss`` simulated on top. The viewer shows ``camera`` (default: the task's, or the
+    overview for the mouse, whose handle starts on the driven arm's tool)."""
     if not seconds > 0.0:
         raise ValueError(f"seconds must be > 0, got {seconds}")
     config, person, endpoint = _session_master(device, link, device_kwargs, keys)
@@ -165,6 +168,7 @@ def run_teleop(
         max_episode_steps=int(round(seconds / (SESSION_FRAME_SKIP * TICK_S))),
         delay=delay, bandwidth=bandwidth, loss=loss, passivity=passivity,
         render_mode="human" if viewer else None, render_overlays=viewer,
+        render_camera=camera if camera is not None or device != "mouse" else MOUSE_CAMERA,
     )  # fmt: skip
     try:
         if person is not None and hasattr(person, "on_key"):

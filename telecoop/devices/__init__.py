@@ -6,6 +6,7 @@ and has ``connect()`` and ``close()``. Pass one as ``HapticConfig(person=device)
 haptic mode, or by name with :func:`make_device`:
 
 - ``keyboard``: keys in MuJoCo's viewer move a virtual handle (:mod:`telecoop.devices.keyboard`);
+- ``mouse``: a handle in MuJoCo's viewer, dragged with the mouse (:mod:`telecoop.devices.mouse`);
 - ``spacemouse``: a 3Dconnexion SpaceMouse through pyspacemouse, a 6-DoF rate device
   (:mod:`telecoop.devices.spacemouse`);
 - ``scripted``: a pose trajectory played back, recording what it is sent; the test
@@ -27,11 +28,13 @@ from typing import Any
 from telecoop.devices.forcedimension import ForceDimensionDevice
 from telecoop.devices.haply import HaplyInverse3Device
 from telecoop.devices.keyboard import KeyboardDevice
+from telecoop.devices.mouse import MouseDevice
 from telecoop.devices.scripted import ScriptedDevice
 from telecoop.devices.spacemouse import SpaceMouseDevice
 
 DEVICES: dict[str, Callable[..., Any]] = {
     "keyboard": KeyboardDevice,
+    "mouse": MouseDevice,
     "scripted": ScriptedDevice,
     "spacemouse": SpaceMouseDevice,
     "forcedimension": ForceDimensionDevice,
@@ -48,4 +51,13 @@ def make_device(name: str, **kwargs: Any) -> Any:
     return device
 
 
-__all__ = ["DEVICES", "ForceDimensionDevice", "HaplyInverse3Device", "KeyboardDevice", "ScriptedDevice", "SpaceMouseDevice", "make_device"]
+__all__ = [
+    "DEVICES",
+    "ForceDimensionDevice",
+    "HaplyInverse3Device",
+    "KeyboardDevice",
+    "MouseDevice",
+    "ScriptedDevice",
+    "SpaceMouseDevice",
+    "make_device",
+]

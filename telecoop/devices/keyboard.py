@@ -45,6 +45,23 @@ MAX_SPEED = 0.05  # m/s: five presses; the replica's set-point is limited to 0.2
 REACH = 0.095  # m: the handle stays within the Sigma.7's +-9.5 cm
 
 
+class ButtonKeys:
+    """The clutch and the tool as toggles on the viewer's key presses: Enter and Insert."""
+
+    def __init__(self) -> None:
+        self.grasp = False
+        self.tool = False
+
+    def release(self) -> None:
+        self.grasp = self.tool = False
+
+    def on_key(self, keycode: int) -> None:
+        if keycode == KEY_ENTER:
+            self.grasp = not self.grasp
+        elif keycode == KEY_INSERT:
+            self.tool = not self.tool
+
+
 class KeyboardDevice:
     """A virtual handle moved by key presses (see the module doc); thread-safe between the
     viewer's key callback (:meth:`on_key`) and the simulation's :meth:`read`, which
@@ -59,13 +76,12 @@ class KeyboardDevice:
         self._lock = threading.Lock()
         self._position = np.zeros(3)
         self._velocity = np.zeros(3)
-        self.grasp = False
-        self.tool = False
+        self.buttons = ButtonKeys()
 
     def connect(self) -> None:
         self.on_key(KEY_HOME)
         with self._lock:
-            self.grasp = self.tool = False
+            self.buttons.release()
 
     def close(self) -> None:
         self.on_key(KEY_END)
@@ -81,10 +97,8 @@ class KeyboardDevice:
             elif keycode == KEY_HOME:
                 self._velocity[:] = 0.0
                 self._position[:] = 0.0
-            elif keycode == KEY_ENTER:
-                self.grasp = not self.grasp
-            elif keycode == KEY_INSERT:
-                self.tool = not self.tool
+            else:
+                self.buttons.on_key(keycode)
 
     def read(self) -> MasterReading:
         with self._lock:
@@ -94,7 +108,7 @@ class KeyboardDevice:
             self._velocity[outside] = 0.0  # at the end of its travel the handle stops
             pose = np.concatenate([self._position, np.zeros(3)])
             velocity = np.concatenate([self._velocity, np.zeros(3)])
-            return MasterReading(pose=pose, velocity=velocity, grasp=self.grasp, tool=self.tool)
+            return MasterReading(pose=pose, velocity=velocity, grasp=self.buttons.grasp, tool=self.buttons.tool)
 
     def send_feedback(self, wrench: np.ndarray) -> None:
         """No motors: nothing to render."""

@@ -59,6 +59,7 @@ from telecoop_envs.core.tick_model import TickModel
 from telecoop_envs.physics.joint_friction import JointFriction, JointFrictionParams
 from telecoop_envs.teleop.channel import ChannelConfig
 from telecoop_envs.teleop.haptic_coupling import HapticConfig
+from telecoop_envs.teleop.master_handle import HandleDriven, MasterHandle, add_master_handle
 from telecoop_envs.teleop.operator_link import OperatorLink
 from telecoop_envs.teleop.operator_view import OperatorView
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, WorkspaceBounds
@@ -196,7 +197,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self.frame_skip = int(frame_skip)
         self.reset_noise_scale = float(reset_noise_scale)
         self.render_mode = render_mode
-        self._build_physics()
+        person = None if haptic_config is None else haptic_config.person
+        self._build_physics(master_handle=isinstance(person, HandleDriven))
         self._build_control(controller, controller_params, trajectory_limits)
         if action_mode == "via_point_impedance":
             self.controller.params.check_impedance_range()
@@ -207,6 +209,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             haptic_arm=haptic_arm,
             haptic_config=haptic_config,
         )
+        self._attach_master_handle(person, haptic_config)
         self._build_spaces(obs_mode)
         self._build_monitors()
         self.tick_models: list[TickModel] = []
@@ -248,9 +251,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"unknown render_mode {render_mode!r}; choose one of {self.metadata['render_modes']}")
 
-    def _build_physics(self) -> None:
-        """Compile the scene with the task's props; the home posture and tool frames."""
-        self.scene = build_scene(dataclasses.replace(self.scene_config(), visual_meshes=self.render_mode is not None))
+    def _build_physics(self, master_handle: bool) -> None:
+        """Compile the scene with the task's props (and the mouse's master handle); the home
+        posture and tool frames."""
+        config = self.scene_config()
+        props = (*config.props, add_master_handle) if master_handle else config.props
+        self.scene = build_scene(dataclasses.replace(config, visual_meshes=self.render_mode is not None, props=props))
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
         self.arms = self.scene.arms
@@ -299,6 +305,14 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             dt=self.model.opt.timestep,
         )
         self.action_map = self.link.action_map
+
+    def _attach_master_handle(self, person: Any, haptic_config: HapticConfig | None) -> None:
+        """Give a handle-driven person's device the scene's handle, placed at each reset."""
+        self._master_handle: MasterHandle | None = None
+        if isinstance(person, HandleDriven) and self.link.haptic is not None:
+            assert haptic_config is not None
+            self._master_handle = MasterHandle(self.model, self.data, haptic_config.mapping.position_scale)
+            person.attach_handle(self._master_handle)
 
     def _build_spaces(self, obs_mode: str) -> None:
         self.action_space = self.link.action_space
@@ -503,6 +517,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         state = self.robot.refresh()
         tcp = [a.tcp_site for a in self.arms]
         self.link.reset(self._tick, state.site_pos[tcp].copy(), state.site_mat[tcp].reshape(-1, 3, 3).copy())
+        if self._master_handle is not None and self.link.haptic is not None:
+            site = tcp[self.link.haptic.arm_index]
+            self._master_handle.place(state.site_pos[site], state.site_mat[site].reshape(3, 3))
         self.link.reset_feedback(self._tick, self._replica_flat_observation())
 
     def step(self, action: np.ndarray) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
