@@ -125,6 +125,12 @@ def _check_dataset_id(dataset_id: str) -> None:
         raise ValueError(f"a dataset id is namespace/name-vN in lower case (e.g. telecoop/viapointreach/scripted-v0), got {dataset_id!r}")
 
 
+def _check_new_dataset(minari: Any, dataset_id: str) -> None:
+    _check_dataset_id(dataset_id)
+    if dataset_id in minari.list_local_datasets():
+        raise ValueError(f"the dataset {dataset_id!r} exists already; delete it (minari delete {dataset_id}) or choose another id")
+
+
 def _check_serialisable(env_id: str, env_kwargs: dict[str, Any]) -> None:
     try:
         json.dumps(env_kwargs)
@@ -154,11 +160,9 @@ def record_dataset(
     if the recording fails."""
     minari = _minari()
     dataset_id = dataset_id or default_dataset_id(env_id, operator)
-    _check_dataset_id(dataset_id)
+    _check_new_dataset(minari, dataset_id)
     if not (isinstance(episodes, int) and episodes >= 1):
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
-    if dataset_id in minari.list_local_datasets():
-        raise ValueError(f"the dataset {dataset_id!r} exists already; delete it (minari delete {dataset_id}) or choose another id")
     env_kwargs = dict(env_kwargs or {})
     _check_serialisable(env_id, env_kwargs)
     env = gym.make(env_id, max_episode_steps=max_episode_steps, **env_kwargs)
@@ -192,6 +196,70 @@ def record_dataset(
         raise
     finally:
         collector.close()
+
+
+class SessionRecorder:
+    """One episode recorded step by step as it happens and written as a Minari dataset at
+    its end: for an operator the dataset cannot drive itself, such as a person at a device
+    (``telecoop teleop --dataset``), whose actions are known only once each step is done.
+
+    The dataset ``dataset_id`` (checked to be new before anything is recorded) has the env
+    ``env_id`` made with ``env_kwargs`` (plain values, JSON) and ``max_episode_steps``; the
+    episode's infos are recorded as :func:`record_dataset` does.
+    """
+
+    def __init__(self, dataset_id: str, env_id: str, env_kwargs: dict[str, Any], max_episode_steps: int | None = None) -> None:
+        _check_new_dataset(_minari(), dataset_id)
+        _check_serialisable(env_id, env_kwargs)
+        self.dataset_id = dataset_id
+        self.env = gym.make(env_id, max_episode_steps=max_episode_steps, **env_kwargs)
+        self._template = info_template(self.env)
+        self._seed: int | None = None
+
+    def reset(self, seed: int, observation: np.ndarray, info: dict[str, Any]) -> None:
+        """Start the episode: its reset ``seed`` and the reset's ``observation`` and ``info``."""
+        self._seed = int(seed)
+        self._observations = [np.array(observation)]
+        self._infos = [recorded_info(info, self._template)]
+        self._actions: list[np.ndarray] = []
+        self._rewards: list[float] = []
+        self._flags: list[tuple[bool, bool]] = []
+
+    def step(
+        self, action: np.ndarray, observation: np.ndarray, reward: float, terminated: bool, truncated: bool, info: dict[str, Any]
+    ) -> None:
+        """One step: the ``action`` the dataset records for it and what the env returned.
+        Kept in lists (about 0.1 ms a step): a real-time session cannot wait for more."""
+        if self._seed is None:
+            raise RuntimeError("SessionRecorder.step() before reset()")
+        self._actions.append(np.asarray(action, dtype=self.env.action_space.dtype))
+        self._observations.append(np.array(observation))
+        self._rewards.append(float(reward))
+        self._flags.append((bool(terminated), bool(truncated)))
+        self._infos.append(recorded_info(info, self._template))
+
+    def save(self, operator: str, description: str) -> Any:
+        """Write the episode as the dataset, made by ``operator``; returns it."""
+        minari = _minari()
+        if self._seed is None or not self._actions:
+            raise ValueError("a session with no step has nothing to record")
+        _check_new_dataset(minari, self.dataset_id)
+        from minari.data_collector import EpisodeBuffer
+
+        buffer = EpisodeBuffer(
+            id=0, seed=self._seed, observations=self._observations, actions=self._actions, rewards=self._rewards,
+            terminations=[f[0] for f in self._flags], truncations=[f[1] for f in self._flags],
+            infos={key: [info[key] for info in self._infos] for key in self._template},
+        )  # fmt: skip
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="`(author_email|code_permalink)` is set to None")
+            return minari.create_dataset_from_buffers(
+                dataset_id=self.dataset_id, buffer=[buffer], env=self.env.spec, eval_env=self.env.spec, algorithm_name=operator,
+                author=AUTHOR, description=description, data_format=DATA_FORMAT,
+            )  # fmt: skip
+
+    def close(self) -> None:
+        self.env.close()
 
 
 def load_dataset_for(dataset_id: str, env_id: str, env_kwargs: dict[str, Any] | None = None) -> Any:

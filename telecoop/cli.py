@@ -13,7 +13,7 @@
         [--dataset telecoop/viapointreach/scripted-v0] [--seed 0] [--controller fic]
                                           record an operator's episodes as a Minari dataset
     telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|mouse|spacemouse|forcedimension|haply|scripted [--link tcp://H:P] [--arm left]
-        [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
+        [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer] [--dataset ID]
                                           a person at a device drives one arm, in real time
     telecoop keys FOLDER --name replica|master   a CURVE key pair for the link
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
@@ -255,9 +255,10 @@ def record(
 @click.option("--seconds", type=click.FloatRange(min=0.0, min_open=True), default=60.0, show_default=True, help="session length")
 @click.option("--viewer/--no-viewer", default=True, help="show MuJoCo's viewer (needs a display)")
 @click.option("--camera", default=None, help="the viewer's camera [default: the task's; the overview for the mouse]")
+@click.option("--dataset", default=None, help="record the session as this Minari dataset (needs the datasets extra)")
 def teleop(
     env_id: str, device: str | None, link: str | None, keys: str | None, arm: str, controller: str, delay: float, bandwidth: float,
-    loss: float, passivity: str, seconds: float, viewer: bool, camera: str | None,
+    loss: float, passivity: str, seconds: float, viewer: bool, camera: str | None, dataset: str | None,
 ) -> None:  # fmt: skip
     """A person at DEVICE (or a master process across --link) drives one arm of ENV_ID in
     haptic mode, paced to the wall clock (telecoop.teleop; keys for the keyboard device:
@@ -269,7 +270,7 @@ def teleop(
     try:
         report = run_teleop(
             env_id, device=device, link=link, keys=keys, arm=arm, controller=controller, delay=delay, bandwidth=bandwidth, loss=loss,
-            passivity=passivity, seconds=seconds, viewer=viewer, camera=camera, status=click.echo,
+            passivity=passivity, seconds=seconds, viewer=viewer, camera=camera, dataset=dataset, status=click.echo,
         )  # fmt: skip
     except (ValueError, ImportError, RuntimeError, TimeoutError) as exc:
         raise click.ClickException(str(exc)) from exc

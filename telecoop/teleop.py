@@ -122,6 +122,33 @@ def _session_master(
     return HapticConfig(person=person), person, None
 
 
+def _session_recorder(dataset: str, env_id: str, simulated: dict[str, Any], max_steps: int) -> Any:
+    """The session's dataset recorder; its env is the session's with the simulated master."""
+    from learned_operators.datasets import SessionRecorder
+
+    return SessionRecorder(dataset, env_id, simulated, max_steps)
+
+
+def _with_master_action(action: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+    """The step's ``action`` with the driven arm's block (ignored by the env: the person
+    drives it) replaced by the master's equivalent action at the step's end: the simulated
+    hand's target that would hold the master where the person held it, against its motors
+    (``info["master"]["equivalent_action"]``). Replayed in the env with the simulated hand,
+    the recording follows the person's path through the hand's dynamics."""
+    recorded = np.array(action, dtype=np.float32)
+    if "master" in info:  # not at a diverged step (the dataset flags it; its action is moot)
+        recorded[:HAPTIC_ARM_ACTION_SIZE] = info["master"]["equivalent_action"]
+    return recorded
+
+
+def _session_description(env_id: str, device: str | None, simulated: dict[str, Any]) -> str:
+    source = f"a person at the {device} device" if device is not None else "a master process across a socket link"
+    return (
+        f"{env_id} in haptic mode driven by {source} ({simulated}); the driven arm's actions are the master's equivalent "
+        "actions: the simulated hand's target that holds the master where the person held it"
+    )
+
+
 def _await_master(link: Any, status: Callable[[str], None], timeout: float = 120.0) -> None:
     """Send feedback until the master process answers (both clocks then start together)."""
     status("waiting for the master (python -m telecoop.station ...)")
@@ -151,6 +178,7 @@ def run_teleop(
     viewer: bool = True,
     seed: int = 0,
     camera: str | None = None,
+    dataset: str | None = None,
     device_kwargs: dict[str, Any] | None = None,
     status: Callable[[str], None] = print,
 ) -> TeleopReport:
@@ -159,14 +187,19 @@ def run_teleop(
     process (``telecoop.station``) across the socket ``link`` (``tcp://host:port``, this
     side binds; CURVE keys from the folder ``keys``), with ``delay``, ``bandwidth`` and
     ``loss`` simulated on top. The viewer shows ``camera`` (default: the task's, or the
-    overview for the mouse, whose handle starts on the driven arm's tool)."""
+    overview for the mouse, whose handle starts on the driven arm's tool). With ``dataset``
+    (a Minari dataset id) the session is recorded as one episode of it: see
+    :func:`_with_master_action` for the actions it records."""
     if not seconds > 0.0:
         raise ValueError(f"seconds must be > 0, got {seconds}")
+    # the env as a simulation would make it (the dataset's), and the session's additions
+    simulated: dict[str, Any] = {"action_mode": "haptic", "haptic_arm": arm, "controller": controller, "frame_skip": SESSION_FRAME_SKIP,
+                 "delay": delay, "bandwidth": bandwidth, "loss": loss, "passivity": passivity}  # fmt: skip
+    max_steps = int(round(seconds / (SESSION_FRAME_SKIP * TICK_S)))
+    recorder = None if dataset is None else _session_recorder(dataset, env_id, simulated, max_steps)
     config, person, endpoint = _session_master(device, link, device_kwargs, keys)
     env = gym.make(
-        env_id, action_mode="haptic", haptic_arm=arm, haptic_config=config, controller=controller, frame_skip=SESSION_FRAME_SKIP,
-        max_episode_steps=int(round(seconds / (SESSION_FRAME_SKIP * TICK_S))),
-        delay=delay, bandwidth=bandwidth, loss=loss, passivity=passivity,
+        env_id, **simulated, haptic_config=config, max_episode_steps=max_steps,
         render_mode="human" if viewer else None, render_overlays=viewer,
         render_camera=camera if camera is not None or device != "mouse" else MOUSE_CAMERA,
     )  # fmt: skip
@@ -175,6 +208,8 @@ def run_teleop(
             env.unwrapped.viewer_key_callback = person.on_key  # type: ignore[attr-defined]
         other = other_arm_operator(env, arm)
         observation, info = env.reset(seed=seed)
+        if recorder is not None:
+            recorder.reset(seed, observation, info)
         layout = operator_view(env).observation_layout
         start_setpoint = layout.get(observation, f"{arm}/setpoint_pos").copy()
         if hasattr(other, "reset"):
@@ -187,7 +222,10 @@ def run_teleop(
         lowest = (float("inf"), float("inf"))
         start = time.perf_counter()
         for k in range(steps):
-            observation, _, terminated, truncated, info = env.step(other.act(observation))
+            action = other.act(observation)
+            observation, reward, terminated, truncated, info = env.step(action)
+            if recorder is not None:  # the person's arm as the simulated hand would drive it
+                recorder.step(_with_master_action(action, info), observation, float(reward), terminated, truncated, info)
             if viewer:
                 env.render()
             done_steps = k + 1
@@ -211,6 +249,9 @@ def run_teleop(
                 outcome = info.get("failure") or ("success" if info.get("is_success") else "episode over")
                 break
         wall = time.perf_counter() - start
+        if recorder is not None:
+            recorder.save(f"person-{device}" if device is not None else "remote-master", _session_description(env_id, device, simulated))
+            status(f"recorded the session as the dataset {dataset}")
         master = info["master"]
         return TeleopReport(
             steps=done_steps, simulated_s=done_steps * dt, wall_s=wall, late_steps=late, largest_lag_s=largest_lag,
@@ -220,6 +261,8 @@ def run_teleop(
         )  # fmt: skip
     finally:
         env.close()
+        if recorder is not None:
+            recorder.close()
         for end in (person, endpoint):
             if end is not None:
                 end.close()

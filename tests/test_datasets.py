@@ -145,3 +145,42 @@ def test_a_policy_cloned_from_a_recorded_dataset_beats_holding_the_centre(tmp_pa
     scripted_return = np.mean([play(env, make_operator("via_point_reach", ENV, env, s), s)[0] for s in seeds])
     env.close()
     assert clone_return - centre_return > 0.5 * (scripted_return - centre_return) > 0.0
+
+
+def sweeping_hand(tick: int) -> tuple[np.ndarray, bool, bool]:
+    """A person's 2 s sweep: 2 cm along x and back, 2 cm along -y and back, a small turn about
+    z, clutch closed after 0.1 s."""
+    t = tick * 0.001
+    return np.array([0.02 * np.sin(np.pi * t), -0.01 * (1 - np.cos(np.pi * t)), 0.0, 0.0, 0.0, 0.05 * np.sin(t)]), t > 0.1, False
+
+
+def test_a_persons_session_is_recorded_as_a_dataset_that_replays_with_the_simulated_hand() -> None:
+    """``telecoop teleop --dataset``: a 2 s session of a person (the scripted device) on
+    DrillWood becomes one episode of a dataset whose env is the same task with the simulated
+    hand (no device in its spec), whose driven-arm actions are the master's equivalent
+    actions, and whose replay from the episode's seed follows the person's set-point path
+    (168 mm long) within 5 mm, ending within 1 mm: the hand's dynamics are the difference."""
+    from scripted_operators.station import operator_view
+    from telecoop.teleop import run_teleop
+
+    run_teleop("TeleCoop/DrillWood-v0", device="scripted", device_kwargs={"trajectory": sweeping_hand}, seconds=2.0, viewer=False,
+               dataset="telecoop/drillwood/person-scripted-v0", status=lambda line: None)  # fmt: skip
+    dataset = load_dataset_for("telecoop/drillwood/person-scripted-v0", "TeleCoop/DrillWood-v0")
+    assert dataset.total_steps == 200 and dataset.spec.env_spec.kwargs["action_mode"] == "haptic"
+    assert "haptic_config" not in dataset.spec.env_spec.kwargs and "render_mode" not in dataset.spec.env_spec.kwargs
+    (episode,) = recorded_episodes(dataset)
+    infos = next(dataset.iterate_episodes()).infos
+    np.testing.assert_allclose(episode.actions[:, :8], infos["master/equivalent_action"][1:], atol=1e-6)
+    assert episode.actions[50, 6] == 1.0  # the clutch, closed
+    env = dataset.recover_environment()
+    layout = operator_view(env).observation_layout
+    observation, _ = env.reset(seed=episode.seed)
+    replayed = [layout.get(observation, "left/setpoint_pos")]
+    for action in episode.actions:
+        observation, *_ = env.step(action)
+        replayed.append(layout.get(observation, "left/setpoint_pos"))
+    env.close()
+    recorded = np.array([layout.get(o, "left/setpoint_pos") for o in episode.observations])
+    assert np.linalg.norm(np.diff(recorded, axis=0), axis=1).sum() > 0.1  # m: the person moved it
+    deviation = np.linalg.norm(np.array(replayed) - recorded, axis=1)
+    assert deviation.max() < 5e-3 and deviation[-1] < 1e-3, deviation.max()

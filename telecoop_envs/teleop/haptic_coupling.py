@@ -381,6 +381,25 @@ class HapticTeleoperation:
         """Hand target per action unit (6): m in translation, rad in rotation (device frame)."""
         return self._reach.copy()
 
+    def equivalent_action(self) -> np.ndarray:
+        """(8,) the haptic action (this arm's block, in [-1, 1]) whose simulated hand would
+        hold the master where it is now: the hand's target is the master's pose plus the
+        stretch of the hand's spring that balances the master's motors, ``x_M - F_M / K_h``
+        (static balance, per axis), over the hand's reach; the grasp and the tool as pressed.
+        A person's or a remote master's session is recorded with it, so that the recording
+        replays in the env with the simulated hand."""
+        m, hand = self.master, self.config.hand
+        stiffness = np.array([hand.stiffness] * 3 + [hand.rotational_stiffness] * 3)
+        local = self.config.remote is None  # else the master is known as received
+        pose = m.pose if local else self._last_pose
+        pressed = m.grasp_pressed if local else self.pressed
+        tool = (m.tool if isinstance(m, PersonAtDevice) else self.tool_button) if local else self.received_tool
+        action = np.empty(HAPTIC_ARM_ACTION_SIZE)
+        np.clip((pose - m.motor_wrench / stiffness) / self._reach, -1.0, 1.0, out=action[:6])
+        action[6] = 1.0 if pressed else -1.0
+        action[7] = 1.0 if tool > 0.0 else -1.0
+        return action
+
     def write_port_powers(self, out: np.ndarray) -> None:
         """This tick's power (W) into the elements of :data:`ENERGY_PORTS`, written to ``out``
         (3): the hand, FIC_SHE, and the channel at the master's port (it renders the
@@ -408,6 +427,7 @@ class HapticTeleoperation:
             "command_age_s": (self._tick - self.command_channel.held_since) * self.dt,
             "feedback_age_s": (self._tick - self.feedback_channel.held_since) * self.dt,
             "channel_ports": {"master": self.master_port.report(), "replica": self.replica_port.report()},
+            "equivalent_action": self.equivalent_action(),
         }
 
     def observation_fields(self) -> list[ObservationField]:
