@@ -45,7 +45,10 @@ MOUSE_CAMERA = "overview"  # every task's; it shows both arms' tools, where the 
 
 
 class HoldOtherArm:
-    """The via-point block of the haptic action that holds the other arm at its set-point."""
+    """The via-point block of the haptic action that holds the other arm at its set-point,
+    or at the nearest one a via-point action can ask for: an arm that starts outside its
+    workspace box (BoxLoading's right arm) moves into it first, along the
+    via-point path at its speed limits."""
 
     def __init__(self, env: gym.Env, master_arm: str) -> None:
         view = operator_view(env)

@@ -323,3 +323,22 @@ def test_the_haply_driver_reads_relative_to_connect_and_sends_the_force(monkeypa
     assert made[0].sent[-1] == [1.0, -2.0, 3.0]  # the force only: the Inverse3 renders no torque
     with pytest.raises(ValueError, match="signed 3x3 permutation"):
         make_device("haply", axes=np.full((3, 3), 0.5))
+
+
+@pytest.mark.parametrize("env_id", ["TeleCoop/ViaPointReach-v0", "TeleCoop/BoxLoading-v0", "TeleCoop/HumanHeldDrill-v0"])
+def test_the_other_arm_holds_its_set_point_in_any_task(env_id: str) -> None:
+    """In a session on a task with no scripted haptic operator for the other arm, that arm
+    holds its set-point, or the nearest one a via-point action can ask for where it starts
+    outside its workspace box (BoxLoading's right arm: 12 cm out)."""
+    from telecoop.teleop import other_arm_operator
+
+    env = gym.make(env_id, action_mode="haptic", haptic_config=HapticConfig(person=at(np.zeros(6))), frame_skip=10)
+    observation, _ = env.reset(seed=0)
+    layout = operator_view(env).observation_layout
+    start = layout.get(observation, "right/setpoint_pos").copy()
+    other = other_arm_operator(env, "left")
+    for _ in range(100):
+        observation, *_ = env.step(other.act(observation))
+    env.close()
+    held = env.unwrapped.workspaces[1].clip(start)  # type: ignore[attr-defined]
+    np.testing.assert_allclose(layout.get(observation, "right/setpoint_pos"), held, atol=1e-6)
