@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import time
 from collections.abc import Generator, Iterator
 
 import gymnasium as gym
@@ -37,10 +36,11 @@ def display_env() -> Iterator[dict[str, str]]:
     under it (``DISPLAY``, ``MUJOCO_GL=glfw``); skipped where Xvfb is not installed."""
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb not installed")
-    display = f":{80 + os.getpid() % 19}"
-    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # -displayfd: the server picks a free display and writes its number once it is ready
+    server = subprocess.Popen(["Xvfb", "-displayfd", "1", "-screen", "0", "800x600x24"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     try:
-        time.sleep(1.0)
+        assert server.stdout is not None
+        display = f":{server.stdout.readline().decode().strip()}"
         yield {**os.environ, "DISPLAY": display, "MUJOCO_GL": "glfw"}
     finally:
         server.terminate()
