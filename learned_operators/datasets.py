@@ -289,11 +289,13 @@ def load_dataset_for(dataset_id: str, env_id: str, env_kwargs: dict[str, Any] | 
 
 @dataclass(frozen=True)
 class RecordedEpisode:
-    """One recorded episode: its reset seed and the env's actions, (T, m)."""
+    """One recorded episode: its reset seed, the env's actions (T, m), the observations
+    (T + 1, n) and the rewards (T,)."""
 
     seed: int
     actions: np.ndarray
     observations: np.ndarray
+    rewards: np.ndarray
 
 
 def recorded_episodes(dataset: Any) -> Iterator[RecordedEpisode]:
@@ -305,4 +307,4 @@ def recorded_episodes(dataset: Any) -> Iterator[RecordedEpisode]:
             raise ValueError(
                 f"episode {episode.id} of {dataset.spec.dataset_id!r} was recorded without a reset seed; it cannot be replayed"
             )
-        yield RecordedEpisode(int(seed), np.asarray(episode.actions), np.asarray(episode.observations))
+        yield RecordedEpisode(int(seed), np.asarray(episode.actions), np.asarray(episode.observations), np.asarray(episode.rewards))

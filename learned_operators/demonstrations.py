@@ -47,6 +47,12 @@ class DemonstrationConfig:
         dataset: a local Minari dataset of the run's env; its episodes are replayed from
             their seeds in the env the dataset recorded (its kwargs, not the run's
             variants), and each recorded action is the demonstrated one.
+        replay: with a dataset, replay its episodes and check that they revisit the
+            recorded states (True), or learn from the recorded observations as they are,
+            stepping no env (False). False is for a dataset no env can replay exactly: a
+            person's session (``telecoop teleop --dataset``), whose replay with the
+            simulated hand stays within millimetres of the person's path but not on it.
+            Without a replay there is no privileged observation to give a privileged critic.
         episodes: episodes recorded per env variant of the run (seeds 5000...); with a
             dataset, its first ``episodes`` episodes.
         epochs: passes of behaviour cloning over the recording.
@@ -76,10 +82,15 @@ class DemonstrationConfig:
     learning_rate: float = 1e-3
     holdout: float = 0.1
     noise: float = 1.0
+    replay: bool = True
 
     def __post_init__(self) -> None:
         if (self.operator is None) == (self.dataset is None):
             raise ValueError("demonstrations come from an operator or from a dataset: give exactly one")
+        if not isinstance(self.replay, bool):
+            raise ValueError(f"demonstrations.replay must be true or false, got {self.replay!r}")
+        if not self.replay and self.dataset is None:
+            raise ValueError("demonstrations.replay = false is for a dataset: a live operator is always played")
         if self.dataset is not None:
             if self.noise != 0.0:
                 raise ValueError("a dataset's states are the recorded ones: demonstrations.noise must be 0 with a dataset")
@@ -176,6 +187,20 @@ class _Recorder:
             done = terminated or truncated
         self.returns.append(total)
 
+    def take(self, seen_by: PolicyInput, observations: np.ndarray, actions: np.ndarray, rewards: np.ndarray) -> None:
+        """One recorded episode as it was: ``observations`` (T + 1), ``actions`` and
+        ``rewards`` (T), seen and labelled through ``seen_by``, with no env stepped."""
+        seen_by.reset()
+        for observation, action, reward in zip(observations[:-1], actions, rewards, strict=True):
+            seen = seen_by.observe(observation)
+            if seen_by.decides:
+                self.observations.append(seen)
+                self.actions.append(seen_by.policy_action_for(action))
+                self.rewards.append(0.0)
+                self.episode.append(len(self.returns))
+            self.rewards[-1] += float(reward)
+        self.returns.append(float(np.sum(rewards)))
+
     def demonstrations(self) -> Demonstrations:
         return Demonstrations(
             np.asarray(self.observations), np.asarray(self.actions, dtype=np.float32), np.asarray(self.rewards),
@@ -209,7 +234,8 @@ def replay_dataset(env_id: str, env_kwargs: dict[str, Any], policy_input: dict[s
     replayed from their seeds in the env the dataset recovers, seen through
     :class:`PolicyInput`; the recorded actions are the demonstrated ones.
     ValueError if the replay leaves the recorded observations (a dataset recorded on
-    another machine or library version can: contact amplifies round-off)."""
+    another machine or library version can: contact amplifies round-off). With
+    ``config.replay`` False the recorded observations are taken as they are."""
     from learned_operators.datasets import load_dataset_for, recorded_episodes
 
     assert config.dataset is not None
@@ -219,6 +245,13 @@ def replay_dataset(env_id: str, env_kwargs: dict[str, Any], policy_input: dict[s
         if index == config.episodes:
             break
         env = dataset.recover_environment()
+        if not config.replay:
+            seen_by = PolicyInput(env, env_id, **policy_input)
+            if seen_by.privileged_size:
+                raise ValueError("demonstrations.replay = false gives no privileged observations: train without the privileged critic")
+            recorder.take(seen_by, episode.observations, episode.actions, episode.rewards)
+            env.close()
+            continue
         step = iter(range(len(episode.actions)))
 
         def demonstrated(observation: np.ndarray, episode: Any = episode, step: Any = step) -> np.ndarray:

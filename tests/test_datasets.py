@@ -94,6 +94,10 @@ def test_bad_datasets_and_recordings_are_refused_by_name() -> None:
         DemonstrationConfig("via_point_reach", dataset="telecoop/viapointreach/random-v0")
     with pytest.raises(ValueError, match="noise must be 0 with a dataset"):
         DemonstrationConfig(dataset="telecoop/viapointreach/random-v0")
+    with pytest.raises(ValueError, match="replay = false is for a dataset"):
+        DemonstrationConfig("via_point_reach", replay=False)
+    with pytest.raises(ValueError, match="no privileged observations"):
+        record(ENV, [{}], {"privileged": True}, DemonstrationConfig(dataset="telecoop/viapointreach/random-v0", noise=0.0, replay=False))
 
 
 def test_a_dataset_with_other_spaces_than_the_run_is_refused() -> None:
@@ -159,7 +163,8 @@ def test_a_persons_session_is_recorded_as_a_dataset_that_replays_with_the_simula
     DrillWood becomes one episode of a dataset whose env is the same task with the simulated
     hand (no device in its spec), whose driven-arm actions are the master's equivalent
     actions, and whose replay from the episode's seed follows the person's set-point path
-    (168 mm long) within 5 mm, ending within 1 mm: the hand's dynamics are the difference."""
+    (168 mm long) within 5 mm, ending within 1 mm: the hand's dynamics are the difference.
+    Behaviour cloning takes its recorded observations as they are (``replay=False``)."""
     from scripted_operators.station import operator_view
     from telecoop.teleop import run_teleop
 
@@ -184,3 +189,12 @@ def test_a_persons_session_is_recorded_as_a_dataset_that_replays_with_the_simula
     assert np.linalg.norm(np.diff(recorded, axis=0), axis=1).sum() > 0.1  # m: the person moved it
     deviation = np.linalg.norm(np.array(replayed) - recorded, axis=1)
     assert deviation.max() < 5e-3 and deviation[-1] < 1e-3, deviation.max()
+    # behaviour cloning learns from it as recorded; a replay (not exact here) is refused
+    kwargs = [dict(dataset.spec.env_spec.kwargs)]  # the run's env: haptic mode, 10 ms steps
+    cloned = record("TeleCoop/DrillWood-v0", kwargs, {"decision_interval": 2},
+                    DemonstrationConfig(dataset="telecoop/drillwood/person-scripted-v0", noise=0.0, replay=False, episodes=1))  # fmt: skip
+    assert cloned.observations.shape == (100, episode.observations.shape[1])
+    np.testing.assert_array_equal(cloned.actions, episode.actions[::2])
+    np.testing.assert_allclose(cloned.returns, [episode.rewards.sum()])
+    with pytest.raises(ValueError, match="left its recorded states"):
+        record("TeleCoop/DrillWood-v0", kwargs, {}, DemonstrationConfig(dataset="telecoop/drillwood/person-scripted-v0", noise=0.0))
