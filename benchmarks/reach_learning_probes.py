@@ -34,7 +34,8 @@ import numpy as np
 import telecoop_envs  # noqa: F401  (registers the environments)
 from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
 from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
-from learned_operators.evaluate import EVALUATION_SEED, play
+from learned_operators.evaluate import play
+from learned_operators.seeds import SELECTION_SEED
 from scripted_operators import AnticipatingReachOperator, ViaPointReachOperator
 from telecoop_envs import TeleCoopEnv, unwrap
 
@@ -43,7 +44,7 @@ CONTROLLER = "fic"
 OFFSET = 0.1  # normalised action units (0.1 is 17.5 mm of set-point in x)
 HOLD_START = 30  # step (3 s: the arm has reached its first target)
 HOLD_STEPS = (1, 2, 5, 10)
-HOLD_SEED = EVALUATION_SEED
+HOLD_SEED = SELECTION_SEED
 EPSILONS = (0.0025, 0.005, 0.01, 0.02, 0.04)  # normalised action units
 DIRECTIONS = 4
 POSE_ENTRIES = (0, 1, 2, 3, 4, 5, 7, 8, 9, 10, 11, 12)  # both arms' position and rotation (not the tools)
@@ -117,7 +118,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     add_parallel_arguments(parser)
     args = parse_benchmark_args(parser, argv)
     where = parallelism(args, parser)
-    seeds = range(EVALUATION_SEED, EVALUATION_SEED + args.seeds)
+    seeds = range(SELECTION_SEED, SELECTION_SEED + args.seeds)
 
     traces = map_cells(held_offset_trace, [(k,) for k in (0, *HOLD_STEPS)], where)
     base = np.asarray(traces[0])

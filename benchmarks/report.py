@@ -460,7 +460,13 @@ def _evaluation_tables(record: dict[str, Any]) -> Sequence[Table]:
     columns += [("success_rate", "success rate", 2), ("diverged", "diverged", 0)]
     metrics = sorted({m for cell in record["cells"].values() for m in cell.get("metrics", {})})
     rows = {name: {**cell, **cell.get("metrics", {}), "paired": _paired(cell)} for name, cell in record["cells"].items()}
-    return [metric_table(rows, [*columns, *((m, m, 2) for m in metrics)], "operator / controller / delay (s)")]
+    seeds = record.get("seeds")
+    said = (
+        f"seeds {seeds['report']}; checkpoints chosen on {seeds['checkpoint_selection']}"
+        if seeds
+        else "seeds 1000..., the checkpoints' selection seeds too"  # files before 0.14.0
+    )
+    return [metric_table(rows, [*columns, *((m, m, 2) for m in metrics)], f"operator / controller / delay (s); {said}")]
 
 
 def _reach_probes_tables(record: dict[str, Any]) -> Sequence[Table]:

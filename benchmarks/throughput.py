@@ -82,10 +82,11 @@ def training_rate(n_envs: int, steps: int) -> float:
 
 
 def sweep_times() -> dict[str, Any]:
-    from learned_operators.evaluate import EVALUATION_SEED, run_episode
+    from learned_operators.evaluate import run_episode
+    from learned_operators.seeds import REPORT_SEED
 
     grid = [("fic", 0.0), ("fic", 0.25), ("ic", 0.0), ("ic", 0.25)]
-    cells: list[tuple[Any, ...]] = [(ENV_ID, {}, "scripted", c, d, EVALUATION_SEED + s) for c, d in grid for s in range(2)]
+    cells: list[tuple[Any, ...]] = [(ENV_ID, {}, "scripted", c, d, REPORT_SEED + s) for c, d in grid for s in range(2)]
     start = time.perf_counter()
     serial = map_cells(run_episode, cells, Parallelism("serial"))
     serial_s = time.perf_counter() - start

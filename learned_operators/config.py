@@ -54,7 +54,7 @@ class TrainConfig:
             steps per decision of the policy, its action held in between (default 1).
         seed: seeds the envs (``seed + i`` for env i) and the algorithm.
         eval_freq: env steps between evaluations (the best checkpoint is kept).
-        eval_episodes: episodes per evaluation (seeds 1000...).
+        eval_episodes: episodes per evaluation (the selection seeds 1000...).
         env_kwargs_per_env: optional variants of the env: training env ``i`` runs
             ``env_kwargs`` updated with entry ``i % len`` (e.g. one channel delay per
             worker, so that one policy trains under several; domain randomisation over

@@ -28,9 +28,8 @@ import gymnasium as gym
 import numpy as np
 
 from learned_operators.policy_input import PolicyInput
+from learned_operators.seeds import DEMONSTRATION_SEED
 from scripted_operators.registry import OPERATORS_BY_NAME, named_operator
-
-DEMONSTRATION_SEED = 5000  # episodes 5000, 5001...: neither the training envs' seeds (0...) nor the evaluations' (1000...)
 
 
 @dataclass(frozen=True)

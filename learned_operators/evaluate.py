@@ -11,8 +11,9 @@ a generator seeded by the episode's seed), a scripted operator's name
 (:data:`scripted_operators.registry.OPERATORS_BY_NAME`, with its default arguments, e.g.
 ``anticipating_reach``), a shipped policy's name
 (:func:`learned_operators.policy_operator.shipped_policies`) or a training run folder.
-Every (operator, controller, delay) cell runs episodes with seeds 1000, 1001... (the seeds
-training never sees), each episode one task of the chosen backend
+Every (operator, controller, delay) cell runs episodes with seeds 3000, 3001... (the report
+seeds, :mod:`learned_operators.seeds`: neither training nor the choice of its checkpoint
+sees them), each episode one task of the chosen backend
 (:mod:`benchmarks.parallel`): the results are the same on every backend.
 
 Reported per cell, with the standard deviation over episodes: the return, the success
@@ -43,9 +44,8 @@ from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, 
 from benchmarks.results_io import save_figure, write_json
 from controllers.registry import CONTROLLERS
 from learned_operators.policy_operator import PolicyOperator, shipped_policies
+from learned_operators.seeds import REPORT_SEED, SELECTION_SEED
 from scripted_operators.registry import OPERATORS_BY_NAME, named_operator, scripted_operator
-
-EVALUATION_SEED = 1000
 
 
 def _mean_target_error_mm(infos: list[dict[str, Any]]) -> float:
@@ -242,11 +242,7 @@ def evaluate(
         raise ValueError("episodes must be >= 1 and every delay finite and >= 0 s")
     kwargs = env_kwargs or {}
     cells = [
-        (env_id, kwargs, o, c, float(d), EVALUATION_SEED + s)
-        for o in operators
-        for c in controllers
-        for d in delays
-        for s in range(episodes)
+        (env_id, kwargs, o, c, float(d), REPORT_SEED + s) for o in operators for c in controllers for d in delays for s in range(episodes)
     ]
     return summarise(map_cells(run_episode, cells, where))
 
@@ -257,7 +253,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--operators", nargs="+", type=_operator_name, default=["scripted", "random"])
     parser.add_argument("--controllers", nargs="+", default=["fic", "ic"], choices=CONTROLLERS)
     parser.add_argument("--delays", nargs="+", type=float, default=[0.0, 0.25, 1.0], help="one-way channel delays, s")
-    parser.add_argument("--episodes", type=int, default=5, help="episodes per cell (seeds 1000...)")
+    parser.add_argument("--episodes", type=int, default=5, help=f"episodes per cell (seeds {REPORT_SEED}...)")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
     parser.add_argument("--name", default=None, help="file name (default: evaluation_<env>)")
     add_parallel_arguments(parser)
@@ -272,8 +268,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         f"python -m learned_operators.evaluate --env {args.env} --operators {' '.join(args.operators)} --controllers "
         f"{' '.join(args.controllers)} --delays {' '.join(f'{d:g}' for d in args.delays)} --episodes {args.episodes}"
     )
-    path = write_json(args.out, name, {"env_id": args.env, "cells": summary}, command)
-    plot(summary, f"{args.env}: {args.episodes} episodes per bar (seeds {EVALUATION_SEED}...)", args.out / f"{name}.png")
+    seeds = {"report": f"{REPORT_SEED}-{REPORT_SEED + args.episodes - 1}", "checkpoint_selection": f"{SELECTION_SEED}..."}
+    path = write_json(args.out, name, {"env_id": args.env, "seeds": seeds, "cells": summary}, command)
+    plot(summary, f"{args.env}: {args.episodes} episodes per bar (seeds {REPORT_SEED}...)", args.out / f"{name}.png")
     for key, cell in summary.items():
         metrics = ", ".join(f"{m} {v['mean']:.2f}" for m, v in cell["metrics"].items())
         paired = cell.get("return_minus_scripted")

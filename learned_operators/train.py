@@ -11,7 +11,7 @@ envs. The run folder gets ``config.json`` (everything needed to rerun it),
 ``final_model.zip`` with ``vecnormalize.pkl`` (the observation and reward normalisation
 at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize.pkl``
 (the best of the evaluations at the start and every ``eval_freq`` steps, each on the
-same seeds 1000..., with the normalisation of that moment), ``evaluations.json``,
+same selection seeds 1000..., with the normalisation of that moment; the tables report on 3000...), ``evaluations.json``,
 ``pretraining.json`` (with ``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
 the train extra). Several envs run in
 subprocesses (``SubprocVecEnv``). A progress bar shows the ETA when ``tqdm`` and ``rich``
@@ -37,19 +37,20 @@ import telecoop_envs  # noqa: F401  (registers the environments)
 from controllers.registry import CONTROLLERS
 from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
 from learned_operators.demonstrations import clone, record
-from learned_operators.evaluate import EVALUATION_SEED, play
+from learned_operators.evaluate import play
 from learned_operators.policy_input import PolicyInputWrapper
 from learned_operators.policy_operator import PolicyOperator, algorithm_class
+from learned_operators.seeds import SELECTION_SEED
 from scripted_operators.registry import SCRIPTED_OPERATORS
 from telecoop_envs.teleop.operator_view import Operator
 
 
 def score(env_id: str, env_kwargs: dict[str, Any], make_operator: Callable[[gym.Env], Operator], episodes: int) -> tuple[float, float]:
     """Success rate (``info["is_success"]`` at the end) and mean undiscounted return over
-    seeds 1000..1000+episodes-1 (the seeds training never sees), a fresh env and operator
+    the selection seeds 1000..1000+episodes-1 (:mod:`learned_operators.seeds`), a fresh env and operator
     per episode."""
     successes, returns = [], []
-    for seed in range(EVALUATION_SEED, EVALUATION_SEED + episodes):
+    for seed in range(SELECTION_SEED, SELECTION_SEED + episodes):
         env = gym.make(env_id, **env_kwargs)
         total, infos = play(env, make_operator(env), seed)
         env.close()

@@ -119,8 +119,8 @@ def test_the_evaluation_reports_every_cell_with_its_spread() -> None:
 def test_the_evaluation_pairs_every_operator_with_the_scripted_one_seed_by_seed() -> None:
     summary = evaluate(ENV, ["random", "scripted"], controllers=["fic"], delays=[0.0], episodes=2)
     scripted, random = summary["scripted/fic/0"], summary["random/fic/0"]
-    assert list(random["returns_by_seed"]) == ["1000", "1001"] and "return_minus_scripted" not in scripted
-    differences = [random["returns_by_seed"][s] - scripted["returns_by_seed"][s] for s in ("1000", "1001")]
+    assert list(random["returns_by_seed"]) == ["3000", "3001"] and "return_minus_scripted" not in scripted  # the report seeds
+    differences = [random["returns_by_seed"][s] - scripted["returns_by_seed"][s] for s in ("3000", "3001")]
     paired = random["return_minus_scripted"]
     assert paired["n"] == 2 and paired["mean"] == pytest.approx(np.mean(differences)) and paired["mean"] < -10.0
     assert paired["standard_error"] == pytest.approx(np.std(differences, ddof=1) / np.sqrt(2))
