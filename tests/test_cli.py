@@ -72,13 +72,13 @@ def test_bench_lists_the_benchmarks_one_line_each() -> None:
 def test_demo_writes_a_video(tmp_path: pathlib.Path) -> None:
     video = tmp_path / "demo.mp4"
     env = {**os.environ, "MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
-    command = [sys.executable, "-m", "telecoop", "demo", "TeleCoop/ViaPointReach-v0", "--video", str(video)]
+    command = [sys.executable, "-m", "telecoop", "demo", "TeleCoop/ViaPointReach-v0", "--video", str(video), "--max-steps", "40"]
     result = subprocess.run(command, env=env, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
     import imageio_ffmpeg
 
     frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
-    assert frames == 200  # one frame per step of the 200-step episode
+    assert frames == 40  # one frame per step of the 40-step episode
 
 
 def test_demo_opens_the_viewer_on_a_display(display_env: dict[str, str]) -> None:

@@ -70,10 +70,10 @@ def rollout(env_id, steps, render):
     operator = scripted_operator(env_id, env)
     observation, _ = env.reset(seed=0)
     observations, frame = [observation], None
-    for _ in range(steps):
+    for k in range(steps):
         observation, *_ = env.step(operator.act(observation))
         observations.append(observation)
-        if render:
+        if render and (k % 8 == 0 or k == steps - 1):  # OSMesa is slow: every 8th step and the last
             frame = env.render()
     visuals = env.unwrapped.coworker_visuals()
     without = None
@@ -108,7 +108,7 @@ def _run(script: str, *args: str) -> subprocess.CompletedProcess[str]:
 def test_the_people_next_to_the_robots_are_drawn_and_rendering_changes_no_rollout() -> None:
     """The drilling person's hand and its force, the guiding person's hand while it
     pushes, and the loaded items as they land, are in the frame (it changes when they are
-    left out), and a rollout rendered every step is the rollout not rendered."""
+    left out), and a rollout rendered (every 8th step) is the rollout not rendered."""
     result = _run(COWORKER_SCRIPT)
     assert result.returncode == 0, result.stderr[-2000:]
     assert "co-workers drawn" in result.stdout

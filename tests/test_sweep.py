@@ -1,0 +1,51 @@
+"""A sweep of training runs: each run a pure function of its config and seed, so the same
+tiny sweep gives the same checkpoints, to the bit, serially and as Ray tasks."""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+
+import numpy as np
+import pytest
+
+from benchmarks.parallel import Parallelism
+from learned_operators.config import TrainConfig
+from learned_operators.sweep import plan, run_sweep
+
+needs = pytest.mark.skipif(
+    importlib.util.find_spec("stable_baselines3") is None or importlib.util.find_spec("ray") is None,
+    reason="the train and ray extras are not installed",
+)
+TINY = {"n_envs": 1, "n_timesteps": 32, "n_steps": 16, "batch_size": 16, "n_epochs": 1}
+
+
+def parameters(folder: pathlib.Path) -> list[np.ndarray]:
+    from stable_baselines3 import PPO
+
+    model = PPO.load(str(folder / "final_model.zip"), device="cpu")
+    return [p.detach().numpy().copy() for p in model.policy.parameters()]
+
+
+@needs
+def test_a_sweep_on_ray_gives_the_checkpoints_of_the_same_runs_alone(tmp_path: pathlib.Path) -> None:
+    config = TrainConfig("TeleCoop/ViaPointReach-v0", "ppo", {"max_episode_steps": 10}, TINY, eval_freq=1000, eval_episodes=1)
+    serial = run_sweep(plan({"tiny": config}, [0, 1], tmp_path / "serial"), Parallelism("serial"))
+    on_ray = run_sweep(plan({"tiny": config}, [0, 1], tmp_path / "ray"), Parallelism("ray", workers=2))
+    assert [(r["name"], r["seed"]) for r in on_ray] == [("tiny", 0), ("tiny", 1)]
+    for alone, remote in zip(serial, on_ray, strict=True):
+        assert alone["evaluations"] == remote["evaluations"]
+        for a, b in zip(parameters(pathlib.Path(alone["folder"])), parameters(pathlib.Path(remote["folder"])), strict=True):
+            np.testing.assert_array_equal(a, b)
+    seed_0, seed_1 = (parameters(pathlib.Path(r["folder"])) for r in serial)
+    assert any(not np.array_equal(a, b) for a, b in zip(seed_0, seed_1, strict=True))  # the seed matters
+
+
+def test_a_sweep_plan_is_refused_without_runs_or_with_repeated_seeds() -> None:
+    config = TrainConfig("TeleCoop/ViaPointReach-v0", "ppo", {}, TINY)
+    with pytest.raises(ValueError, match="at least one"):
+        plan({}, [0], pathlib.Path("x"))
+    with pytest.raises(ValueError, match="must differ"):
+        plan({"tiny": config}, [0, 0], pathlib.Path("x"))
+    (run,) = plan({"tiny": config}, [3], pathlib.Path("x"), timesteps=64)
+    assert run.config.seed == 3 and run.config.hyperparams["n_timesteps"] == 64 and run.folder == pathlib.Path("x/tiny/seed-3")
