@@ -496,6 +496,24 @@ def _named(
     return lambda record: Section(title, record["_name"], record, tables(record), images=(image,) if image else ())
 
 
+def rl_card_section(record: dict[str, Any]) -> Section:
+    """The RL baseline card: per env and operator, the return and success with their 95 %
+    intervals on the report seeds, and the training wall time; a learning curve per env."""
+    rows = []
+    for env_id, entry in record["envs"].items():
+        for name, row in entry["operators"].items():
+            wall = row.get("wall_s")
+            rows.append([env_id.split("/")[-1], name, _interval_cell(row["return"], None, 1), _count_cell(row["success"], None),
+                         _f(sum(wall) / len(wall), 0) if wall else "-"])  # fmt: skip
+    header = ["env", "operator", "return [95 % interval]", "success [95 %]", "training wall time (s, mean over seeds)"]
+    title = (
+        f"RL baseline card: {record['timesteps']} env steps from scratch, training seeds "
+        f"{', '.join(map(str, record['training_seeds']))}, report seeds {record['report_seeds']} (FIC, no delay)"
+    )
+    images = tuple(f"rl_card_{env_id.split('/')[-1].split('-')[0].lower()}.png" for env_id in record["envs"])
+    return Section(title, record["_name"], record, [Table(header, rows)], images=images)
+
+
 SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
     "fic_vs_ic_tracking": tracking_section,
     "drilling_exp1": exp1_section,
@@ -526,6 +544,7 @@ MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
     ),
     "evaluation_drillwood": _named("Learned against scripted operators: DrillWood", _evaluation_tables, "evaluation_drillwood.png"),
     "reach_learning_probes": _named("What a learner faces on ViaPointReach (probes of the scripted operator)", _reach_probes_tables),
+    "rl_card": rl_card_section,
     "speed": speed_tables,
     "throughput": throughput_tables,
     "reproducibility": _named("Reproducibility: the main job's conclusions under another BLAS kernel", _reproducibility_tables),

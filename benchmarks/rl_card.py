@@ -111,7 +111,8 @@ def plot(env_id: str, rows: dict[str, Any], timesteps: int, path: pathlib.Path) 
         ax.plot(steps, values.mean(axis=0), marker="o", label=f"{algo.upper()} (mean of {len(curves)} seeds)")
         ax.fill_between(steps, values.min(axis=0), values.max(axis=0), alpha=0.2)
     for name in ("random", "scripted"):
-        ax.axhline(rows[name]["return"]["mean"], linestyle="--", color="grey" if name == "random" else "black", label=name)
+        colour = "grey" if name == "random" else "black"
+        ax.axhline(rows[name]["return"]["mean"], linestyle="--", color=colour, label=f"{name} (report seeds)")
     ax.set_xlabel("env steps")
     ax.set_ylabel("return (selection seeds 1000...)")
     ax.set_title(f"{env_id}: from scratch, {timesteps} env steps")

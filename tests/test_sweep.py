@@ -49,3 +49,22 @@ def test_a_sweep_plan_is_refused_without_runs_or_with_repeated_seeds() -> None:
         plan({"tiny": config}, [0, 0], pathlib.Path("x"))
     (run,) = plan({"tiny": config}, [3], pathlib.Path("x"), timesteps=64)
     assert run.config.seed == 3 and run.config.hyperparams["n_timesteps"] == 64 and run.folder == pathlib.Path("x/tiny/seed-3")
+
+
+@needs
+def test_the_rl_card_reports_every_operator_on_the_report_seeds(tmp_path: pathlib.Path) -> None:
+    """The card's smoke run on ViaPointReach: random, scripted, the shipped policies and
+    PPO and SAC from scratch, each with a return and a success count on seed 3000, each
+    trained run with its learning curve, the file and the plot written."""
+    import json
+
+    from benchmarks import rl_card
+
+    rl_card.main(["--quick", "--envs", "TeleCoop/ViaPointReach-v0", "--out", str(tmp_path)])
+    record = json.loads((tmp_path / "rl_card.json").read_text())
+    assert record["report_seeds"] == "3000-3000" and (tmp_path / "rl_card_viapointreach.png").is_file()
+    rows = record["envs"]["TeleCoop/ViaPointReach-v0"]["operators"]
+    assert {"random", "scripted", "reach-fic", "ppo from scratch", "sac from scratch"} <= set(rows)
+    assert all(row["success"]["n"] == 1 and np.isfinite(row["return"]["mean"]) for row in rows.values())
+    assert rows["scripted"]["return"]["mean"] > rows["random"]["return"]["mean"]
+    assert len(rows["sac from scratch"]["curves"][0]) == 1 + rl_card.EVALUATIONS
