@@ -1,6 +1,6 @@
 """The RL baseline card: how hard each registered env is for standard RL at a stated budget.
 
-    python -m benchmarks.rl_card [--envs ID ...] [--timesteps 10000] [--seeds 0 1 2]
+    python -m benchmarks.rl_card [--envs ID ...] [--timesteps 5000] [--seeds 0 1 2]
         [--episodes 5] [--backend ray --workers 2] [--quick]
 
 Per env, under FIC with no channel delay: the random operator, the scripted one, PPO and
@@ -123,7 +123,7 @@ def plot(env_id: str, rows: dict[str, Any], timesteps: int, path: pathlib.Path) 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--envs", nargs="+", default=sorted(telecoop_envs.ENVIRONMENTS), choices=sorted(telecoop_envs.ENVIRONMENTS))
-    parser.add_argument("--timesteps", type=int, default=10_000, help="env steps per training run")
+    parser.add_argument("--timesteps", type=int, default=5_000, help="env steps per training run")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="training seeds")
     parser.add_argument("--episodes", type=int, default=5, help="report episodes per operator and training seed (seeds 3000...)")
     parser.add_argument("--runs", type=pathlib.Path, default=None, help="where the training runs go (default: a temporary folder)")
