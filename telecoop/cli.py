@@ -18,6 +18,7 @@
     telecoop keys FOLDER --name replica|master   a CURVE key pair for the link
     telecoop train [ARGS...]              python -m learned_operators.train ARGS...
     telecoop evaluate [ARGS...]           python -m learned_operators.evaluate ARGS...
+    telecoop sweep [ARGS...]              python -m learned_operators.sweep ARGS... (configs x seeds, on Ray)
 
 ``demo --video`` renders offscreen (set ``MUJOCO_GL=egl`` or ``osmesa`` where there is
 no display) and writes an MP4 with imageio-ffmpeg (the video extra); ``--viewer`` opens
@@ -305,3 +306,13 @@ def evaluate(context: click.Context) -> None:
     from learned_operators import evaluate as evaluation
 
     evaluation.main(list(context.args))
+
+
+@main.command(context_settings=PASS_THROUGH)
+@click.pass_context
+def sweep(context: click.Context) -> None:
+    """Train configs x seeds, each run a task (Ray, processes or serial; arguments go to
+    learned_operators.sweep; --help lists them)."""
+    from learned_operators import sweep as sweeping
+
+    sweeping.main(list(context.args))

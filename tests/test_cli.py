@@ -50,7 +50,7 @@ def test_evaluate_and_bench_delegate_to_their_modules(tmp_path: pathlib.Path) ->
     result = runner.invoke(main, ["evaluate", *args])
     assert result.exit_code == 0, result.output
     assert "scripted/fic/0" in json.loads((tmp_path / "cli.json").read_text())["cells"]
-    for command in (["bench", "speed", "--help"], ["train", "--help"], ["compare", "--help"]):
+    for command in (["bench", "speed", "--help"], ["train", "--help"], ["sweep", "--help"], ["compare", "--help"]):
         result = runner.invoke(main, command)
         assert result.exit_code == 0 and "usage:" in result.output, (command, result.output)
     assert runner.invoke(main, ["bench", "no_such_benchmark"]).exit_code == 2
