@@ -106,3 +106,16 @@ def test_a_mouse_drag_in_the_real_viewer_moves_the_replica(display_env: dict[str
     handle, setpoint = np.array(moved["handle_moved_m"]), np.array(moved["setpoint_moved_m"])
     assert handle[1] < -0.02 and abs(handle[0]) < 1e-6 and abs(handle[2]) < 1e-6, moved
     np.testing.assert_allclose(setpoint, handle, atol=1e-3)
+
+
+def test_the_handle_reads_its_turn_from_home_as_a_world_rotation_vector(mouse_env: gym.Env) -> None:
+    """Turned 0.1 rad about world z from its home and moved 3 cm along x, the handle reads
+    (0.01 m, 0, 0) (the x3 scale) and the rotation vector (0, 0, 0.1) rad."""
+    from controllers.so3 import rotvec_to_matrix
+
+    mouse_env.reset(seed=0)
+    handle, data = mouse_env.unwrapped._master_handle, mouse_env.unwrapped.data  # type: ignore[attr-defined]
+    turned = rotvec_to_matrix([0.0, 0.0, 0.1]) @ handle.home_rotation
+    mujoco.mju_mat2Quat(data.mocap_quat[0], turned.ravel())
+    data.mocap_pos[0] = handle.home_position + np.array([0.03, 0.0, 0.0])
+    np.testing.assert_allclose(handle.device_pose(), [0.01, 0.0, 0.0, 0.0, 0.0, 0.1], atol=1e-12)

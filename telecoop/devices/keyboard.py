@@ -62,10 +62,10 @@ class ButtonKeys:
             self.tool = not self.tool
 
 
-class KeyboardDevice:
-    """A virtual handle moved by key presses (see the module doc); thread-safe between the
-    viewer's key callback (:meth:`on_key`) and the simulation's :meth:`read`, which
-    advances the handle by ``dt`` (the simulation tick, s) per read."""
+class ViewerDevice:
+    """What the devices driven from MuJoCo's viewer share (the keyboard, the mouse): a read
+    once per simulation tick (``dt``, s), a lock between the viewer's key callback and the
+    simulation's reads, the clutch and tool keys (:class:`ButtonKeys`), and no motors."""
 
     renders_force = False
 
@@ -74,9 +74,20 @@ class KeyboardDevice:
             raise ValueError(f"dt must be > 0 s, got {dt}")
         self.dt = float(dt)
         self._lock = threading.Lock()
+        self.buttons = ButtonKeys()
+
+    def send_feedback(self, wrench: np.ndarray) -> None:
+        """No motors: nothing to render."""
+
+
+class KeyboardDevice(ViewerDevice):
+    """A virtual handle moved by key presses (see the module doc); :meth:`read` advances
+    it by ``dt`` (the simulation tick, s) per read."""
+
+    def __init__(self, dt: float = 0.001) -> None:
+        super().__init__(dt)
         self._position = np.zeros(3)
         self._velocity = np.zeros(3)
-        self.buttons = ButtonKeys()
 
     def connect(self) -> None:
         self.on_key(KEY_HOME)
@@ -109,6 +120,3 @@ class KeyboardDevice:
             pose = np.concatenate([self._position, np.zeros(3)])
             velocity = np.concatenate([self._velocity, np.zeros(3)])
             return MasterReading(pose=pose, velocity=velocity, grasp=self.buttons.grasp, tool=self.buttons.tool)
-
-    def send_feedback(self, wrench: np.ndarray) -> None:
-        """No motors: nothing to render."""

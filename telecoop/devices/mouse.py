@@ -24,33 +24,25 @@ move as one tick at ten times the speed. No motors (``renders_force`` is False).
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
-from telecoop.devices.keyboard import KEY_HOME, ButtonKeys
+from telecoop.devices.keyboard import KEY_HOME, ViewerDevice
 from telecoop_envs.teleop.master_handle import MasterHandle
 from telecoop_envs.teleop.person_at_device import MasterReading
 
 VELOCITY_TIME_CONSTANT = 0.02  # s: two viewer frames in a session
 
 
-class MouseDevice:
+class MouseDevice(ViewerDevice):
     """The scene's master handle, read once per tick (``dt``, s), with the clutch and the
     tool on keys (see the module doc)."""
 
-    renders_force = False
-
     def __init__(self, dt: float = 0.001) -> None:
-        if not dt > 0.0:
-            raise ValueError(f"dt must be > 0 s, got {dt}")
-        self.dt = float(dt)
-        self._lock = threading.Lock()
+        super().__init__(dt)
         self._handle: MasterHandle | None = None
         self._pose = np.zeros(6)
         self._velocity = np.zeros(6)
         self._placements = -1
-        self.buttons = ButtonKeys()
 
     def attach_handle(self, handle: MasterHandle) -> None:
         self._handle = handle
@@ -83,6 +75,3 @@ class MouseDevice:
             self._velocity += (self.dt / VELOCITY_TIME_CONSTANT) * ((pose - self._pose) / self.dt - self._velocity)
             self._pose[:] = pose
             return MasterReading(pose=pose, velocity=self._velocity.copy(), grasp=self.buttons.grasp, tool=self.buttons.tool)
-
-    def send_feedback(self, wrench: np.ndarray) -> None:
-        """No motors: nothing to render."""

@@ -24,8 +24,6 @@ from typing import Protocol, runtime_checkable
 import mujoco
 import numpy as np
 
-from controllers.so3 import matrix_to_rotvec
-
 HANDLE_BODY = "master_handle"
 HANDLE_RADIUS = 0.02  # m: large enough to pick with the mouse at the overview's distance
 HANDLE_STEM = 0.06  # m: the stem's length along the tool axis, so that turns are visible
@@ -57,12 +55,17 @@ class MasterHandle:
         self.home_position = np.zeros(3)
         self.home_rotation = np.eye(3)
         self.placements = 0  # how many times the handle was placed (once per reset)
+        # read once per 1 ms tick: buffers, no allocation but the pose returned
+        self._home_inverse = np.array([1.0, 0.0, 0.0, 0.0])  # the home orientation's conjugate quaternion
+        self._turn = np.zeros(4)
 
     def place(self, position: np.ndarray, rotation: np.ndarray) -> None:
         """Put the handle at ``position`` (m) with ``rotation`` (3x3), both world, and make
         that its home."""
         self.home_position[:] = position
         self.home_rotation[:] = rotation
+        mujoco.mju_mat2Quat(self._home_inverse, self.home_rotation.ravel())
+        mujoco.mju_negQuat(self._home_inverse, self._home_inverse)
         self.placements += 1
         self.return_home()
 
@@ -79,10 +82,12 @@ class MasterHandle:
         """(6,) the pose a device at the master would read: the handle's displacement from
         home divided by the position scale (m), and its rotation from home as a rotation
         vector in the world frame (rad)."""
-        rotation = np.empty(9)
-        mujoco.mju_quat2Mat(rotation, self._data.mocap_quat[self._mocap])
-        turn = rotation.reshape(3, 3) @ self.home_rotation.T
-        return np.concatenate([(self._data.mocap_pos[self._mocap] - self.home_position) / self.position_scale, matrix_to_rotvec(turn)])
+        pose = np.empty(6)
+        np.subtract(self._data.mocap_pos[self._mocap], self.home_position, out=pose[:3])
+        pose[:3] /= self.position_scale
+        mujoco.mju_mulQuat(self._turn, self._data.mocap_quat[self._mocap], self._home_inverse)  # R R_home^T
+        mujoco.mju_quat2Vel(pose[3:], self._turn, 1.0)  # its rotation vector
+        return pose
 
 
 @runtime_checkable
