@@ -100,20 +100,6 @@ def recorded_info(info: dict[str, Any], template: dict[str, np.ndarray]) -> dict
     return out
 
 
-def _info_callback(template: dict[str, np.ndarray]) -> type:
-    """A Minari step-data callback that records ``template``'s infos (Minari builds the
-    callback from its class, so the template is a class attribute)."""
-    from minari import StepDataCallback
-
-    class RecordedInfos(StepDataCallback):
-        def __call__(self, env: gym.Env, **kwargs: Any) -> dict[str, Any]:
-            step = super().__call__(env, **kwargs)
-            step["info"] = recorded_info(step["info"], template)
-            return step
-
-    return RecordedInfos
-
-
 def default_dataset_id(env_id: str, operator: str) -> str:
     """``telecoop/<task>/<operator>-v0`` for ``env_id`` = ``TeleCoop/<Task>-v<k>``."""
     task = env_id.split("/")[-1].rsplit("-v", 1)[0].lower()
@@ -158,54 +144,44 @@ def record_dataset(
     length), reset seeds ``seed``, ``seed + 1``..., as the Minari dataset ``dataset_id``
     (default :func:`default_dataset_id`). Returns the dataset; nothing is left behind
     if the recording fails."""
-    minari = _minari()
     dataset_id = dataset_id or default_dataset_id(env_id, operator)
-    _check_new_dataset(minari, dataset_id)
     if not (isinstance(episodes, int) and episodes >= 1):
         raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
-    env_kwargs = dict(env_kwargs or {})
-    _check_serialisable(env_id, env_kwargs)
-    env = gym.make(env_id, max_episode_steps=max_episode_steps, **env_kwargs)
-    collector = minari.DataCollector(env, step_data_callback=_info_callback(info_template(env)), record_infos=True, data_format=DATA_FORMAT)
+    recorder = DatasetRecorder(dataset_id, env_id, dict(env_kwargs or {}), max_episode_steps)
+    env = recorder.env
     try:
         for episode_seed in range(seed, seed + episodes):
             try:
-                agent = make_operator(operator, env_id, collector, episode_seed)  # made before the reset, as the evaluations do
+                agent = make_operator(operator, env_id, env, episode_seed)  # made before the reset, as the evaluations do
             except FileNotFoundError as exc:
                 raise ValueError(f"unknown operator {operator!r}: {exc}") from exc
-            observation, _ = collector.reset(seed=episode_seed)
+            observation, info = env.reset(seed=episode_seed)
+            recorder.reset(episode_seed, observation, info)
             if hasattr(agent, "reset"):
                 agent.reset()
             done = False
             while not done:
-                observation, _, terminated, truncated, _ = collector.step(agent.act(observation))
+                action = agent.act(observation)
+                observation, reward, terminated, truncated, info = env.step(action)
+                recorder.step(action, observation, float(reward), terminated, truncated, info)
                 done = terminated or truncated
-        with warnings.catch_warnings():  # the suite has no contact address or versioned URL to give
-            warnings.filterwarnings("ignore", message="`(author_email|code_permalink)` is set to None")
-            return collector.create_dataset(
-                dataset_id=dataset_id,
-                eval_env=env.spec,
-                algorithm_name=operator,
-                author=AUTHOR,
-                description=description
-                or f"{episodes} episodes of the {operator} operator on {env_id} (seeds {seed}-{seed + episodes - 1})",
-            )
-    except BaseException:
-        if dataset_id in minari.list_local_datasets():
-            minari.delete_dataset(dataset_id)
-        raise
+        return recorder.save(
+            operator, description or f"{episodes} episodes of the {operator} operator on {env_id} (seeds {seed}-{seed + episodes - 1})"
+        )
     finally:
-        collector.close()
+        recorder.close()
 
 
-class SessionRecorder:
-    """One episode recorded step by step as it happens and written as a Minari dataset at
-    its end: for an operator the dataset cannot drive itself, such as a person at a device
-    (``telecoop teleop --dataset``), whose actions are known only once each step is done.
+class DatasetRecorder:
+    """Episodes recorded step by step as they happen, written as one Minari dataset at the
+    end. :func:`record_dataset` drives :attr:`env` with an operator; a person's session
+    (``telecoop teleop --dataset``) steps an env of its own, whose actions are known only
+    once each step is done, and records what the dataset's env would replay.
 
     The dataset ``dataset_id`` (checked to be new before anything is recorded) has the env
-    ``env_id`` made with ``env_kwargs`` (plain values, JSON) and ``max_episode_steps``; the
-    episode's infos are recorded as :func:`record_dataset` does.
+    ``env_id`` made with ``env_kwargs`` (plain values, JSON) and ``max_episode_steps``. The
+    steps are kept in lists (about 0.2 ms a step: a real-time session cannot wait for more;
+    Minari's ``EpisodeBuffer.add_step_data`` took 21 ms) and written by :meth:`save`.
     """
 
     def __init__(self, dataset_id: str, env_id: str, env_kwargs: dict[str, Any], max_episode_steps: int | None = None) -> None:
@@ -214,49 +190,58 @@ class SessionRecorder:
         self.dataset_id = dataset_id
         self.env = gym.make(env_id, max_episode_steps=max_episode_steps, **env_kwargs)
         self._template = info_template(self.env)
-        self._seed: int | None = None
+        self._episodes: list[dict[str, Any]] = []
 
     def reset(self, seed: int, observation: np.ndarray, info: dict[str, Any]) -> None:
-        """Start the episode: its reset ``seed`` and the reset's ``observation`` and ``info``."""
-        self._seed = int(seed)
-        self._observations = [np.array(observation)]
-        self._infos = [recorded_info(info, self._template)]
-        self._actions: list[np.ndarray] = []
-        self._rewards: list[float] = []
-        self._flags: list[tuple[bool, bool]] = []
+        """Start an episode: its reset ``seed`` and the reset's ``observation`` and ``info``."""
+        self._episodes.append({"seed": int(seed), "observations": [np.array(observation)], "actions": [], "rewards": [],
+                               "terminations": [], "truncations": [], "infos": [recorded_info(info, self._template)]})  # fmt: skip
 
     def step(
         self, action: np.ndarray, observation: np.ndarray, reward: float, terminated: bool, truncated: bool, info: dict[str, Any]
     ) -> None:
-        """One step: the ``action`` the dataset records for it and what the env returned.
-        Kept in lists (about 0.1 ms a step): a real-time session cannot wait for more."""
-        if self._seed is None:
-            raise RuntimeError("SessionRecorder.step() before reset()")
-        self._actions.append(np.asarray(action, dtype=self.env.action_space.dtype))
-        self._observations.append(np.array(observation))
-        self._rewards.append(float(reward))
-        self._flags.append((bool(terminated), bool(truncated)))
-        self._infos.append(recorded_info(info, self._template))
+        """One step of the current episode: the ``action`` the dataset records for it and
+        what the env returned."""
+        if not self._episodes:
+            raise RuntimeError("DatasetRecorder.step() before reset()")
+        episode = self._episodes[-1]
+        episode["actions"].append(np.asarray(action, dtype=self.env.action_space.dtype))
+        episode["observations"].append(np.array(observation))
+        episode["rewards"].append(float(reward))
+        episode["terminations"].append(bool(terminated))
+        episode["truncations"].append(bool(truncated))
+        episode["infos"].append(recorded_info(info, self._template))
 
     def save(self, operator: str, description: str) -> Any:
-        """Write the episode as the dataset, made by ``operator``; returns it."""
+        """Write the episodes as the dataset, made by ``operator``; returns it. Nothing is
+        left behind if the writing fails."""
         minari = _minari()
-        if self._seed is None or not self._actions:
-            raise ValueError("a session with no step has nothing to record")
+        if not any(e["actions"] for e in self._episodes):
+            raise ValueError("a recording with no step has nothing to write")
         _check_new_dataset(minari, self.dataset_id)
         from minari.data_collector import EpisodeBuffer
 
-        buffer = EpisodeBuffer(
-            id=0, seed=self._seed, observations=self._observations, actions=self._actions, rewards=self._rewards,
-            terminations=[f[0] for f in self._flags], truncations=[f[1] for f in self._flags],
-            infos={key: [info[key] for info in self._infos] for key in self._template},
-        )  # fmt: skip
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message="`(author_email|code_permalink)` is set to None")
-            return minari.create_dataset_from_buffers(
-                dataset_id=self.dataset_id, buffer=[buffer], env=self.env.spec, eval_env=self.env.spec, algorithm_name=operator,
-                author=AUTHOR, description=description, data_format=DATA_FORMAT,
-            )  # fmt: skip
+        buffers = [
+            EpisodeBuffer(
+                id=k, seed=e["seed"], observations=e["observations"], actions=e["actions"], rewards=e["rewards"],
+                terminations=e["terminations"], truncations=e["truncations"],
+                infos={key: [info[key] for info in e["infos"]] for key in self._template},
+            )
+            for k, e in enumerate(self._episodes)
+            if e["actions"]
+        ]  # fmt: skip
+        try:
+            with warnings.catch_warnings():  # the suite has no contact address or versioned URL to give
+                warnings.filterwarnings("ignore", message="`(author_email|code_permalink)` is set to None")
+                return minari.create_dataset_from_buffers(
+                    dataset_id=self.dataset_id, buffer=buffers, env=self.env.spec, eval_env=self.env.spec, algorithm_name=operator,
+                    author=AUTHOR, description=description, data_format=DATA_FORMAT,
+                    observation_space=self.env.observation_space, action_space=self.env.action_space,
+                )  # fmt: skip
+        except BaseException:
+            if self.dataset_id in minari.list_local_datasets():
+                minari.delete_dataset(self.dataset_id)
+            raise
 
     def close(self) -> None:
         self.env.close()

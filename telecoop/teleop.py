@@ -127,9 +127,9 @@ def _session_master(
 
 def _session_recorder(dataset: str, env_id: str, simulated: dict[str, Any], max_steps: int) -> Any:
     """The session's dataset recorder; its env is the session's with the simulated master."""
-    from learned_operators.datasets import SessionRecorder
+    from learned_operators.datasets import DatasetRecorder
 
-    return SessionRecorder(dataset, env_id, simulated, max_steps)
+    return DatasetRecorder(dataset, env_id, simulated, max_steps)
 
 
 def _with_master_action(action: np.ndarray, info: dict[str, Any]) -> np.ndarray:
