@@ -14,9 +14,12 @@ covered: its step rate and the share of ticks a bit touched a part. (BoxLoading'
 replay runs the model as the episode left it, with the load in.)
 
 - env tick: ``env.step`` wall time / ticks (paths, both controllers, physics, tick models,
-  channel and master, plus the per-step observation and info);
+  channel and master, plus the per-step observation and info), with the compiled loop
+  (``tick_loop="compiled"``, where the step has no Python work per tick) and, side by side,
+  with the reference loop that returns to Python every tick (``tick_loop="python"``);
 - raw ``mj_step``: the same compiled model over the same states (each env step's start
-  state restored, the controllers' torques of that moment held for the step's ticks);
+  state restored, the controllers' torques of that moment held for the step's ticks, one
+  ``mj_step(model, data, nstep=frame_skip)`` per step);
 - controller per arm: ``MujocoRobotState.refresh`` (the tool Jacobians and the arms' mass
   matrices) plus the compiled torque kernel for both arms, divided by two; and the kernel
   alone; for every controller in ``--controllers`` (FIC, IC and OSC by default);
@@ -97,16 +100,22 @@ def _record_actions(env: gym.Env, case: SpeedCase, steps: int) -> tuple[list[np.
 
 def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> dict[str, float]:
     env = gym.make(case.env_id, controller=controller, max_episode_steps=None, **case.kwargs)
+    reference = gym.make(case.env_id, controller=controller, max_episode_steps=None, tick_loop="python", **case.kwargs)
     u = unwrap(env, TeleCoopEnv)
     steps = int(round(seconds / u.dt))
     actions, contact = _record_actions(env, case, steps)
-    for a in actions[:5]:  # warm-up: numba kernels are compiled or loaded from cache
-        env.step(a)
+    for e in (env, reference):  # warm-up: numba kernels are compiled or loaded from cache
+        e.reset(seed=0)
+        for a in actions[:5]:
+            e.step(a)
 
-    def run_env() -> None:
-        env.reset(seed=0)
-        for a in actions:
-            env.step(a)
+    def run(e: gym.Env) -> Callable[[], None]:
+        def run_env() -> None:
+            e.reset(seed=0)
+            for a in actions:
+                e.step(a)
+
+        return run_env
 
     ticks = len(actions) * u.frame_skip
 
@@ -125,16 +134,17 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
             data.qpos[:] = qpos
             data.qvel[:] = qvel
             data.ctrl[:] = ctrl
-            for _ in range(u.frame_skip):
-                mujoco.mj_step(model, data)
+            mujoco.mj_step(model, data, nstep=u.frame_skip)
 
-    # env and raw runs alternate, so a busy spell of the machine reaches both alike; the
-    # best of each is kept
-    env_best, raw_best = np.inf, np.inf
+    # the env's runs (both loops) and the raw runs alternate, so a busy spell of the
+    # machine reaches all alike; the best of each is kept
+    env_best, python_best, raw_best = np.inf, np.inf, np.inf
     for _ in range(repeats):
-        env_best = min(env_best, _best(run_env, 1))
+        env_best = min(env_best, _best(run(env), 1))
+        python_best = min(python_best, _best(run(reference), 1))
         raw_best = min(raw_best, _best(run_raw, 1))
-    env_tick, raw_tick = env_best / ticks, raw_best / ticks
+    env_tick, python_tick, raw_tick = env_best / ticks, python_best / ticks, raw_best / ticks
+    reference.close()
 
     robot, ctrl, ref = u.robot, u.controller, u.trajectory.evaluate(u.data.time)
     n_calls = 20_000
@@ -162,6 +172,9 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
         "env_tick_us": 1e6 * env_tick,
         "raw_mj_step_us": 1e6 * raw_tick,
         "env_over_raw": env_tick / raw_tick,
+        "compiled_loop": u._compiled_ticks,
+        "python_loop_tick_us": 1e6 * python_tick,
+        "python_loop_over_raw": python_tick / raw_tick,
         "real_time_factor": model.opt.timestep / env_tick,
         "controller_per_arm_tick_us": 1e6 * controller_per_arm,
         "controller_per_arm_over_raw": controller_per_arm / raw_tick,
@@ -210,7 +223,8 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]
             print(
                 f"{label} {controller.upper()} ({r['simulated_s']:.0f} s at {r['step_rate_hz']:.0f} Hz steps, bit in contact "
                 f"{100 * r['bit_contact_share']:.0f} % of ticks): env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw "
-                f"mj_step ({r['raw_mj_step_us']:.1f} us), {r['real_time_factor']:.0f}x real time; controller "
+                f"mj_step ({r['raw_mj_step_us']:.1f} us; the Python loop {r['python_loop_over_raw']:.2f}x), "
+                f"{r['real_time_factor']:.0f}x real time; controller "
                 f"{r['controller_per_arm_tick_us']:.1f} us/arm/tick (kernel alone {r['kernel_per_arm_tick_us']:.1f}){drilling}"
             )
     print(f"wrote {path}")

@@ -74,41 +74,113 @@ _compiled: dict[str, Callable[..., None]] = {}
 
 def fuse(calls: Sequence[KernelCall]) -> FusedCall:
     """One compiled call that runs ``calls`` in order."""
+    arguments, slots = _arguments_and_slots([calls])
+    source = _source(_layout(calls, slots[0]), len(arguments))
+    return FusedCall(_compiled_function(source, "fused"), arguments)
+
+
+class FusedTicks:
+    """The 1 kHz loop of one env step as one compiled call that releases the GIL:
+    ``fused_ticks.run(model, data, n_ticks, step1_done, time, dt, clock)`` runs ``n_ticks``
+    times ``mj_step1`` -> ``clock[0] = time`` -> the before-physics calls -> ``mj_step2`` ->
+    the after-physics calls -> ``time += dt``. ``model`` and ``data`` are the addresses of
+    the ``mjModel`` and ``mjData`` (``MjModel._address``), ``time`` (s) the data's time at
+    the start, ``dt`` (s) the model's timestep; with ``step1_done`` the first tick's
+    ``mj_step1`` has been run already (by a caller that had work after it).
+
+    ``time += dt`` is how MuJoCo advances ``mjData.time`` in ``mj_step2``, so ``clock``
+    holds, bit for bit, the time the Python loop reads from ``data.time`` after
+    ``mj_step1``."""
+
+    def __init__(self, function: Callable[..., None], arguments: tuple[Any, ...]) -> None:
+        self.arguments = arguments
+        self._function = function
+
+    def run(self, model: int, data: int, n_ticks: int, step1_done: bool, time: float, dt: float, clock: np.ndarray) -> None:
+        self._function(model, data, n_ticks, step1_done, time, dt, clock, *self.arguments)
+
+
+def fuse_ticks(before: Sequence[KernelCall], after: Sequence[KernelCall]) -> FusedTicks:
+    """The 1 kHz loop around ``before`` and ``after`` as one compiled call (:class:`FusedTicks`)."""
+    arguments, (before_slots, after_slots) = _arguments_and_slots([before, after])
+    source = _source(_layout(before, before_slots), len(arguments), after=_layout(after, after_slots), ticks=True)
+    return FusedTicks(_compiled_function(source, "fused_ticks"), arguments)
+
+
+def _arguments_and_slots(groups: Sequence[Sequence[KernelCall]]) -> tuple[tuple[Any, ...], list[list[tuple[int, ...]]]]:
+    """Every distinct argument of the calls once (arrays by identity; each scalar its own
+    slot, its value may differ between steps), and each call's slots, per group."""
     distinct: list[Any] = []
-    slots: dict[int, int] = {}
-    layout: list[tuple[str, str, tuple[int, ...]]] = []
-    for call in calls:
-        indices = []
-        for argument in call.arguments:
-            if isinstance(argument, np.ndarray):
-                if id(argument) not in slots:
-                    slots[id(argument)] = len(distinct)
+    array_slots: dict[int, int] = {}
+    slots: list[list[tuple[int, ...]]] = []
+    for calls in groups:
+        group = []
+        for call in calls:
+            indices = []
+            for argument in call.arguments:
+                if isinstance(argument, np.ndarray):
+                    if id(argument) not in array_slots:
+                        array_slots[id(argument)] = len(distinct)
+                        distinct.append(argument)
+                    indices.append(array_slots[id(argument)])
+                else:
+                    indices.append(len(distinct))
                     distinct.append(argument)
-                indices.append(slots[id(argument)])
-            else:  # a scalar: its own slot, its value may differ between steps
-                indices.append(len(distinct))
-                distinct.append(argument)
+            group.append(tuple(indices))
+        slots.append(group)
+    return tuple(distinct), slots
+
+
+Layout = list[tuple[str, str, tuple[int, ...]]]  # per call: its kernel's module, name and argument slots
+
+
+def _layout(calls: Sequence[KernelCall], slots: Sequence[tuple[int, ...]]) -> Layout:
+    layout = []
+    for call, indices in zip(calls, slots, strict=True):
         python_function = getattr(call.kernel, "py_func", None)
         if python_function is None:
             raise TypeError(f"fuse() needs compiled kernels (controllers.compiled.kernel), got {call.kernel!r}")
-        layout.append((python_function.__module__, python_function.__name__, tuple(indices)))
-    return FusedCall(_fused_function(layout, len(distinct)), tuple(distinct))
+        layout.append((python_function.__module__, python_function.__name__, indices))
+    return layout
 
 
-def _fused_function(layout: list[tuple[str, str, tuple[int, ...]]], n_arguments: int) -> Callable[..., None]:
+def _source(before: Layout, n_arguments: int, *, after: Layout | None = None, ticks: bool = False) -> str:
+    """The generated module: ``fused(a0, ...)`` runs ``before`` once; with ``ticks``,
+    ``fused_ticks(model, data, n_ticks, step1_done, time, dt, clock, a0, ...)`` runs the loop of
+    :class:`FusedTicks`."""
     parameters = ", ".join(f"a{i}" for i in range(n_arguments))
+    calls = [*before, *(after or [])]
     lines = ["# generated by controllers.kernel_call: several kernel calls as one", "import numba"]
-    lines += [f"from {module} import {name} as k{i}" for i, (module, name, _) in enumerate(layout)]
-    lines += ["", "", "@numba.njit(cache=True)", f"def fused({parameters}):"]
-    lines += [f"    k{i}({', '.join(f'a{j}' for j in indices)})" for i, (_, _, indices) in enumerate(layout)]
-    source = "\n".join(lines) + "\n"
+    if ticks:
+        lines.append("from controllers.mujoco_c import mj_step1, mj_step2")
+    lines += [f"from {module} import {name} as k{i}" for i, (module, name, _) in enumerate(calls)]
+
+    def call_lines(first: int, layout: Layout, indent: str) -> list[str]:
+        return [f"{indent}k{first + i}({', '.join(f'a{j}' for j in indices)})" for i, (_, _, indices) in enumerate(layout)]
+
+    if not ticks:
+        lines += ["", "", "@numba.njit(cache=True)", f"def fused({parameters}):"]
+        lines += call_lines(0, before, "    ")
+    else:
+        signature = f"def fused_ticks(model, data, n_ticks, step1_done, time, dt, clock, {parameters}):"
+        lines += ["", "", "@numba.njit(cache=True, nogil=True)", signature]
+        lines += ["    for tick in range(n_ticks):", "        if tick > 0 or not step1_done:", "            mj_step1(model, data)"]
+        lines += ["        clock[0] = time"]
+        lines += call_lines(0, before, "        ")
+        lines += ["        mj_step2(model, data)"]
+        lines += call_lines(len(before), after or [], "        ")
+        lines += ["        time += dt"]
+    return "\n".join(lines) + "\n"
+
+
+def _compiled_function(source: str, name: str) -> Callable[..., None]:
     key = hashlib.sha256(source.encode()).hexdigest()[:16]
     if key not in _compiled:
-        _compiled[key] = _load(source, key)
+        _compiled[key] = getattr(_load(source, key), name)
     return _compiled[key]
 
 
-def _load(source: str, key: str) -> Callable[..., None]:
+def _load(source: str, key: str) -> Any:
     folder = cache_directory() / "fused"
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"fused_{key}.py"
@@ -120,10 +192,27 @@ def _load(source: str, key: str) -> Callable[..., None]:
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    return module.fused
+    return module
 
 
 def _write_atomically(path: pathlib.Path, text: str) -> None:
     temporary = path.with_suffix(f".{os.getpid()}.tmp")  # processes that race each write their own
     temporary.write_text(text)
     temporary.replace(path)
+
+
+class TickWork:
+    """One tick's compiled work around the physics, in both forms: ``before()`` and
+    ``after()`` (each one fused call, for a loop that returns to Python every tick) and
+    :meth:`ticks` (the whole loop as one call, fused on first use)."""
+
+    def __init__(self, before: Sequence[KernelCall], after: Sequence[KernelCall]) -> None:
+        self._before_calls, self._after_calls = tuple(before), tuple(after)
+        self.before = fuse(before).run
+        self.after = fuse(after).run
+        self._ticks: FusedTicks | None = None
+
+    def ticks(self) -> FusedTicks:
+        if self._ticks is None:
+            self._ticks = fuse_ticks(self._before_calls, self._after_calls)
+        return self._ticks

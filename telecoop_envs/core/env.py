@@ -41,7 +41,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from controllers.kernel_call import KernelCall, clear, fuse
+from controllers.kernel_call import KernelCall, TickWork, clear
 from controllers.params import PANDA_HOME, ControllerParams
 from controllers.registry import CONTROLLERS, make_controller
 from controllers.robot_description import tool_spec
@@ -63,6 +63,8 @@ from telecoop_envs.teleop.master_handle import HandleDriven, MasterHandle, add_m
 from telecoop_envs.teleop.operator_link import OperatorLink
 from telecoop_envs.teleop.operator_view import OperatorView
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, WorkspaceBounds
+
+TICK_LOOPS = ("compiled", "python")
 
 
 @dataclass(frozen=True)
@@ -162,6 +164,11 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         joint_friction: the Panda's identified joint friction (Gaz et al. 2019) on every arm
             joint: False (frictionless joints), True (the published values) or a
             :class:`telecoop_envs.physics.JointFrictionParams`.
+        tick_loop: "compiled" (each step's ticks as one compiled call into MuJoCo's C step
+            functions that releases the GIL, where the step has no Python work per tick:
+            the via-point modes over an ideal channel) or "python" (the reference loop,
+            which returns to Python every tick; the delayed channel and the haptic master
+            always run in it). Both give bit-equal rollouts.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
@@ -190,8 +197,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         haptic_arm: str = "left",
         haptic_config: HapticConfig | None = None,
         joint_friction: bool | JointFrictionParams = True,
+        tick_loop: str = "compiled",
     ) -> None:
         self._check_options(controller=controller, frame_skip=frame_skip, reset_noise_scale=reset_noise_scale, render_mode=render_mode)
+        if tick_loop not in TICK_LOOPS:
+            raise ValueError(f"unknown tick_loop {tick_loop!r}; choose one of {TICK_LOOPS}")
+        self.tick_loop = tick_loop
         self.controller_name = controller
         self.action_mode = action_mode
         self.frame_skip = int(frame_skip)
@@ -214,7 +225,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._build_monitors()
         self.tick_models: list[TickModel] = []
         self._clock = np.zeros(1)  # the simulation time of the tick, s, for the fused path evaluation
-        self._fused_calls: dict[tuple[Any, ...], tuple[Callable[[], None], Callable[[], None]]] = {}
+        self._tick_works: dict[tuple[Any, ...], TickWork] = {}
+        self._model_address, self._data_address = self.model._address, self.data._address
         self._add_joint_friction(joint_friction)
         self._tick = 0
         self._step_count = 0
@@ -569,9 +581,46 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         controllers, tick models, passivity observer, physics; the operator's delayed view of
         the replica is sampled at the channel's rate."""
         m, d = self.model, self.data
-        link = self.link
-        before_physics, after_physics = self._tick_calls(n_ticks)
+        work = self._tick_work(n_ticks)
         self.divergence.begin_step()
+        if self._compiled_ticks:
+            self._run_compiled_ticks(n_ticks, work)
+        else:
+            self._python_ticks(n_ticks, work)
+        mujoco.mj_forward(m, d)  # the step-end sample for the channel is taken by _observation
+
+    @property
+    def _compiled_ticks(self) -> bool:
+        """Whether the step's ticks run compiled (``tick_loop="compiled"`` and a link
+        without per-tick work: the via-point modes)."""
+        return self.tick_loop == "compiled" and self.link.runs_compiled
+
+    def _run_compiled_ticks(self, n_ticks: int, work: TickWork) -> None:
+        """The step's ticks as compiled runs between the ticks where the link has work (a
+        delayed channel's arrivals and feedback samples; none over an ideal channel): at
+        each, ``mj_step1``, the link's work, then the compiled run goes on from there."""
+        m, d, link = self.model, self.data, self.link
+        ticks, dt = work.ticks(), m.opt.timestep
+        end = self._tick + n_ticks
+        events = [] if link.passes_through else link.plan_compiled_step(self._tick, n_ticks)
+        step1_done = False
+        for event in (*events, end):
+            if event > self._tick:
+                ticks.run(self._model_address, self._data_address, event - self._tick, step1_done, d.time, dt, self._clock)
+                self._tick, step1_done = event, False
+            if event < end:
+                mujoco.mj_step1(m, d)
+                link.event_tick(event, d.time, self._replica_flat_observation)
+                step1_done = True
+        if not link.passes_through:
+            link.finish_compiled_step(end)
+
+    def _python_ticks(self, n_ticks: int, work: TickWork) -> None:
+        """The reference loop: each tick returns to Python between ``mj_step1`` and
+        ``mj_step2``, where the link delivers the channel's packets and runs the master."""
+        m, d = self.model, self.data
+        link = self.link
+        before_physics, after_physics = work.before, work.after
         direct, feedback, link_ports = link.passes_through, link.has_feedback, bool(link.energy_ports())
         link_power = self.passivity.external_power
         wrench = self.flange_sensors.read()  # F/T sensors as the last physics step left them
@@ -594,14 +643,13 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             # and the next tick's
             after_physics()
             self._tick += 1
-        mujoco.mj_forward(m, d)  # the step-end sample for the channel is taken by _observation
 
-    def _tick_calls(self, n_ticks: int) -> tuple[Callable[[], None], Callable[[], None]]:
+    def _tick_work(self, n_ticks: int) -> TickWork:
         """Begin the step of every tick model; the tick's compiled work before ``mj_step2``
         (the paths at ``_clock`` when the env evaluates them itself, the tool Jacobians,
         both arms' controllers into ``ctrl``, then ``xfrc_applied`` cleared and the tick
         models that have work this step) and after it (the F/T sensors, then the passivity
-        observer on their reading), each as one call."""
+        observer on their reading)."""
         d = self.data
         models = []
         for tick_model in self.tick_models:
@@ -613,16 +661,16 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             d.xfrc_applied[:] = 0.0
         # the tick models' arrays may change between steps; the rest's are the env's for life
         key = tuple((call.kernel, *(id(a) if isinstance(a, np.ndarray) else a for a in call.arguments)) for call in models)
-        if key not in self._fused_calls:  # each pair holds its arrays, so their ids stay theirs while kept
+        if key not in self._tick_works:  # each holds its arrays, so their ids stay theirs while kept
             state = self.robot.state
-            paths = [self.trajectory.evaluate_call(self._clock)] if self.link.passes_through else []
+            paths = [self.trajectory.evaluate_call(self._clock)] if self.link.passes_through or self._compiled_ticks else []
             control = self.controller.tick_call(state, self.trajectory.reference, d.ctrl, self._ctrl_index)
             before = [*paths, *self.robot.state_calls(mass=self.controller.reads_mass_matrix), control]
             if models:
                 before += [KernelCall(clear, (d.xfrc_applied,)), *models]
             after = [self.flange_sensors.read_call(), self.passivity.tick_call(self.flange_sensors.wrench)]
-            self._fused_calls[key] = (fuse(before).run, fuse(after).run)
-        return self._fused_calls[key]
+            self._tick_works[key] = TickWork(before, after)
+        return self._tick_works[key]
 
     # ------------------------------------------------------------------ readouts
     def tool_pose(self, arm: int) -> tuple[np.ndarray, np.ndarray]:

@@ -122,9 +122,34 @@ class DelayChannel:
 
     def send(self, tick: int, value: np.ndarray) -> None:
         """Send a packet sampled at ``tick`` (call at sample ticks, see :meth:`due`)."""
-        missed = max(0.0, math.floor((tick - self._next_sample) / self._period))
-        self._next_sample += self._period * (missed + 1.0)
+        self._next_sample = self._sample_after(self._next_sample, tick)
         self._send(tick, value)
+
+    def planned_sends(self, first: int, end: int) -> list[int]:
+        """The ticks in ``[first, end)`` at which the sender samples when it is asked every
+        tick (:meth:`send_if_due`), from its state now; changes nothing."""
+        ticks, next_sample = [], self._next_sample
+        for tick in range(first, end):
+            if tick >= next_sample - 1e-9:
+                ticks.append(tick)
+                next_sample = self._sample_after(next_sample, tick)
+        return ticks
+
+    def planned_arrivals(self, count: int) -> list[int | None]:
+        """The arrival tick offsets (delay plus jitter, ticks) of the next ``count`` packets
+        sent this step, None for a lost one, from the step's draws; changes nothing."""
+        return [self._fate(self._draw + j) for j in range(count)]
+
+    def in_flight_before(self, end: int) -> list[tuple[int, int, np.ndarray]]:
+        """The packets in flight that arrive before tick ``end``, as ``(arrival tick, send
+        tick, payload)`` in the order :meth:`receive` takes them; changes nothing."""
+        return sorted((packet for packet in self._in_flight if packet[0] < end), key=lambda packet: packet[:2])
+
+    def _sample_after(self, next_sample: float, tick: int) -> float:
+        """The next sample time (ticks) after sampling at ``tick`` (ticks skipped since
+        ``next_sample`` are missed, not made up)."""
+        missed = max(0.0, math.floor((tick - next_sample) / self._period))
+        return next_sample + self._period * (missed + 1.0)
 
     def receive(self, tick: int) -> np.ndarray:
         """What the receiver holds at ``tick``: the newest packet that has arrived by then.
@@ -139,14 +164,22 @@ class DelayChannel:
         return self._held
 
     def _send(self, tick: int, value: np.ndarray) -> None:
-        i = min(self._draw, len(self._loss_draws) - 1)
+        travel = self._fate(self._draw)
         self._draw += 1
         self.sent += 1
-        if len(self._loss_draws) and self._loss_draws[i] < self.config.loss:
+        if travel is None:
             self.lost += 1
             return
+        heapq.heappush(self._in_flight, (tick + travel, tick, np.array(value, dtype=np.float64)))
+
+    def _fate(self, draw: int) -> int | None:
+        """Ticks from send to arrival of the packet of the step's ``draw``-th send, or None
+        when it is lost."""
+        i = min(draw, len(self._loss_draws) - 1)
+        if len(self._loss_draws) and self._loss_draws[i] < self.config.loss:
+            return None
         jitter = int(round(self._jitter_draws[i] * self._jitter_ticks)) if len(self._jitter_draws) else 0
-        heapq.heappush(self._in_flight, (tick + self._delay_ticks + jitter, tick, np.array(value, dtype=np.float64)))
+        return self._delay_ticks + jitter
 
     def _checked(self, value: np.ndarray) -> np.ndarray:
         v = np.asarray(value, dtype=np.float64)

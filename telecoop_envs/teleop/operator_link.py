@@ -33,6 +33,7 @@ and nothing is delayed, at no cost.
 
 from __future__ import annotations
 
+import collections
 from collections.abc import Callable
 from typing import Any
 
@@ -47,6 +48,7 @@ from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_coupling import ENERGY_PORTS, HAPTIC_ARM_ACTION_SIZE, HapticConfig, HapticTeleoperation
 from telecoop_envs.teleop.impedance_actions import ImpedanceActionMap
 from telecoop_envs.teleop.operator_view import HapticView, OperatorView
+from telecoop_envs.teleop.tick_events import command_apply_ticks, feedback_samples_seen
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
 
 ACTION_MODES = ("via_point", "via_point_impedance", "haptic", "shared")
@@ -130,6 +132,9 @@ class OperatorLink:
         self._feedback = None if ideal else DelayChannel(channel, observation_size, dt)
         self._payload = np.zeros(1 + n_via)
         self._applied_step = 0.0
+        self._feedback_plan: collections.deque[tuple[int, bool]] = collections.deque()  # (sample tick, seen)
+        self._placeholder_sends: set[int] = set()
+        self._placeholder = np.full(observation_size, np.nan)
 
     # ------------------------------------------------------------------ what the link owns
     def observation_fields(self) -> list[ObservationField]:
@@ -186,6 +191,8 @@ class OperatorLink:
         ``rotation`` (per arm, world). Then call :meth:`reset_feedback`."""
         self._applied_step = 0.0
         self._payload[:] = 0.0
+        self._feedback_plan.clear()
+        self._placeholder_sends.clear()
         if self._commands is not None:
             self._commands.reset(self._payload, tick)
         if self.haptic is not None:
@@ -255,7 +262,72 @@ class OperatorLink:
 
     def delivered_observation(self, tick: int, replica_observation: np.ndarray) -> np.ndarray:
         """The replica observation as the operator sees it at ``tick`` (delayed and held)."""
-        return replica_observation if self._feedback is None else self._feedback.receive(tick)
+        if self._feedback is None:
+            return replica_observation
+        delivered = self._feedback.receive(tick)
+        if self._placeholder_sends:
+            if self._feedback.held_since in self._placeholder_sends:
+                raise RuntimeError(f"the feedback sample of tick {self._feedback.held_since} was skipped but reached the operator")
+            self._placeholder_sends = {t for t in self._placeholder_sends if t > self._feedback.held_since}
+        return delivered
+
+    # ------------------------------------------------------------------ compiled ticks
+    @property
+    def runs_compiled(self) -> bool:
+        """Whether the env's ticks may run compiled: the link has work at a few planned
+        ticks only (:meth:`plan_compiled_step`), which a master's per-tick work rules out."""
+        return self.haptic is None
+
+    def plan_compiled_step(self, tick: int, n_ticks: int) -> list[int]:
+        """Prepare a step whose ticks run compiled (after :meth:`begin_step`): send the
+        step's command packets, and plan its feedback samples. Returns the ticks, ascending,
+        that need :meth:`event_tick` (:mod:`telecoop_envs.teleop.tick_events`)."""
+        end = tick + n_ticks
+        events: set[int] = set()
+        if self._commands is not None:
+            for sample in self._commands.planned_sends(tick, end):
+                self._commands.send(sample, self._payload)
+            packets = self._commands.in_flight_before(end)
+            events.update(command_apply_ticks(packets, self._commands.held_since, self._applied_step))
+        self._feedback_plan.clear()
+        if self._feedback is not None:
+            sends = self._feedback.planned_sends(tick, end + 1)  # with the step end's own sample
+            seen = feedback_samples_seen(sends, self._feedback.planned_arrivals(len(sends)), end, n_ticks)
+            self._feedback_plan.extend((sample, v) for sample, v in zip(sends, seen, strict=True) if sample < end)
+            events.update(sample for sample, v in self._feedback_plan if v)
+        return sorted(events)
+
+    def event_tick(self, tick: int, time: float, replica_observation: Callable[[], np.ndarray]) -> None:
+        """A planned tick's work, after ``mj_step1``: the feedback sample, then the command
+        that arrives, as the Python loop does them."""
+        self._send_planned_feedback(tick + 1, replica_observation, tick)
+        if self._commands is not None:
+            received = self._commands.receive(tick)
+            if received[0] != self._applied_step:
+                self._applied_step = float(received[0])
+                self._apply_via_points(received[1:], time)
+
+    def finish_compiled_step(self, end: int) -> None:
+        """After a compiled step's last tick (``end - 1``): the rest of its feedback samples
+        (placeholders), and what arrived on the command channel taken in."""
+        self._send_planned_feedback(end, None, None)
+        if self._commands is not None and self._commands.receive(end - 1)[0] != self._applied_step:
+            raise RuntimeError(f"a command arrived by tick {end - 1} that the step's plan missed")
+
+    def _send_planned_feedback(self, before: int, replica_observation: Callable[[], np.ndarray] | None, now: int | None) -> None:
+        """Send the planned feedback samples of ticks before ``before``: the one of tick
+        ``now`` built by ``replica_observation`` if it can be seen, placeholders for the rest."""
+        assert self._feedback is not None or not self._feedback_plan
+        while self._feedback_plan and self._feedback_plan[0][0] < before:
+            sample, seen = self._feedback_plan.popleft()
+            assert self._feedback is not None
+            if seen:
+                if sample != now or replica_observation is None:
+                    raise RuntimeError(f"the feedback sample of tick {sample} can be seen but was not built")
+                self._feedback.send(sample, replica_observation())
+            else:
+                self._feedback.send(sample, self._placeholder)
+                self._placeholder_sends.add(sample)
 
     # ------------------------------------------------------------------ via-points
     def _apply_via_points(self, via: np.ndarray, time: float) -> None:

@@ -1,0 +1,52 @@
+"""stable-baselines3's ``DummyVecEnv`` with its envs stepped in threads of one process.
+
+The TeleCoop envs release the GIL while their compiled ticks run
+(:mod:`telecoop_envs.core.threaded_vector_env`), so training can step its envs in threads
+instead of ``SubprocVecEnv``'s processes: no pickled envs, no pipes, no process start.
+Each env's step and its autoreset are exactly ``DummyVecEnv``'s (SB3's API: ``dones``,
+``terminal_observation``, ``TimeLimit.truncated``), so for the same seeds the results equal
+``DummyVecEnv``'s; each thread writes only its env's slots of the buffers.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from copy import deepcopy
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
+
+
+class ThreadedVecEnv(DummyVecEnv):
+    """``DummyVecEnv`` whose ``step_wait`` steps the envs on ``workers`` threads (default:
+    the envs or the CPUs, whichever is fewer)."""
+
+    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], workers: int | None = None) -> None:
+        super().__init__(list(env_fns))
+        n = workers if workers is not None else min(self.num_envs, os.cpu_count() or 1)
+        if not (isinstance(n, int) and n >= 1):
+            raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        self._pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="telecoop-sb3-env")
+
+    def step_wait(self) -> VecEnvStepReturn:
+        for _ in self._pool.map(self._step_one, range(self.num_envs)):
+            pass
+        return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), deepcopy(self.buf_infos)
+
+    def _step_one(self, env_idx: int) -> None:
+        """``DummyVecEnv.step_wait``'s work for env ``env_idx`` (in a pool thread)."""
+        obs, self.buf_rews[env_idx], terminated, truncated, self.buf_infos[env_idx] = self.envs[env_idx].step(self.actions[env_idx])
+        self.buf_dones[env_idx] = terminated or truncated
+        self.buf_infos[env_idx]["TimeLimit.truncated"] = truncated and not terminated
+        if self.buf_dones[env_idx]:
+            self.buf_infos[env_idx]["terminal_observation"] = obs
+            obs, self.reset_infos[env_idx] = self.envs[env_idx].reset()
+        self._save_obs(env_idx, obs)
+
+    def close(self) -> None:
+        self._pool.shutdown(wait=True)
+        super().close()
