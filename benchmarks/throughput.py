@@ -4,11 +4,13 @@
 
 - single env: ``env.step`` per second of ``TeleCoop/ViaPointReach-v0`` with random actions
   in this process (no vectorisation);
-- vectorised env: steps per second (summed over the envs) of the training's vector env,
-  ``SubprocVecEnv`` with 1, 2 and 4 worker processes, random actions;
+- vectorised env: steps per second (summed over the envs) of SB3's ``SubprocVecEnv``
+  (one worker process per env) and of the threaded vector env
+  (``learned_operators.threaded_vec_env.ThreadedVecEnv``: the envs in threads of this
+  process, as many threads as cores) with 1, 2, 4 and 8 envs, random actions;
 - training: env steps per second of PPO ``learn()`` (the suite's ViaPointReach
   hyperparameters: VecNormalize, 512 steps per env per rollout, 10 epochs) with 1, 2
-  and 4 envs, the updates included;
+  and 4 envs on either vector env, the updates included;
 - sweep: the wall time of one small evaluation sweep (scripted operator, FIC and IC, 0 and
   0.25 s delay, 2 seeds: 8 episodes) serial and as Ray tasks on a local Ray of 2 workers
   (the Ray start is timed separately), with the results checked equal.
@@ -32,6 +34,7 @@ from benchmarks.parallel import Parallelism, map_cells
 from benchmarks.results_io import write_json
 
 ENV_ID = "TeleCoop/ViaPointReach-v0"
+VECTOR_ENVS = ("subproc", "threaded")  # learned_operators.train.VEC_ENVS
 
 
 def single_env_rate(steps: int) -> float:
@@ -48,13 +51,12 @@ def single_env_rate(steps: int) -> float:
     return rate
 
 
-def vector_env_rate(n_envs: int, steps: int) -> float:
+def vector_env_rate(n_envs: int, steps: int, vec_env: str) -> float:
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    from learned_operators.train import make_env
+    from learned_operators.train import VEC_ENVS, make_env
 
-    venv = make_vec_env(make_env, n_envs=n_envs, seed=0, env_kwargs={"env_id": ENV_ID}, vec_env_cls=SubprocVecEnv)
+    venv = make_vec_env(make_env, n_envs=n_envs, seed=0, env_kwargs={"env_id": ENV_ID}, vec_env_cls=VEC_ENVS[vec_env]())
     venv.reset()
     rng, shape = np.random.default_rng(0), (n_envs, *(venv.action_space.shape or ()))
     rounds = max(steps // n_envs, 1)
@@ -66,14 +68,14 @@ def vector_env_rate(n_envs: int, steps: int) -> float:
     return rate
 
 
-def training_rate(n_envs: int, steps: int) -> float:
+def training_rate(n_envs: int, steps: int, vec_env: str) -> float:
     import pathlib
     import tempfile
 
     from learned_operators.config import TrainConfig, default_hyperparams
     from learned_operators.train import train
 
-    hyperparams = default_hyperparams(ENV_ID, "ppo") | {"n_envs": n_envs, "n_timesteps": steps}
+    hyperparams = default_hyperparams(ENV_ID, "ppo") | {"n_envs": n_envs, "n_timesteps": steps, "vec_env": vec_env}
     config = TrainConfig(ENV_ID, "ppo", {}, hyperparams, seed=0, eval_freq=10**9, eval_episodes=1)
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
@@ -108,25 +110,28 @@ def sweep_times() -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=4000, help="env steps per measurement")
-    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2, 4])
-    parser.add_argument("--quick", action="store_true", help="CI size: 600 steps, 1 and 2 workers, no Ray sweep")
+    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2, 4, 8], help="envs per vector env")
+    parser.add_argument("--quick", action="store_true", help="CI size: 600 steps, 1 and 2 envs, no Ray sweep")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
     args = parser.parse_args(argv)
     steps, workers = (600, [1, 2]) if args.quick else (args.steps, args.workers)
     if steps < 1 or any(w < 1 for w in workers):
         parser.error("--steps and --workers must be >= 1")
     results: dict[str, Any] = {"cpus": os.cpu_count(), "single_env_steps_per_s": single_env_rate(steps)}
-    results["vector_env_steps_per_s"] = {str(n): vector_env_rate(n, steps) for n in workers}
-    results["training_steps_per_s"] = {str(n): training_rate(n, max(steps, 1024 * n)) for n in workers}
+    for vec_env in VECTOR_ENVS:
+        results[f"{vec_env}_vector_env_steps_per_s"] = {str(n): vector_env_rate(n, steps, vec_env) for n in workers}
+        results[f"{vec_env}_training_steps_per_s"] = {str(n): training_rate(n, max(steps, 1024 * n), vec_env) for n in workers if n <= 4}
     if not args.quick:
         results["sweep"] = sweep_times()
     options = " --quick" if args.quick else f" --steps {steps} --workers {' '.join(map(str, workers))}"
     command = "python -m benchmarks.throughput" + options
     path = write_json(args.out, "throughput", results, command)
     print(f"single env: {results['single_env_steps_per_s']:.0f} steps/s")
-    for n in workers:
-        print(f"{n} worker(s): vector env {results['vector_env_steps_per_s'][str(n)]:.0f} steps/s, "
-              f"PPO training {results['training_steps_per_s'][str(n)]:.0f} steps/s")  # fmt: skip
+    for vec_env in VECTOR_ENVS:
+        for n in workers:
+            training = results[f"{vec_env}_training_steps_per_s"].get(str(n))
+            print(f"{vec_env}, {n} env(s): vector env {results[f'{vec_env}_vector_env_steps_per_s'][str(n)]:.0f} steps/s"
+                  + ("" if training is None else f", PPO training {training:.0f} steps/s"))  # fmt: skip
     if "sweep" in results:
         sweep = results["sweep"]
         print(f"sweep of {sweep['episodes']} episodes: serial {sweep['serial_s']:.1f} s, Ray (2 workers) {sweep['ray_2_workers_s']:.1f} s "

@@ -15,10 +15,12 @@ import telecoop_envs
 from learned_operators.demonstrations import DemonstrationConfig
 
 ALGORITHMS = ("ppo", "sac")
+VEC_ENV_NAMES = ("subproc", "threaded")  # how several training envs run (learned_operators.train.VEC_ENVS)
 HYPERPARAMS_FILE = pathlib.Path(__file__).with_name("hyperparams.toml")
 # the hyperparameter keys the runner itself reads (the others go to the algorithm)
 RUN_KEYS = (
     "n_envs",
+    "vec_env",
     "n_timesteps",
     "normalize",
     "exclude_observations",
@@ -39,7 +41,10 @@ class TrainConfig:
         algo: "ppo" or "sac".
         env_kwargs: the env's constructor kwargs (controller, action mode, delay...).
         hyperparams: the algorithm's constructor kwargs plus the runner's keys (defaults
-            from ``hyperparams.toml``): ``n_envs``, ``n_timesteps``, ``normalize``, and what
+            from ``hyperparams.toml``): ``n_envs``, ``vec_env`` (how several envs run:
+            "subproc", SB3's ``SubprocVecEnv``, one process each, the default; or "threaded",
+            threads of this process, :mod:`learned_operators.threaded_vec_env`; the same
+            results either way), ``n_timesteps``, ``normalize``, and what
             the policy sees and does (:mod:`learned_operators.policy_input`):
             ``exclude_observations`` (field patterns it does not see) and
             ``residual_scale`` (> 0: it corrects the scripted operator's action by up to
@@ -82,6 +87,8 @@ class TrainConfig:
             raise ValueError("eval_freq and eval_episodes must be >= 1")
         if int(self.hyperparams.get("n_envs", 1)) < 1 or int(self.hyperparams.get("n_timesteps", 1)) < 1:
             raise ValueError("n_envs and n_timesteps must be >= 1")
+        if self.hyperparams.get("vec_env", "subproc") not in VEC_ENV_NAMES:
+            raise ValueError(f"unknown vec_env {self.hyperparams['vec_env']!r}; choose one of {VEC_ENV_NAMES}")
         exclude = self.hyperparams.get("exclude_observations", [])
         if not (isinstance(exclude, list | tuple) and all(isinstance(p, str) for p in exclude)):
             raise ValueError(f"exclude_observations must be a list of field patterns, got {exclude!r}")

@@ -14,7 +14,8 @@ at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize
 same selection seeds 1000..., with the normalisation of that moment; the tables report on 3000...), ``evaluations.json``,
 ``pretraining.json`` (with ``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
 the train extra). Several envs run in
-subprocesses (``SubprocVecEnv``). A progress bar shows the ETA when ``tqdm`` and ``rich``
+subprocesses (``SubprocVecEnv``), or in threads of this process with ``vec_env = "threaded"``
+(:mod:`learned_operators.threaded_vec_env`). A progress bar shows the ETA when ``tqdm`` and ``rich``
 are installed. At the end the learned operator's mean return is printed next to the
 scripted operator's (when the env has one).
 """
@@ -177,17 +178,33 @@ def _checked_algorithm_kwargs(config: TrainConfig, cls: Any) -> dict[str, Any]:
     return config.algorithm_kwargs
 
 
+def _subproc_vec_env() -> type:
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    return SubprocVecEnv
+
+
+def _threaded_vec_env() -> type:
+    from learned_operators.threaded_vec_env import ThreadedVecEnv
+
+    return ThreadedVecEnv
+
+
+# the config's vec_env -> its SB3 VecEnv class (imported when asked for: SB3 is the train extra's)
+VEC_ENVS: dict[str, Callable[[], type]] = {"subproc": _subproc_vec_env, "threaded": _threaded_vec_env}
+
+
 def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> pathlib.Path:
     """Run ``config``; returns the run folder ``out`` (see the module docstring)."""
     import torch
     from stable_baselines3.common.callbacks import CallbackList
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
     torch.set_num_threads(1)  # the policies are small MLPs: threads only contend with the env workers
     cls = algorithm_class(config.algo)
     kwargs = _checked_algorithm_kwargs(config, cls)
     n_envs, normalize = int(config.hyperparams.get("n_envs", 1)), bool(config.hyperparams.get("normalize", True))
-    vec_cls = SubprocVecEnv if n_envs > 1 else DummyVecEnv
+    vec_cls = VEC_ENVS[str(config.hyperparams.get("vec_env", "subproc"))]() if n_envs > 1 else DummyVecEnv
     venv: VecEnv = vec_cls([functools.partial(_training_env, config, rank) for rank in range(n_envs)])
     venv.seed(config.seed)
     if normalize:
