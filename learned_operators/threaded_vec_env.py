@@ -10,9 +10,7 @@ Each env's step and its autoreset are exactly ``DummyVecEnv``'s (SB3's API: ``do
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from copy import deepcopy
 
 import gymnasium as gym
@@ -20,21 +18,19 @@ import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
+from telecoop_envs.core.threaded_vector_env import EnvThreads
+
 
 class ThreadedVecEnv(DummyVecEnv):
     """``DummyVecEnv`` whose ``step_wait`` steps the envs on ``workers`` threads (default:
-    the envs or the CPUs, whichever is fewer)."""
+    the envs or the CPUs, whichever is fewer; env ``i`` on thread ``i % workers``)."""
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], workers: int | None = None) -> None:
         super().__init__(list(env_fns))
-        n = workers if workers is not None else min(self.num_envs, os.cpu_count() or 1)
-        if not (isinstance(n, int) and n >= 1):
-            raise ValueError(f"workers must be a positive integer, got {workers!r}")
-        self._pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="telecoop-sb3-env")
+        self._threads = EnvThreads(self.num_envs, workers)
 
     def step_wait(self) -> VecEnvStepReturn:
-        for _ in self._pool.map(self._step_one, range(self.num_envs)):
-            pass
+        self._threads.map(self._step_one)
         return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), deepcopy(self.buf_infos)
 
     def _step_one(self, env_idx: int) -> None:
@@ -48,5 +44,5 @@ class ThreadedVecEnv(DummyVecEnv):
         self._save_obs(env_idx, obs)
 
     def close(self) -> None:
-        self._pool.shutdown(wait=True)
+        self._threads.close()
         super().close()

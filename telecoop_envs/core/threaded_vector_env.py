@@ -24,7 +24,7 @@ import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from copy import deepcopy
-from typing import Any, SupportsFloat
+from typing import Any, SupportsFloat, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -32,6 +32,40 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import concatenate, iterate
 
 StepResult = tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]
+T = TypeVar("T")
+
+
+class EnvThreads:
+    """``workers`` threads, each the home of the envs ``i`` with ``i % workers`` its index,
+    so an env's model and data stay in the caches of the core that last stepped it.
+
+    Args:
+        n_envs: how many envs.
+        workers: threads (default: the envs or the CPUs, whichever is fewer).
+    """
+
+    def __init__(self, n_envs: int, workers: int | None = None) -> None:
+        n = workers if workers is not None else min(n_envs, os.cpu_count() or 1)
+        if not (isinstance(n, int) and n >= 1):
+            raise ValueError(f"workers must be a positive integer, got {workers!r}")
+        self.workers = min(n, n_envs)
+        self._homes = [list(range(w, n_envs, self.workers)) for w in range(self.workers)]
+        self._threads = [ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"telecoop-env-{w}") for w in range(self.workers)]
+
+    def map(self, work: Callable[[int], T], envs: Sequence[int] | None = None) -> list[T]:
+        """``work(i)`` for every env ``i`` of ``envs`` (default: all), each on its home
+        thread, the envs of a thread in order; the results in the order of ``envs``."""
+        chosen = set(range(sum(map(len, self._homes)))) if envs is None else set(envs)
+        futures = [
+            thread.submit(lambda home: [(i, work(i)) for i in home if i in chosen], home)
+            for thread, home in zip(self._threads, self._homes, strict=True)
+        ]
+        results = dict(pair for future in futures for pair in future.result())
+        return [results[i] for i in (sorted(chosen) if envs is None else envs)]
+
+    def close(self) -> None:
+        for thread in self._threads:
+            thread.shutdown(wait=True)
 
 
 class ThreadedVectorEnv(SyncVectorEnv):
@@ -39,7 +73,8 @@ class ThreadedVectorEnv(SyncVectorEnv):
 
     Args:
         env_fns: callables that build the envs.
-        workers: threads (default: the envs or the CPUs, whichever is fewer).
+        workers: threads (default: the envs or the CPUs, whichever is fewer); env ``i``
+            always steps on thread ``i % workers`` (:class:`EnvThreads`).
         copy, observation_mode, autoreset_mode: as in ``SyncVectorEnv``.
     """
 
@@ -53,11 +88,8 @@ class ThreadedVectorEnv(SyncVectorEnv):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
     ) -> None:
         super().__init__(env_fns, copy=copy, observation_mode=observation_mode, autoreset_mode=autoreset_mode)
-        n = workers if workers is not None else min(self.num_envs, os.cpu_count() or 1)
-        if not (isinstance(n, int) and n >= 1):
-            raise ValueError(f"workers must be a positive integer, got {workers!r}")
-        self.workers = n
-        self._pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="telecoop-env")
+        self._threads = EnvThreads(self.num_envs, workers)
+        self.workers = self._threads.workers
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         seeds: list[int | None]
@@ -76,7 +108,7 @@ class ThreadedVectorEnv(SyncVectorEnv):
             if mask.shape != (self.num_envs,) or mask.dtype != np.bool_ or not mask.any():
                 raise ValueError(f"options['reset_mask'] must be a bool array of shape ({self.num_envs},) with a True entry")
         chosen = [i for i in range(self.num_envs) if mask[i]]
-        results = list(self._pool.map(lambda i: self.envs[i].reset(seed=seeds[i], options=options), chosen))
+        results = self._threads.map(lambda i: self.envs[i].reset(seed=seeds[i], options=options), chosen)
         infos: dict[str, Any] = {}
         for i, (observation, info) in zip(chosen, results, strict=True):
             self._env_obs[i] = observation
@@ -89,7 +121,8 @@ class ThreadedVectorEnv(SyncVectorEnv):
         mode = self.autoreset_mode
         if mode == AutoresetMode.DISABLED and self._autoreset_envs.any():
             raise RuntimeError(f"autoreset is disabled and envs {np.flatnonzero(self._autoreset_envs)} ended: reset them first")
-        results = list(self._pool.map(self._step_one, range(self.num_envs), iterate(self.action_space, actions)))
+        per_env = list(iterate(self.action_space, actions))
+        results = self._threads.map(lambda i: self._step_one(i, per_env[i]))
         infos: dict[str, Any] = {}
         for i, ((observation, reward, terminated, truncated, info), final) in enumerate(results):
             self._env_obs[i] = observation
@@ -118,7 +151,7 @@ class ThreadedVectorEnv(SyncVectorEnv):
         return result, None
 
     def close_extras(self, **kwargs: Any) -> None:
-        self._pool.shutdown(wait=True)
+        self._threads.close()
         super().close_extras(**kwargs)
 
 
