@@ -423,6 +423,7 @@ def _reproducibility_tables(record: dict[str, Any]) -> Sequence[Table]:
 def speed_tables(record: dict[str, Any]) -> Sequence[Table]:
     rows = {f"{case}, {controller_label(c)}": r for case, by_c in record["results"].items() for c, r in by_c.items()}
     columns = [("env_tick_us", "env tick (us)", 1), ("raw_mj_step_us", "raw mj_step (us)", 1), ("env_over_raw", "env / raw", 2),
+               ("compiled_loop", "compiled ticks", 0), ("python_loop_over_raw", "Python loop / raw", 2),
                ("controller_per_arm_tick_us", "controller per arm (us)", 2),
                ("kernel_per_arm_tick_us", "kernel alone (us)", 2)]  # fmt: skip
     return [metric_table(rows, columns, "case, controller")]
@@ -430,10 +431,17 @@ def speed_tables(record: dict[str, Any]) -> Sequence[Table]:
 
 @_simple("Throughput (env steps per second)")
 def throughput_tables(record: dict[str, Any]) -> Sequence[Table]:
-    workers = list(record["vector_env_steps_per_s"])
-    rows = [["one env, this process", _f(record["single_env_steps_per_s"], 0), *[""] * (len(workers) - 1)],
-            ["SubprocVecEnv, random actions", *(_f(record["vector_env_steps_per_s"][w], 0) for w in workers)],
-            ["PPO training", *(_f(record["training_steps_per_s"][w], 0) for w in workers)]]  # fmt: skip
+    kinds = [("subproc", "SubprocVecEnv"), ("threaded", "threaded vector env")]
+    if "vector_env_steps_per_s" in record:  # older files: SubprocVecEnv only
+        record = {**record, "subproc_vector_env_steps_per_s": record["vector_env_steps_per_s"],
+                  "subproc_training_steps_per_s": record["training_steps_per_s"]}  # fmt: skip
+        kinds = kinds[:1]
+    envs = list(record["subproc_vector_env_steps_per_s"])
+    rows = [["one env, this process", _f(record["single_env_steps_per_s"], 0), *[""] * (len(envs) - 1)]]
+    for kind, label in kinds:
+        rates, training = record[f"{kind}_vector_env_steps_per_s"], record[f"{kind}_training_steps_per_s"]
+        rows += [[f"{label}, random actions", *(_f(rates[n], 0) for n in envs)],
+                 [f"{label}, PPO training", *(_f(training[n], 0) if n in training else "-" for n in envs)]]  # fmt: skip
     sweep = record["sweep"]
     sweep_rows = [
         [
@@ -445,7 +453,7 @@ def throughput_tables(record: dict[str, Any]) -> Sequence[Table]:
         ]
     ]
     return [
-        Table(["", *(f"{w} worker(s)" for w in workers)], rows),
+        Table(["", *(f"{n} env(s)" for n in envs)], rows),
         Table(["sweep episodes", "serial (s)", "Ray, 2 workers (s)", "Ray start (s)", "identical"], sweep_rows),
     ]
 

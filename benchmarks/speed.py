@@ -4,7 +4,8 @@ controller's time per arm per tick, measured side by side in one run.
     python -m benchmarks.speed [--seconds 45] [--repeats 3] [--controllers fic ic osc] [--out results]
 
 Every case runs the same simulated time (``--seconds``, 45 s by default), from the same
-seed, so the workloads are alike: ViaPointReach with random via-points; DrillWood with
+seed, so the workloads are alike: ViaPointReach with random via-points, over an ideal channel
+and over the paper's 0.25 s delay (at the default 1 kHz packet rate); DrillWood with
 the scripted drilling operator (approach, drill one hole, retract); DrillWood in haptic
 mode with the scripted human at the master through a 0.1 s / 100 Hz channel at 100 Hz
 steps (approach, clutching, drilling the same hole); the co-worker tasks with their
@@ -60,6 +61,7 @@ class SpeedCase:
 
 CASES = (
     SpeedCase("ViaPointReach", "TeleCoop/ViaPointReach-v0"),
+    SpeedCase("ViaPointReach 0.25 s", "TeleCoop/ViaPointReach-v0", {"delay": 0.25}),
     SpeedCase("DrillWood", "TeleCoop/DrillWood-v0", operator=DrillingOperator),
     SpeedCase(
         "DrillWood haptic",

@@ -15,7 +15,8 @@ import telecoop_envs
 from learned_operators.demonstrations import DemonstrationConfig
 
 ALGORITHMS = ("ppo", "sac")
-VEC_ENV_NAMES = ("subproc", "threaded")  # how several training envs run (learned_operators.train.VEC_ENVS)
+VEC_ENV_NAMES = ("auto", "subproc", "threaded")  # how several training envs run (learned_operators.train.VEC_ENVS)
+THREADED_ACTION_MODES = ("via_point", "via_point_impedance")  # whose ticks run compiled, without the GIL
 HYPERPARAMS_FILE = pathlib.Path(__file__).with_name("hyperparams.toml")
 # the hyperparameter keys the runner itself reads (the others go to the algorithm)
 RUN_KEYS = (
@@ -42,9 +43,10 @@ class TrainConfig:
         env_kwargs: the env's constructor kwargs (controller, action mode, delay...).
         hyperparams: the algorithm's constructor kwargs plus the runner's keys (defaults
             from ``hyperparams.toml``): ``n_envs``, ``vec_env`` (how several envs run:
-            "subproc", SB3's ``SubprocVecEnv``, one process each, the default; or "threaded",
-            threads of this process, :mod:`learned_operators.threaded_vec_env`; the same
-            results either way), ``n_timesteps``, ``normalize``, and what
+            "threaded", threads of this process, :mod:`learned_operators.threaded_vec_env`;
+            "subproc", SB3's ``SubprocVecEnv``, one process each; "auto", the default:
+            threads where every env's ticks run compiled (the via-point modes), processes
+            otherwise; the same results either way), ``n_timesteps``, ``normalize``, and what
             the policy sees and does (:mod:`learned_operators.policy_input`):
             ``exclude_observations`` (field patterns it does not see) and
             ``residual_scale`` (> 0: it corrects the scripted operator's action by up to
@@ -87,7 +89,7 @@ class TrainConfig:
             raise ValueError("eval_freq and eval_episodes must be >= 1")
         if int(self.hyperparams.get("n_envs", 1)) < 1 or int(self.hyperparams.get("n_timesteps", 1)) < 1:
             raise ValueError("n_envs and n_timesteps must be >= 1")
-        if self.hyperparams.get("vec_env", "subproc") not in VEC_ENV_NAMES:
+        if self.hyperparams.get("vec_env", "auto") not in VEC_ENV_NAMES:
             raise ValueError(f"unknown vec_env {self.hyperparams['vec_env']!r}; choose one of {VEC_ENV_NAMES}")
         exclude = self.hyperparams.get("exclude_observations", [])
         if not (isinstance(exclude, list | tuple) and all(isinstance(p, str) for p in exclude)):
@@ -125,6 +127,17 @@ class TrainConfig:
         """The env kwargs each evaluation during training runs: ``env_kwargs`` with each
         variant's, or ``env_kwargs`` alone."""
         return [{**self.env_kwargs, **variant} for variant in self.env_kwargs_per_env] or [dict(self.env_kwargs)]
+
+    @property
+    def vec_env(self) -> str:
+        """How the run's envs step when there are several: "threaded" or "subproc" (the
+        hyperparameter ``vec_env``, "auto" resolved)."""
+        chosen = str(self.hyperparams.get("vec_env", "auto"))
+        if chosen != "auto":
+            return chosen
+        n_envs = int(self.hyperparams.get("n_envs", 1))
+        modes = {self.worker_env_kwargs(rank).get("action_mode", "via_point") for rank in range(n_envs)}
+        return "threaded" if modes <= set(THREADED_ACTION_MODES) else "subproc"
 
     def worker_env_kwargs(self, rank: int) -> dict[str, Any]:
         """The kwargs of training env ``rank``: ``env_kwargs`` with its variant's."""

@@ -4,8 +4,10 @@ The TeleCoop envs release the GIL while their compiled ticks run
 (:mod:`telecoop_envs.core.threaded_vector_env`), so training can step its envs in threads
 instead of ``SubprocVecEnv``'s processes: no pickled envs, no pipes, no process start.
 Each env's step and its autoreset are exactly ``DummyVecEnv``'s (SB3's API: ``dones``,
-``terminal_observation``, ``TimeLimit.truncated``), so for the same seeds the results equal
-``DummyVecEnv``'s; each thread writes only its env's slots of the buffers.
+``terminal_observation``, ``TimeLimit.truncated``), and the rewards are float64 as
+``SubprocVecEnv`` returns them (``DummyVecEnv`` rounds them to float32, which moves
+``VecNormalize``'s statistics), so for the same seeds a run equals the same run on
+``SubprocVecEnv`` to the bit. Each thread writes only its env's slots of the buffers.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ class ThreadedVecEnv(DummyVecEnv):
 
     def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], workers: int | None = None) -> None:
         super().__init__(list(env_fns))
+        self.buf_rews = np.zeros(self.num_envs, dtype=np.float64)  # SubprocVecEnv's rewards: float64, not float32
         self._threads = EnvThreads(self.num_envs, workers)
 
     def step_wait(self) -> VecEnvStepReturn:

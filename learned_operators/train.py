@@ -13,9 +13,9 @@ at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize
 (the best of the evaluations at the start and every ``eval_freq`` steps, each on the
 same selection seeds 1000..., with the normalisation of that moment; the tables report on 3000...), ``evaluations.json``,
 ``pretraining.json`` (with ``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
-the train extra). Several envs run in
-subprocesses (``SubprocVecEnv``), or in threads of this process with ``vec_env = "threaded"``
-(:mod:`learned_operators.threaded_vec_env`). A progress bar shows the ETA when ``tqdm`` and ``rich``
+the train extra). Several envs run in threads of this process
+(:mod:`learned_operators.threaded_vec_env`) where their ticks run compiled (the via-point
+modes), else in subprocesses (``SubprocVecEnv``); ``vec_env`` picks either. A progress bar shows the ETA when ``tqdm`` and ``rich``
 are installed. At the end the learned operator's mean return is printed next to the
 scripted operator's (when the env has one).
 """
@@ -204,7 +204,7 @@ def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> path
     cls = algorithm_class(config.algo)
     kwargs = _checked_algorithm_kwargs(config, cls)
     n_envs, normalize = int(config.hyperparams.get("n_envs", 1)), bool(config.hyperparams.get("normalize", True))
-    vec_cls = VEC_ENVS[str(config.hyperparams.get("vec_env", "subproc"))]() if n_envs > 1 else DummyVecEnv
+    vec_cls = VEC_ENVS[config.vec_env]() if n_envs > 1 else DummyVecEnv
     venv: VecEnv = vec_cls([functools.partial(_training_env, config, rank) for rank in range(n_envs)])
     venv.seed(config.seed)
     if normalize:

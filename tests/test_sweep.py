@@ -68,3 +68,20 @@ def test_the_rl_card_reports_every_operator_on_the_report_seeds(tmp_path: pathli
     assert all(row["success"]["n"] == 1 and np.isfinite(row["return"]["mean"]) for row in rows.values())
     assert rows["scripted"]["return"]["mean"] > rows["random"]["return"]["mean"]
     assert len(rows["sac from scratch"]["curves"][0]) == 1 + rl_card.EVALUATIONS
+
+
+@needs
+def test_a_run_on_threaded_envs_gives_the_checkpoint_of_subprocess_envs(tmp_path: pathlib.Path) -> None:
+    from learned_operators.train import train
+
+    runs = {}
+    for vec_env in ("threaded", "subproc"):
+        hyperparams = {**TINY, "n_envs": 2, "vec_env": vec_env}
+        config = TrainConfig("TeleCoop/ViaPointReach-v0", "ppo", {"max_episode_steps": 10}, hyperparams, eval_freq=1000, eval_episodes=1)
+        runs[vec_env] = parameters(train(config, tmp_path / vec_env, progress=False))
+    for a, b in zip(runs["threaded"], runs["subproc"], strict=True):
+        np.testing.assert_array_equal(a, b)
+    auto = TrainConfig("TeleCoop/DrillWood-v0", "ppo", {"action_mode": "haptic"}, {**TINY, "n_envs": 2})
+    assert auto.vec_env == "subproc" and TrainConfig("TeleCoop/DrillWood-v0", "ppo", {}, TINY).vec_env == "threaded"
+    with pytest.raises(ValueError, match="unknown vec_env 'gpu'"):
+        TrainConfig("TeleCoop/DrillWood-v0", "ppo", {}, {**TINY, "vec_env": "gpu"})

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 from typing import Any
 
@@ -45,17 +46,16 @@ def test_the_threaded_spec_stays_json() -> None:
     assert json.loads(spec.to_json())["vector_entry_point"] == spec.vector_entry_point
 
 
-def test_sb3_threaded_vec_env_equals_dummy_vec_env() -> None:
+def test_sb3_threaded_vec_env_equals_subproc_vec_env() -> None:
     pytest.importorskip("stable_baselines3")
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from learned_operators.threaded_vec_env import ThreadedVecEnv
+    from learned_operators.train import make_env
 
-    def make() -> gym.Env:
-        return gym.make(ENV_ID, max_episode_steps=3)
-
+    make = functools.partial(make_env, ENV_ID, max_episode_steps=3)  # picklable, for the subprocesses
     runs = []
-    for cls in (DummyVecEnv, ThreadedVecEnv):
+    for cls in (SubprocVecEnv, ThreadedVecEnv):
         venv = cls([make, make])
         venv.seed(4)
         out = [venv.reset()]
