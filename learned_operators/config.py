@@ -13,10 +13,10 @@ import tomllib
 
 import telecoop_envs
 from learned_operators.demonstrations import DemonstrationConfig
+from telecoop_envs.teleop.operator_link import MASTER_ACTION_MODES
 
 ALGORITHMS = ("ppo", "sac")
 VEC_ENV_NAMES = ("auto", "subproc", "threaded")  # how several training envs run (learned_operators.train.VEC_ENVS)
-THREADED_ACTION_MODES = ("via_point", "via_point_impedance")  # whose ticks run compiled, without the GIL
 HYPERPARAMS_FILE = pathlib.Path(__file__).with_name("hyperparams.toml")
 # the hyperparameter keys the runner itself reads (the others go to the algorithm)
 RUN_KEYS = (
@@ -137,7 +137,7 @@ class TrainConfig:
             return chosen
         n_envs = int(self.hyperparams.get("n_envs", 1))
         modes = {self.worker_env_kwargs(rank).get("action_mode", "via_point") for rank in range(n_envs)}
-        return "threaded" if modes <= set(THREADED_ACTION_MODES) else "subproc"
+        return "subproc" if modes & set(MASTER_ACTION_MODES) else "threaded"  # a master's ticks hold the GIL
 
     def worker_env_kwargs(self, rank: int) -> dict[str, Any]:
         """The kwargs of training env ``rank``: ``env_kwargs`` with its variant's."""

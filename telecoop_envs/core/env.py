@@ -165,10 +165,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             joint: False (frictionless joints), True (the published values) or a
             :class:`telecoop_envs.physics.JointFrictionParams`.
         tick_loop: "compiled" (each step's ticks as one compiled call into MuJoCo's C step
-            functions that releases the GIL, where the step has no Python work per tick:
-            the via-point modes over an ideal channel) or "python" (the reference loop,
-            which returns to Python every tick; the delayed channel and the haptic master
-            always run in it). Both give bit-equal rollouts.
+            functions that releases the GIL, stopping only at a delayed channel's few ticks
+            with Python work: the via-point modes) or "python" (the reference loop, which
+            returns to Python every tick; the haptic and shared modes, whose master works
+            every tick, always run in it). Both give bit-equal rollouts.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
@@ -602,7 +602,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         m, d, link = self.model, self.data, self.link
         ticks, dt = work.ticks(), m.opt.timestep
         end = self._tick + n_ticks
-        events = [] if link.passes_through else link.plan_compiled_step(self._tick, n_ticks)
+        events = link.plan_compiled_step(self._tick, n_ticks)
         step1_done = False
         for event in (*events, end):
             if event > self._tick:
@@ -612,8 +612,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                 mujoco.mj_step1(m, d)
                 link.event_tick(event, d.time, self._replica_flat_observation)
                 step1_done = True
-        if not link.passes_through:
-            link.finish_compiled_step(end)
+        link.finish_compiled_step(end)
 
     def _python_ticks(self, n_ticks: int, work: TickWork) -> None:
         """The reference loop: each tick returns to Python between ``mj_step1`` and

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,6 +69,11 @@ class ChannelConfig:
         return self.delay == 0.0 and self.jitter == 0.0 and self.bandwidth >= 1000.0 and self.loss == 0.0
 
 
+def _due(tick: int, next_sample: float) -> bool:
+    """Whether ``tick`` is a sample tick when the next sample is due at ``next_sample`` (ticks)."""
+    return tick >= next_sample - 1e-9
+
+
 class DelayChannel:
     """One direction of the channel for vectors of ``size`` floats, ticks of ``dt`` seconds."""
 
@@ -113,7 +119,7 @@ class DelayChannel:
 
     def due(self, tick: int) -> bool:
         """Whether the sender samples at ``tick`` (sample-and-hold at the bandwidth)."""
-        return tick >= self._next_sample - 1e-9
+        return _due(tick, self._next_sample)
 
     def send_if_due(self, tick: int, value: np.ndarray) -> None:
         """Sample ``value`` and send it if ``tick`` is a sample tick."""
@@ -130,10 +136,19 @@ class DelayChannel:
         tick (:meth:`send_if_due`), from its state now; changes nothing."""
         ticks, next_sample = [], self._next_sample
         for tick in range(first, end):
-            if tick >= next_sample - 1e-9:
+            if _due(tick, next_sample):
                 ticks.append(tick)
                 next_sample = self._sample_after(next_sample, tick)
         return ticks
+
+    def send_planned(self, ticks: Sequence[int], value: np.ndarray) -> None:
+        """Send ``value`` at each of ``ticks`` (sample ticks, ascending, from
+        :meth:`planned_sends`), as :meth:`send` at each would; the packets share one copy
+        of ``value`` (the receiver copies what it takes)."""
+        payload = np.array(value, dtype=np.float64)
+        for tick in ticks:
+            self._next_sample = self._sample_after(self._next_sample, tick)
+            self._push(tick, payload)
 
     def planned_arrivals(self, count: int) -> list[int | None]:
         """The arrival tick offsets (delay plus jitter, ticks) of the next ``count`` packets
@@ -164,13 +179,17 @@ class DelayChannel:
         return self._held
 
     def _send(self, tick: int, value: np.ndarray) -> None:
+        self._push(tick, np.array(value, dtype=np.float64))
+
+    def _push(self, tick: int, payload: np.ndarray) -> None:
+        """One packet of ``payload`` (kept, not copied) into the channel, or lost."""
         travel = self._fate(self._draw)
         self._draw += 1
         self.sent += 1
         if travel is None:
             self.lost += 1
             return
-        heapq.heappush(self._in_flight, (tick + travel, tick, np.array(value, dtype=np.float64)))
+        heapq.heappush(self._in_flight, (tick + travel, tick, payload))
 
     def _fate(self, draw: int) -> int | None:
         """Ticks from send to arrival of the packet of the step's ``draw``-th send, or None

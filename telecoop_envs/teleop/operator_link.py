@@ -52,6 +52,7 @@ from telecoop_envs.teleop.tick_events import command_apply_ticks, feedback_sampl
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
 
 ACTION_MODES = ("via_point", "via_point_impedance", "haptic", "shared")
+MASTER_ACTION_MODES = ("haptic", "shared")  # with a haptic master, whose work is per tick
 
 
 class OperatorLink:
@@ -99,7 +100,7 @@ class OperatorLink:
             raise ValueError(f"unknown action_mode {action_mode!r}; choose one of {ACTION_MODES}")
         if haptic_arm not in arm_names:
             raise ValueError(f"unknown haptic_arm {haptic_arm!r}; choose one of {arm_names}")
-        if channel.passivity != "none" and action_mode not in ("haptic", "shared"):
+        if channel.passivity != "none" and action_mode not in MASTER_ACTION_MODES:
             raise ValueError(
                 f"passivity={channel.passivity!r} acts at the haptic channel's ports; "
                 f"action_mode={action_mode!r} has no master (use 'haptic' or 'shared')"
@@ -111,7 +112,7 @@ class OperatorLink:
         self._set_impedance = set_impedance
         self.haptic: HapticTeleoperation | None = None
         self.via_point_arms = tuple(range(len(arm_names)))
-        if action_mode in ("haptic", "shared"):
+        if action_mode in MASTER_ACTION_MODES:
             h = arm_names.index(haptic_arm)
             self.haptic = HapticTeleoperation(
                 config=haptic_config or HapticConfig(), channel=channel, arm_index=h, workspace=workspaces[h],
@@ -234,10 +235,7 @@ class OperatorLink:
         6) is the F/T reading fed back to a haptic master."""
         if self._commands is not None:
             self._commands.send_if_due(tick, self._payload)
-            received = self._commands.receive(tick)
-            if received[0] != self._applied_step:
-                self._applied_step = float(received[0])
-                self._apply_via_points(received[1:], time)
+            self._take_commands(tick, time)
         reference = self.trajectory.evaluate(time)
         if self.haptic is not None:
             tool = self.haptic.received_tool
@@ -285,8 +283,7 @@ class OperatorLink:
         end = tick + n_ticks
         events: set[int] = set()
         if self._commands is not None:
-            for sample in self._commands.planned_sends(tick, end):
-                self._commands.send(sample, self._payload)
+            self._commands.send_planned(self._commands.planned_sends(tick, end), self._payload)
             packets = self._commands.in_flight_before(end)
             events.update(command_apply_ticks(packets, self._commands.held_since, self._applied_step))
         self._feedback_plan.clear()
@@ -302,14 +299,21 @@ class OperatorLink:
         that arrives, as the Python loop does them."""
         self._send_planned_feedback(tick + 1, replica_observation, tick)
         if self._commands is not None:
-            received = self._commands.receive(tick)
-            if received[0] != self._applied_step:
-                self._applied_step = float(received[0])
-                self._apply_via_points(received[1:], time)
+            self._take_commands(tick, time)
+
+    def _take_commands(self, tick: int, time: float) -> None:
+        """What the command channel holds at ``tick``: a new action becomes via-points at
+        ``time`` (s); a repeat of the applied one changes nothing."""
+        assert self._commands is not None
+        received = self._commands.receive(tick)
+        if received[0] != self._applied_step:
+            self._applied_step = float(received[0])
+            self._apply_via_points(received[1:], time)
 
     def finish_compiled_step(self, end: int) -> None:
         """After a compiled step's last tick (``end - 1``): the rest of its feedback samples
-        (placeholders), and what arrived on the command channel taken in."""
+        (placeholders), and what arrived on the command channel taken in (nothing to do
+        over an ideal channel)."""
         self._send_planned_feedback(end, None, None)
         if self._commands is not None and self._commands.receive(end - 1)[0] != self._applied_step:
             raise RuntimeError(f"a command arrived by tick {end - 1} that the step's plan missed")
@@ -318,16 +322,23 @@ class OperatorLink:
         """Send the planned feedback samples of ticks before ``before``: the one of tick
         ``now`` built by ``replica_observation`` if it can be seen, placeholders for the rest."""
         assert self._feedback is not None or not self._feedback_plan
+        placeholders: list[int] = []  # sent together, before the next sample that is built
         while self._feedback_plan and self._feedback_plan[0][0] < before:
             sample, seen = self._feedback_plan.popleft()
             assert self._feedback is not None
-            if seen:
-                if sample != now or replica_observation is None:
-                    raise RuntimeError(f"the feedback sample of tick {sample} can be seen but was not built")
-                self._feedback.send(sample, replica_observation())
-            else:
-                self._feedback.send(sample, self._placeholder)
-                self._placeholder_sends.add(sample)
+            if not seen:
+                placeholders.append(sample)
+                continue
+            if sample != now or replica_observation is None:
+                raise RuntimeError(f"the feedback sample of tick {sample} can be seen but was not built")
+            self._feedback.send_planned(placeholders, self._placeholder)
+            self._placeholder_sends.update(placeholders)
+            placeholders = []
+            self._feedback.send(sample, replica_observation())
+        if placeholders:
+            assert self._feedback is not None
+            self._feedback.send_planned(placeholders, self._placeholder)
+            self._placeholder_sends.update(placeholders)
 
     # ------------------------------------------------------------------ via-points
     def _apply_via_points(self, via: np.ndarray, time: float) -> None:
