@@ -48,20 +48,21 @@ class EnvThreads:
         n = workers if workers is not None else min(n_envs, os.cpu_count() or 1)
         if not (isinstance(n, int) and n >= 1):
             raise ValueError(f"workers must be a positive integer, got {workers!r}")
-        self.workers = min(n, n_envs)
+        self.n_envs, self.workers = n_envs, min(n, n_envs)
         self._homes = [list(range(w, n_envs, self.workers)) for w in range(self.workers)]
         self._threads = [ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"telecoop-env-{w}") for w in range(self.workers)]
 
     def map(self, work: Callable[[int], T], envs: Sequence[int] | None = None) -> list[T]:
         """``work(i)`` for every env ``i`` of ``envs`` (default: all), each on its home
         thread, the envs of a thread in order; the results in the order of ``envs``."""
-        chosen = set(range(sum(map(len, self._homes)))) if envs is None else set(envs)
+        order = range(self.n_envs) if envs is None else envs
+        chosen = set(order)
         futures = [
             thread.submit(lambda home: [(i, work(i)) for i in home if i in chosen], home)
             for thread, home in zip(self._threads, self._homes, strict=True)
         ]
         results = dict(pair for future in futures for pair in future.result())
-        return [results[i] for i in (sorted(chosen) if envs is None else envs)]
+        return [results[i] for i in order]
 
     def close(self) -> None:
         for thread in self._threads:
@@ -118,8 +119,7 @@ class ThreadedVectorEnv(SyncVectorEnv):
         return deepcopy(self._observations) if self.copy else self._observations, infos
 
     def step(self, actions: Any) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        mode = self.autoreset_mode
-        if mode == AutoresetMode.DISABLED and self._autoreset_envs.any():
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset_envs.any():
             raise RuntimeError(f"autoreset is disabled and envs {np.flatnonzero(self._autoreset_envs)} ended: reset them first")
         per_env = list(iterate(self.action_space, actions))
         results = self._threads.map(lambda i: self._step_one(i, per_env[i]))
