@@ -170,3 +170,5 @@ def test_planned_sends_and_arrivals_are_what_sending_tick_by_tick_gives() -> Non
         assert ticks == actual
         in_flight = [[(a, s, float(p[0])) for a, s, p in c.in_flight_before(10**6)] for c in (planned, sent)]
         assert in_flight[0] == in_flight[1]
+        for channel in (planned, sent):  # the receiver reads once a step, as the env does (the ring's contract)
+            channel.receive(first + 36)

@@ -15,19 +15,29 @@ Times are rounded to whole ticks, so a 0.25 s delay is exactly 250 ticks. Every 
 draw (jitter, loss) comes from the generator handed to :meth:`DelayChannel.begin_step`,
 the env's ``np_random``. Before the first packet arrives the receiver holds the value
 given to :meth:`DelayChannel.reset` (the channel was carrying it before the episode).
+
+The packets in flight live in a ring buffer of packed arrays (:class:`ChannelArrays`),
+one slot per send tick, so that the kernels :func:`channel_send_if_due` and
+:func:`channel_receive` can run inside the compiled 1 kHz loop. A packet sent at tick
+``s`` arrives by ``s + delay + jitter``; the ring holds more ticks than that plus a
+step's, so the receiver reads each packet before its slot is reused as long as it reads
+at least once per step (the env reads the command and feedback channels every step). A
+send that would overwrite a packet the receiver has not taken raises.
 """
 
 from __future__ import annotations
 
-import heapq
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from controllers.compiled import kernel
+
 PASSIVITY_MODES = ("none", "tdpa", "tdpa_er")  # see telecoop_envs.teleop.time_domain_passivity
 MAX_DELAY = 5.0  # s: well past the 1 s the paper tests; a guard against unit mistakes (ms for s)
+SAMPLE_TOLERANCE = 1e-9  # ticks: a fractional sample time this close to a tick is due at it
 
 
 @dataclass(frozen=True)
@@ -69,9 +79,158 @@ class ChannelConfig:
         return self.delay == 0.0 and self.jitter == 0.0 and self.bandwidth >= 1000.0 and self.loss == 0.0
 
 
-def _due(tick: int, next_sample: float) -> bool:
-    """Whether ``tick`` is a sample tick when the next sample is due at ``next_sample`` (ticks)."""
-    return tick >= next_sample - 1e-9
+# Entries of a channel's integer state (N_INTS,).
+(
+    I_DELAY,  # ticks from send to arrival without jitter
+    I_HELD_SENT,  # send tick of the packet the receiver holds
+    I_DRAW,  # index of the step's next loss and jitter draw
+    I_N_DRAWS,  # draws made this step
+    I_SENT,  # packets sent since the reset
+    I_LOST,  # of which lost
+    N_INTS,
+) = range(7)
+# Entries of its float state (N_FLOATS,).
+F_PERIOD, F_JITTER, F_LOSS, F_NEXT_SAMPLE, N_FLOATS = range(5)  # ticks, ticks, probability, tick
+# Rows of the step's draws (N_DRAW_ROWS, draws): uniform in [0, 1).
+DRAW_LOSS, DRAW_JITTER, N_DRAW_ROWS = range(3)
+# Columns of a ring slot (capacity, N_SLOT_COLUMNS): its packet's send and arrival ticks.
+SLOT_SENT, SLOT_ARRIVAL, N_SLOT_COLUMNS = range(3)
+EMPTY = -(2**62)  # SLOT_SENT of a slot that holds no packet
+
+
+@kernel
+def sample_due(floats: np.ndarray, tick: int) -> bool:
+    """Whether the sender samples at ``tick`` (sample-and-hold at the bandwidth)."""
+    return tick >= floats[F_NEXT_SAMPLE] - SAMPLE_TOLERANCE
+
+
+@kernel
+def _next_sample_after(floats: np.ndarray, tick: int) -> None:
+    """Advance the next sample time past ``tick`` (samples skipped since it was due are
+    missed, not made up)."""
+    period = floats[F_PERIOD]
+    missed = max(0.0, np.floor((tick - floats[F_NEXT_SAMPLE]) / period))
+    floats[F_NEXT_SAMPLE] += period * (missed + 1.0)
+
+
+@kernel
+def packet_travel(ints: np.ndarray, floats: np.ndarray, draws: np.ndarray, draw: int) -> int:
+    """Ticks from send to arrival of the packet of the step's ``draw``-th send (the last
+    draw is reused past the step's), or -1 when it is lost."""
+    i = min(draw, ints[I_N_DRAWS] - 1)
+    if floats[F_LOSS] > 0.0 and draws[DRAW_LOSS, i] < floats[F_LOSS]:
+        return -1
+    jitter = int(np.rint(draws[DRAW_JITTER, i] * floats[F_JITTER])) if floats[F_JITTER] > 0.0 else 0
+    return ints[I_DELAY] + jitter
+
+
+@kernel
+def channel_send(
+    ints: np.ndarray, floats: np.ndarray, draws: np.ndarray, slots: np.ndarray, payloads: np.ndarray, tick: int, value: np.ndarray
+) -> None:
+    """Send a packet of ``value`` sampled at ``tick`` (a sample tick, see :func:`sample_due`)."""
+    _next_sample_after(floats, tick)
+    travel = packet_travel(ints, floats, draws, ints[I_DRAW])
+    ints[I_DRAW] += 1
+    ints[I_SENT] += 1
+    if travel < 0:
+        ints[I_LOST] += 1
+        return
+    slot = tick % slots.shape[0]
+    if slots[slot, SLOT_SENT] > ints[I_HELD_SENT]:
+        raise RuntimeError("channel ring overrun: a packet was overwritten before the receiver read it")
+    slots[slot, SLOT_SENT] = tick
+    slots[slot, SLOT_ARRIVAL] = tick + travel
+    payloads[slot, :] = value
+
+
+@kernel
+def channel_send_if_due(
+    ints: np.ndarray, floats: np.ndarray, draws: np.ndarray, slots: np.ndarray, payloads: np.ndarray, tick: int, value: np.ndarray
+) -> None:
+    """Sample ``value`` and send it if ``tick`` is a sample tick."""
+    if sample_due(floats, tick):
+        channel_send(ints, floats, draws, slots, payloads, tick, value)
+
+
+@kernel
+def channel_send_at(
+    ints: np.ndarray, floats: np.ndarray, draws: np.ndarray, slots: np.ndarray, payloads: np.ndarray, ticks: np.ndarray, value: np.ndarray
+) -> None:
+    """Send ``value`` at each of ``ticks`` (sample ticks, ascending), as sending at each would."""
+    for tick in ticks:
+        channel_send(ints, floats, draws, slots, payloads, tick, value)
+
+
+@kernel
+def channel_receive(ints: np.ndarray, slots: np.ndarray, payloads: np.ndarray, held: np.ndarray, tick: int) -> None:
+    """What the receiver holds at ``tick`` into ``held``: the newest packet (by send tick)
+    that has arrived by then; a late, older packet never overwrites a newer one. No packet
+    sent after ``tick - delay`` can have arrived, so the search runs back from there to
+    the held packet's send tick."""
+    capacity = slots.shape[0]
+    oldest = max(ints[I_HELD_SENT] + 1, tick - capacity + 1)
+    for sent in range(tick - ints[I_DELAY], oldest - 1, -1):
+        slot = sent % capacity
+        if slots[slot, SLOT_SENT] == sent and slots[slot, SLOT_ARRIVAL] <= tick:
+            held[:] = payloads[slot]
+            ints[I_HELD_SENT] = sent
+            return
+
+
+@kernel
+def planned_sample_ticks(floats: np.ndarray, first: int, end: int) -> np.ndarray:
+    """The ticks in ``[first, end)`` at which the sender samples when it is asked every
+    tick, from its state in ``floats`` (not changed)."""
+    state = floats.copy()
+    ticks = np.empty(end - first, dtype=np.int64)
+    n = 0
+    for tick in range(first, end):
+        if sample_due(state, tick):
+            ticks[n] = tick
+            n += 1
+            _next_sample_after(state, tick)
+    return ticks[:n]
+
+
+class ChannelArrays:
+    """One channel's packed state, what its kernels take: ``ints`` (N_INTS,), ``floats``
+    (N_FLOATS,), the step's ``draws`` (N_DRAW_ROWS, n), the ring's ``slots`` (capacity,
+    N_SLOT_COLUMNS) and ``payloads`` (capacity, size), and what the receiver ``held``
+    (size,). The ring and the draws grow (new arrays) when a step needs more."""
+
+    def __init__(self, config: ChannelConfig, size: int, dt: float) -> None:
+        self.ints = np.zeros(N_INTS, dtype=np.int64)
+        self.floats = np.zeros(N_FLOATS)
+        self.ints[I_DELAY] = int(round(config.delay / dt))
+        self.floats[F_PERIOD] = 1.0 / (config.bandwidth * dt)
+        self.floats[F_JITTER] = config.jitter / dt
+        self.floats[F_LOSS] = config.loss
+        self.draws = np.zeros((N_DRAW_ROWS, 1))
+        self.slots = np.full((1, N_SLOT_COLUMNS), EMPTY, dtype=np.int64)
+        self.payloads = np.zeros((1, size))
+        self.held = np.zeros(size)
+
+    @property
+    def send_receive(self) -> tuple[np.ndarray, ...]:
+        """The arguments of the send kernels before ``tick``: ints, floats, draws, slots, payloads."""
+        return self.ints, self.floats, self.draws, self.slots, self.payloads
+
+    def fit_step(self, n_ticks: int) -> None:
+        """Grow the ring so that a packet outlives its arrival by a step of ``n_ticks``, and
+        the draws to a step's sends (at most one per tick, plus one)."""
+        longest = int(self.ints[I_DELAY]) + int(math.ceil(self.floats[F_JITTER])) + 1
+        capacity = longest + n_ticks + 1
+        if capacity > len(self.slots):
+            slots = np.full((capacity, N_SLOT_COLUMNS), EMPTY, dtype=np.int64)
+            payloads = np.zeros((capacity, self.payloads.shape[1]))
+            kept = self.slots[:, SLOT_SENT] != EMPTY
+            where = self.slots[kept, SLOT_SENT] % capacity
+            slots[where], payloads[where] = self.slots[kept], self.payloads[kept]
+            self.slots, self.payloads = slots, payloads
+        draws = int(math.ceil(n_ticks / self.floats[F_PERIOD])) + 1
+        if draws > self.draws.shape[1]:
+            self.draws = np.zeros((N_DRAW_ROWS, draws))
 
 
 class DelayChannel:
@@ -83,122 +242,92 @@ class DelayChannel:
         self.config = config
         self.size = int(size)
         self.dt = float(dt)
-        self._delay_ticks = int(round(config.delay / dt))
-        self._jitter_ticks = config.jitter / dt
-        self._period = 1.0 / (config.bandwidth * dt)  # ticks between samples (may be fractional)
-        self._held = np.zeros(self.size)
-        self._held_sent = -1
-        self._in_flight: list[tuple[int, int, np.ndarray]] = []  # (arrival tick, send tick, value)
-        self._next_sample = 0.0
-        self._loss_draws = np.zeros(0)
-        self._jitter_draws = np.zeros(0)
-        self._draw = 0
-        self.sent = 0
-        self.lost = 0
+        self.arrays = ChannelArrays(config, self.size, self.dt)
 
     def reset(self, initial: np.ndarray, tick: int = 0) -> None:
         """Empty the channel; the receiver holds ``initial``; the first sample is at ``tick``."""
-        self._held[:] = self._checked(initial)
-        self._held_sent = tick - 1
-        self._in_flight.clear()
-        self._next_sample = float(tick)
-        self.sent = 0
-        self.lost = 0
+        a = self.arrays
+        a.held[:] = self._checked(initial)
+        a.slots[:] = EMPTY
+        a.ints[I_HELD_SENT] = tick - 1
+        a.ints[I_SENT] = a.ints[I_LOST] = 0
+        a.floats[F_NEXT_SAMPLE] = float(tick)
 
     def begin_step(self, n_ticks: int, np_random: np.random.Generator) -> None:
         """Draw the loss and jitter of every packet this step can send (at most one per tick)."""
-        n = int(math.ceil(n_ticks / self._period)) + 1
-        self._loss_draws = np_random.random(n) if self.config.loss > 0.0 else np.ones(n)
-        self._jitter_draws = np_random.random(n) if self._jitter_ticks > 0.0 else np.zeros(n)
-        self._draw = 0
+        a = self.arrays
+        a.fit_step(n_ticks)
+        n = int(math.ceil(n_ticks / a.floats[F_PERIOD])) + 1
+        if self.config.loss > 0.0:
+            a.draws[DRAW_LOSS, :n] = np_random.random(n)
+        if a.floats[F_JITTER] > 0.0:
+            a.draws[DRAW_JITTER, :n] = np_random.random(n)
+        a.ints[I_N_DRAWS] = n
+        a.ints[I_DRAW] = 0
 
     @property
     def held_since(self) -> int:
         """Send tick of the value the receiver holds (it changes when a newer packet arrives)."""
-        return self._held_sent
+        return int(self.arrays.ints[I_HELD_SENT])
+
+    @property
+    def sent(self) -> int:
+        """Packets sent since the reset."""
+        return int(self.arrays.ints[I_SENT])
+
+    @property
+    def lost(self) -> int:
+        """Of which lost."""
+        return int(self.arrays.ints[I_LOST])
 
     def due(self, tick: int) -> bool:
         """Whether the sender samples at ``tick`` (sample-and-hold at the bandwidth)."""
-        return _due(tick, self._next_sample)
+        return bool(sample_due(self.arrays.floats, tick))
 
     def send_if_due(self, tick: int, value: np.ndarray) -> None:
         """Sample ``value`` and send it if ``tick`` is a sample tick."""
-        if self.due(tick):
-            self.send(tick, value)
+        channel_send_if_due(*self.arrays.send_receive, tick, self._checked(value))
 
     def send(self, tick: int, value: np.ndarray) -> None:
         """Send a packet sampled at ``tick`` (call at sample ticks, see :meth:`due`)."""
-        self._next_sample = self._sample_after(self._next_sample, tick)
-        self._send(tick, value)
+        channel_send(*self.arrays.send_receive, tick, self._checked(value))
 
     def planned_sends(self, first: int, end: int) -> list[int]:
         """The ticks in ``[first, end)`` at which the sender samples when it is asked every
         tick (:meth:`send_if_due`), from its state now; changes nothing."""
-        ticks, next_sample = [], self._next_sample
-        for tick in range(first, end):
-            if _due(tick, next_sample):
-                ticks.append(tick)
-                next_sample = self._sample_after(next_sample, tick)
-        return ticks
+        return planned_sample_ticks(self.arrays.floats, first, end).tolist()
 
     def send_planned(self, ticks: Sequence[int], value: np.ndarray) -> None:
         """Send ``value`` at each of ``ticks`` (sample ticks, ascending, from
-        :meth:`planned_sends`), as :meth:`send` at each would; the packets share one copy
-        of ``value`` (the receiver copies what it takes)."""
-        payload = np.array(value, dtype=np.float64)
-        for tick in ticks:
-            self._next_sample = self._sample_after(self._next_sample, tick)
-            self._push(tick, payload)
+        :meth:`planned_sends`), as :meth:`send` at each would."""
+        if len(ticks):
+            channel_send_at(*self.arrays.send_receive, np.asarray(ticks, dtype=np.int64), self._checked(value))
 
     def planned_arrivals(self, count: int) -> list[int | None]:
         """The arrival tick offsets (delay plus jitter, ticks) of the next ``count`` packets
         sent this step, None for a lost one, from the step's draws; changes nothing."""
-        return [self._fate(self._draw + j) for j in range(count)]
+        a = self.arrays
+        travels = (packet_travel(a.ints, a.floats, a.draws, int(a.ints[I_DRAW]) + j) for j in range(count))
+        return [None if t < 0 else int(t) for t in travels]
 
     def in_flight_before(self, end: int) -> list[tuple[int, int, np.ndarray]]:
-        """The packets in flight that arrive before tick ``end``, as ``(arrival tick, send
-        tick, payload)`` in the order :meth:`receive` takes them; changes nothing."""
-        return sorted((packet for packet in self._in_flight if packet[0] < end), key=lambda packet: packet[:2])
-
-    def _sample_after(self, next_sample: float, tick: int) -> float:
-        """The next sample time (ticks) after sampling at ``tick`` (ticks skipped since
-        ``next_sample`` are missed, not made up)."""
-        missed = max(0.0, math.floor((tick - next_sample) / self._period))
-        return next_sample + self._period * (missed + 1.0)
+        """The packets newer than the held one that arrive before tick ``end``, as
+        ``(arrival tick, send tick, payload)`` in the order the receiver takes them
+        (older ones can never be taken); changes nothing."""
+        a = self.arrays
+        sent, arrival = a.slots[:, SLOT_SENT], a.slots[:, SLOT_ARRIVAL]
+        rows = np.flatnonzero((sent > a.ints[I_HELD_SENT]) & (arrival < end))
+        rows = rows[np.lexsort((sent[rows], arrival[rows]))]
+        return [(int(arrival[r]), int(sent[r]), a.payloads[r]) for r in rows]
 
     def receive(self, tick: int) -> np.ndarray:
         """What the receiver holds at ``tick``: the newest packet that has arrived by then.
 
         The returned array is the channel's own buffer: read it, do not keep or modify it.
         """
-        while self._in_flight and self._in_flight[0][0] <= tick:
-            _, sent_at, payload = heapq.heappop(self._in_flight)
-            if sent_at > self._held_sent:  # a late, older packet never overwrites a newer one
-                self._held[:] = payload
-                self._held_sent = sent_at
-        return self._held
-
-    def _send(self, tick: int, value: np.ndarray) -> None:
-        self._push(tick, np.array(value, dtype=np.float64))
-
-    def _push(self, tick: int, payload: np.ndarray) -> None:
-        """One packet of ``payload`` (kept, not copied) into the channel, or lost."""
-        travel = self._fate(self._draw)
-        self._draw += 1
-        self.sent += 1
-        if travel is None:
-            self.lost += 1
-            return
-        heapq.heappush(self._in_flight, (tick + travel, tick, payload))
-
-    def _fate(self, draw: int) -> int | None:
-        """Ticks from send to arrival of the packet of the step's ``draw``-th send, or None
-        when it is lost."""
-        i = min(draw, len(self._loss_draws) - 1)
-        if len(self._loss_draws) and self._loss_draws[i] < self.config.loss:
-            return None
-        jitter = int(round(self._jitter_draws[i] * self._jitter_ticks)) if len(self._jitter_draws) else 0
-        return self._delay_ticks + jitter
+        a = self.arrays
+        channel_receive(a.ints, a.slots, a.payloads, a.held, tick)
+        return a.held
 
     def _checked(self, value: np.ndarray) -> np.ndarray:
         v = np.asarray(value, dtype=np.float64)
