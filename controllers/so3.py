@@ -144,3 +144,30 @@ def skew_series_apply(e: np.ndarray, y: np.ndarray, first: float, second: float,
     out[0] = y[0] + first * c0 + second * (e[1] * c2 - e[2] * c1)
     out[1] = y[1] + first * c1 + second * (e[2] * c0 - e[0] * c2)
     out[2] = y[2] + first * c2 + second * (e[0] * c1 - e[1] * c0)
+
+
+@kernel
+def matmul3_into(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """``out = A B`` for 3x3 matrices (``out`` may not alias ``A`` or ``B``); a fixed order of
+    operations, the same on every CPU (no BLAS)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@kernel
+def clip_tilt_into(rotation: np.ndarray, nominal: np.ndarray, max_tilt: float, out: np.ndarray) -> None:
+    """``rotation`` (3x3) turned back, if needed, to within ``max_tilt`` (rad) of ``nominal``,
+    into ``out`` (may alias ``rotation``): the orientations a set-point may ask of an arm
+    (beyond them the wrist folds to its limits or through a singularity)."""
+    offset = np.empty(3)
+    orientation_error_into(rotation, nominal, offset)
+    norm = np.sqrt(offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2])
+    if norm <= max_tilt:
+        out[:, :] = rotation
+        return
+    for i in range(3):
+        offset[i] *= max_tilt / norm
+    turn = np.empty((3, 3))
+    rotvec_to_matrix_into(offset, turn)
+    matmul3_into(turn, nominal, out)

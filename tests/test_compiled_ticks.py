@@ -4,27 +4,34 @@ delayed channel's ticks misses nothing the replica or the operator would get."""
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
+from scripted_operators import CarryOperator
 from scripted_operators.registry import scripted_operator
 from telecoop_envs import unwrap
 from telecoop_envs.core.env import TeleCoopEnv
 from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
-from telecoop_envs.teleop.tick_events import command_apply_ticks, feedback_samples_seen
+from telecoop_envs.teleop.person_at_device import MasterReading
+from telecoop_envs.teleop.tick_events import feedback_samples_seen, value_change_ticks
 
 
-def _rollout(env_id: str, tick_loop: str, steps: int, seed: int = 5, **kwargs: Any) -> tuple[list[np.ndarray], list[Any]]:
-    """The scripted operator's rollout: observations, rewards, the end states and infos."""
+def _rollout(
+    env_id: str, tick_loop: str, steps: int, seed: int = 5, act: Callable[[gym.Env], Callable[[Any], np.ndarray]] | None = None,
+    **kwargs: Any,
+) -> tuple[list[np.ndarray], list[Any]]:  # fmt: skip
+    """A rollout of the scripted operator (or of ``act(env)``): observations, rewards, the
+    end states and infos."""
     env = gym.make(env_id, tick_loop=tick_loop, **kwargs)
     obs, _ = env.reset(seed=seed)
-    operator = scripted_operator(env_id, env)
+    policy = scripted_operator(env_id, env).act if act is None else act(env)
     arrays, infos = [obs], []
     for _ in range(steps):
-        obs, reward, terminated, truncated, info = env.step(operator.act(obs))
+        obs, reward, terminated, truncated, info = env.step(policy(obs))
         data = unwrap(env, TeleCoopEnv).data
         arrays += [obs, np.array([reward, data.time]), data.qpos.copy(), data.qvel.copy()]
         infos.append(info)
@@ -65,11 +72,84 @@ def test_the_compiled_loop_is_the_python_loop_over_a_delayed_channel(channel: di
     _assert_same(_rollout(env_id, "python", 40, **channel), _rollout(env_id, "compiled", 40, **channel))
 
 
-def test_a_delayed_drilling_run_is_the_python_loop_and_the_master_keeps_the_python_loop() -> None:
+def test_a_delayed_drilling_run_is_the_python_loop() -> None:
     _assert_same(_rollout("TeleCoop/DrillWood-v0", "python", 30, delay=0.25), _rollout("TeleCoop/DrillWood-v0", "compiled", 30, delay=0.25))
-    haptic = unwrap(gym.make("TeleCoop/DrillWood-v0", action_mode="haptic"), TeleCoopEnv)
-    assert not haptic._compiled_ticks  # the master works every tick
-    haptic.close()
+
+
+def _pressing_hand(env: gym.Env, tool_seen: set[float] | None = None) -> Callable[[Any], np.ndarray]:
+    """A hand on the master with the grasp pressed, moving the replica about and down,
+    pressing and releasing the tool button every 70 ms; ``tool_seen`` collects the tool
+    commands the replica's drill arm has had."""
+    task, steps = unwrap(env, TeleCoopEnv), iter(range(10**9))
+
+    def act(observation: Any) -> np.ndarray:
+        k = next(steps)
+        if tool_seen is not None:
+            tool_seen.add(float(task.tool_command[0]))
+        hand = [0.3 * np.sin(0.1 * k), 0.2 * np.cos(0.1 * k), -0.5 * min(1.0, k / 100), 0.1, 0.0, 0.0, 1.0, 1.0 if (k // 7) % 2 else -1.0]
+        return np.concatenate([hand, np.zeros(7)]).astype(np.float32)
+
+    return act
+
+
+@pytest.mark.parametrize(
+    "channel",
+    [
+        {},
+        {"delay": 0.25},  # the tool command reaches the replica 0.25 s after the button
+        {"delay": 0.1, "passivity": "tdpa_er"},
+        {"delay": 0.03, "jitter": 0.05, "loss": 0.2, "bandwidth": 300.0, "passivity": "tdpa"},
+    ],
+    ids=lambda channel: ",".join(f"{k}={v}" for k, v in channel.items()) or "ideal",
+)
+def test_the_simulated_master_runs_compiled_and_is_the_python_loop(channel: dict[str, Any]) -> None:
+    """DrillWood in haptic mode: the master's coupling compiled every tick, the loop
+    stopping where the master's tool command arrives."""
+    env = unwrap(gym.make("TeleCoop/DrillWood-v0", action_mode="haptic"), TeleCoopEnv)
+    assert env._compiled_ticks
+    env.close()
+    tool_seen: set[float] = set()
+    kwargs: dict[str, Any] = {"action_mode": "haptic", "frame_skip": 10, **channel}
+    python = _rollout("TeleCoop/DrillWood-v0", "python", 150, act=_pressing_hand, **kwargs)
+    compiled = _rollout("TeleCoop/DrillWood-v0", "compiled", 150, act=lambda env: _pressing_hand(env, tool_seen), **kwargs)
+    _assert_same(python, compiled)
+    assert tool_seen == {-1.0, 1.0}  # the tool commands arrived at the replica inside compiled runs
+
+
+def _switching_shared_operator(env: gym.Env) -> Callable[[Any], np.ndarray]:
+    """The carrying operator's via-points with the left arm on the master (the hand moving
+    it, tool toggling) for 1 s of every 2 s."""
+    operator, steps = CarryOperator(env), iter(range(10**9))
+
+    def act(observation: Any) -> np.ndarray:
+        k = next(steps)
+        hand = np.zeros(8)
+        hand[0], hand[6], hand[7] = 0.3 * np.sin(0.2 * k), 1.0, 1.0 if (k // 7) % 2 else -1.0
+        return np.concatenate([hand, operator.act(observation), [1.0 if (k // 10) % 2 else -1.0]]).astype(np.float32)
+
+    return act
+
+
+def test_the_shared_mode_runs_compiled_and_is_the_python_loop() -> None:
+    kwargs: dict[str, Any] = {"action_mode": "shared", "delay": 0.1, "jitter": 0.02, "act": _switching_shared_operator}
+    _assert_same(_rollout("TeleCoop/BoxLoading-v0", "python", 60, **kwargs), _rollout("TeleCoop/BoxLoading-v0", "compiled", 60, **kwargs))
+
+
+def test_a_person_at_a_device_keeps_the_python_loop() -> None:
+    from telecoop_envs.teleop.haptic_coupling import HapticConfig
+
+    class StillDevice:
+        renders_force = False
+
+        def read(self) -> MasterReading:
+            return MasterReading(pose=np.zeros(6), velocity=np.zeros(6), grasp=False, tool=False)
+
+        def send_feedback(self, wrench: np.ndarray) -> None:
+            pass
+
+    env = unwrap(gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", haptic_config=HapticConfig(person=StillDevice())), TeleCoopEnv)
+    assert not env._compiled_ticks  # the device is read in Python every tick
+    env.close()
 
 
 def test_envs_of_different_tasks_alternating_and_in_threads_are_each_alone() -> None:
@@ -112,12 +192,12 @@ def test_unknown_tick_loop_is_refused() -> None:
         gym.make("TeleCoop/ViaPointReach-v0", tick_loop="c")
 
 
-def test_command_apply_ticks_follow_the_newest_packet() -> None:
+def test_value_change_ticks_follow_the_newest_packet() -> None:
     payload = {step: np.array([float(step)]) for step in range(5)}
     packets = [(10, 3, payload[1]), (11, 4, payload[1]), (12, 2, payload[0]), (15, 6, payload[2]), (15, 7, payload[3])]
     # a late older packet (sent at 2) changes nothing; two arrivals in one tick apply once
-    assert command_apply_ticks(packets, held_since=1, applied_step=0.0) == [10, 15]
-    assert command_apply_ticks(packets, held_since=5, applied_step=1.0) == [15]
+    assert value_change_ticks(packets, held_since=1, value=0.0, entry=0) == [10, 15]
+    assert value_change_ticks(packets, held_since=5, value=1.0, entry=0) == [15]
 
 
 def _seen_by_reading(sends: list[int], travel: list[int | None], step_end: int, step_ticks: int, reads: int) -> set[int]:

@@ -517,6 +517,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
+        self.flange_sensors.refresh()
         state = self.robot.refresh()
         self.controller.reset(np.stack([self.data.qfrc_bias[a.dof_index] for a in self.arms]))
         self.trajectory.reset(
@@ -622,7 +623,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         before_physics, after_physics = work.before, work.after
         direct, feedback, link_ports = link.passes_through, link.has_feedback, bool(link.energy_ports())
         link_power = self.passivity.external_power
-        wrench = self.flange_sensors.read()  # F/T sensors as the last physics step left them
+        wrench = self.flange_sensors.wrench  # F/T sensors as the last physics tick left them
         clock = self._clock
         for _ in range(n_ticks):
             mujoco.mj_step1(m, d)
@@ -645,7 +646,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     def _tick_work(self, n_ticks: int) -> TickWork:
         """Begin the step of every tick model; the tick's compiled work before ``mj_step2``
-        (the paths at ``_clock`` when the env evaluates them itself, the tool Jacobians,
+        (the paths at ``_clock`` when the env evaluates them itself, in the compiled loop
+        the link's per-tick work (the simulated haptic master's coupling), the tool Jacobians,
         both arms' controllers into ``ctrl``, then ``xfrc_applied`` cleared and the tick
         models that have work this step) and after it (the F/T sensors, then the passivity
         observer on their reading)."""
@@ -658,13 +660,15 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                 models.append(call)
         if not models and self.tick_models:  # none has work this step: nothing adds to xfrc_applied
             d.xfrc_applied[:] = 0.0
-        # the tick models' arrays may change between steps; the rest's are the env's for life
-        key = tuple((call.kernel, *(id(a) if isinstance(a, np.ndarray) else a for a in call.arguments)) for call in models)
+        compiled = self._compiled_ticks
+        link_calls = self.link.tick_calls(self.flange_sensors.wrench, self.passivity.external_power) if compiled else []
+        # the tick models' and the link's arrays may change between steps; the rest's are the env's for life
+        key = tuple((call.kernel, *(id(a) if isinstance(a, np.ndarray) else a for a in call.arguments)) for call in [*link_calls, *models])
         if key not in self._tick_works:  # each holds its arrays, so their ids stay theirs while kept
             state = self.robot.state
-            paths = [self.trajectory.evaluate_call(self._clock)] if self.link.passes_through or self._compiled_ticks else []
+            paths = [self.trajectory.evaluate_call(self._clock)] if self.link.passes_through or compiled else []
             control = self.controller.tick_call(state, self.trajectory.reference, d.ctrl, self._ctrl_index)
-            before = [*paths, *self.robot.state_calls(mass=self.controller.reads_mass_matrix), control]
+            before = [*paths, *link_calls, *self.robot.state_calls(mass=self.controller.reads_mass_matrix), control]
             if models:
                 before += [KernelCall(clear, (d.xfrc_applied,)), *models]
             after = [self.flange_sensors.read_call(), self.passivity.tick_call(self.flange_sensors.wrench)]
@@ -684,11 +688,11 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         weight is removed (as a tared real sensor would), inertial loads are not
         (:class:`telecoop_envs.core.ft_sensors.FlangeWrenchSensors`).
         """
-        return self.flange_sensors.read()[arm].copy()
+        return self.flange_sensors.measure()[arm].copy()
 
     def _robot_observation(self) -> dict[str, np.ndarray]:
         d, values = self.data, {}
-        wrench = self.flange_sensors.read()
+        wrench = self.flange_sensors.measure()
         for i, arm in enumerate(self.arms):
             position, rotation = self.tool_pose(i)
             n = arm.name

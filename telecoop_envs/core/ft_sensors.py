@@ -49,21 +49,37 @@ def _flange_wrench_kernel(
 
 
 class FlangeWrenchSensors:
-    """Environment wrench on each arm's tool at its F/T sensor, world axes (N, N m)."""
+    """Environment wrench on each arm's tool at its F/T sensor, world axes (N, N m).
+
+    ``wrench`` (n_arms, 6) is the 1 kHz loop's reading: :meth:`read_call` updates it after
+    each physics tick (what the passivity observer and a haptic master's feedback use, the
+    newest measurement at every tick), :meth:`refresh` when the state is set. An
+    observation reads the sensor with :meth:`measure`, into its own buffer, so reading it
+    for the operator never changes what the loop reads."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, arms: Sequence[ArmHandles]) -> None:
         self.data = data
         self._index = np.array([[a.force_sensor_adr, a.torque_sensor_adr, a.ft_site, a.tool_body] for a in arms], dtype=np.int64)
         self._weight = np.stack([model.body_subtreemass[a.tool_body] * model.opt.gravity for a in arms])
         self.wrench = np.zeros((len(arms), 6))
+        self._measured = np.zeros((len(arms), 6))
 
-    def read(self) -> np.ndarray:
-        """Update and return ``wrench`` (n_arms, 6) from the current sensor data."""
-        self.read_call()()
-        return self.wrench
+    def measure(self) -> np.ndarray:
+        """The wrench (n_arms, 6) from the current sensor data, in a buffer of its own
+        (read it, do not keep it: the next call overwrites it)."""
+        self._call(self._measured)
+        return self._measured
+
+    def refresh(self) -> None:
+        """Update the loop's ``wrench`` from the current sensor data (after the state is set)."""
+        self._call(self.wrench)
 
     def read_call(self) -> KernelCall:
         """The kernel call that updates ``wrench`` in place from the current sensor data."""
         d = self.data
         arguments = (d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, self.wrench)
         return KernelCall(_flange_wrench_kernel, arguments)
+
+    def _call(self, out: np.ndarray) -> None:
+        d = self.data
+        _flange_wrench_kernel(d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, out)

@@ -212,7 +212,7 @@ class ChannelArrays:
         self.held = np.zeros(size)
 
     @property
-    def send_receive(self) -> tuple[np.ndarray, ...]:
+    def send_receive(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The arguments of the send kernels before ``tick``: ints, floats, draws, slots, payloads."""
         return self.ints, self.floats, self.draws, self.slots, self.payloads
 

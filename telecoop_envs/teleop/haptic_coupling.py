@@ -28,6 +28,11 @@ with its packets.
 
 The hand's target comes from the operator's action once per env step and is interpolated
 linearly over the step's ticks (the hand moves, it does not jump).
+
+The state lives in packed arrays and each tick runs as compiled kernels
+(:mod:`telecoop_envs.teleop.haptic_tick`), the same in the env's Python loop and, with the
+simulated master, inside its compiled loop (:meth:`HapticTeleoperation.tick_call`). A
+person's device and a remote master are read in Python, between the kernels.
 """
 
 from __future__ import annotations
@@ -37,29 +42,21 @@ from typing import Any
 
 import numpy as np
 
-from controllers.so3 import orientation_error, rotvec_to_matrix
+from controllers.kernel_call import KernelCall
 from controllers.state import TaskReference
 from controllers.trajectory import TrajectoryLimits
 from telecoop_envs.core.observations import ObservationField
+from telecoop_envs.teleop import haptic_tick as ht
 from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
+from telecoop_envs.teleop.haptic_tick import CMD_TOOL, COMMAND_SIZE, FEEDBACK_SIZE
 from telecoop_envs.teleop.person_at_device import MasterSource, PersonAtDevice
 from telecoop_envs.teleop.remote_master import RemoteMaster
-from telecoop_envs.teleop.time_domain_passivity import (
-    ENERGY_PAYLOAD,
-    PortObserver,
-    master_port_account,
-    master_port_step,
-    replica_port_step,
-)
-from telecoop_envs.teleop.via_point_actions import WorkspaceBounds, clip_tilt
+from telecoop_envs.teleop.tick_events import value_change_ticks
+from telecoop_envs.teleop.time_domain_passivity import PortObserver
+from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 HAPTIC_ARM_ACTION_SIZE = 8  # hand position (3), hand rotation (3), grasp, tool
-# command payload: master pose (6), velocity (6), grasp pressed (1), tool (1), the master
-# side's transmitted channel energies (ENERGY_PAYLOAD: incoming and reflected per port);
-# feedback payload: the wrench (6), the replica side's transmitted channel energies
-COMMAND_SIZE = 14 + ENERGY_PAYLOAD
-FEEDBACK_SIZE = 6 + ENERGY_PAYLOAD
 # The hand's target may lie this many device half-extents (translation) from centre, pushing
 # against the handle's stops or the FIC_SHE's rising stiffness (up to ~30 N of hand force),
 # and within the wrist's range in rotation.
@@ -146,8 +143,6 @@ class HapticTeleoperation:
         self.config = config
         self.arm_index = arm_index
         self.workspace = workspace
-        self.nominal_rotation = np.asarray(nominal_rotation, dtype=np.float64).copy()
-        self.max_tilt = float(max_tilt)
         self.dt = dt
         self.master: HapticDevice | PersonAtDevice = (
             HapticDevice(config.device, config.hand, config.control, dt)
@@ -158,67 +153,88 @@ class HapticTeleoperation:
         self.feedback_channel = DelayChannel(channel, FEEDBACK_SIZE, dt)
         self.master_port = PortObserver.for_mode(channel.passivity)
         self.replica_port = PortObserver.for_mode(channel.passivity)
-        self._feedback = np.zeros(FEEDBACK_SIZE)
-        self._rendered = np.zeros(6)
-        self._twist_at_tick = np.zeros(6)
-        self._step = np.zeros(6)
-        self._scale = config.mapping.position_scale
-        self._flow_map = np.array([self._scale] * 3 + [1.0] * 3)  # the set-point's twist per master twist
-        self._virtual_k = np.asarray(config.mapping.virtual_force_stiffness, dtype=np.float64)
         self._reach = np.concatenate(
             [HAND_REACH * config.device.workspace_box, HAND_ROTATION_REACH * np.asarray(config.device.rotation_half_range)]
         )
-        self._limits = config.mapping.speed_limits
-        self._hand_from = np.zeros(6)
-        self._hand_to = np.zeros(6)
-        self._squeeze = False
-        self.tool_button = -1.0
-        self._step_start = 0
-        self._step_ticks = 1
+        # the packed state (haptic_tick's layout)
+        self._ints = np.zeros(ht.N_INTS, dtype=np.int64)
+        self._floats = np.zeros(ht.N_FLOATS)
+        self._vectors = np.zeros((ht.N_VECTORS, 6))
+        self._points = np.zeros((ht.N_POINTS, 3))
+        self._frames = np.tile(np.eye(3), (ht.N_FRAMES, 1, 1))
+        self._feedback = np.zeros(FEEDBACK_SIZE)
         self._command = np.zeros(COMMAND_SIZE)
-        # replica side
-        self.pressed = False
-        self.received_tool = -1.0
-        self.held_position = np.zeros(3)
-        self.held_rotation = np.eye(3)
-        self._anchor_master = np.zeros(6)
-        self._anchor_position = np.zeros(3)
-        self._anchor_rotation = np.eye(3)
-        self.received_wrench = np.zeros(6)
-        self._twist = np.zeros(6)
-        self._feedforward = np.zeros(6)
-        self._driven_by = -(10**9)
-        self._hand_pose = np.zeros(6)
-        self._hand_rate = np.zeros(6)
-        self.drives_replica = True  # False while another source commands the arm (shared mode)
-        self._last_pose = np.zeros(6)  # the newest master pose received at the replica
-        self._tick = 0  # the last tick run
+        i, f, v = self._ints, self._floats, self._vectors
+        i[ht.H_ARM], i[ht.H_STEP_TICKS] = arm_index, 1  # a master process ticks before any step
+        i[ht.H_MASTER_CONTROL] = i[ht.H_REPLICA_CONTROL] = self.master_port.control
+        i[ht.H_MASTER_REFLECT] = i[ht.H_REPLICA_REFLECT] = self.master_port.reflect
+        mapping = config.mapping
+        f[ht.HF_DT], f[ht.HF_SCALE], f[ht.HF_MAX_TILT] = dt, mapping.position_scale, max_tilt
+        f[ht.HF_MAX_SPEED], f[ht.HF_MAX_ANGULAR_SPEED] = mapping.speed_limits.max_speed, mapping.speed_limits.max_angular_speed
+        v[ht.V_FLOW_MAP] = [mapping.position_scale] * 3 + [1.0] * 3  # the set-point's twist per master twist
+        v[ht.V_VIRTUAL_K] = mapping.virtual_force_stiffness
+        self._points[ht.P_LOW], self._points[ht.P_HIGH] = workspace.low, workspace.high
+        self._frames[ht.R_NOMINAL] = nominal_rotation
+        # views of the state, world frame
+        self.held_position = self._points[ht.P_HELD]
+        self.held_rotation = self._frames[ht.R_HELD]
+        self.received_wrench = v[ht.V_RECEIVED_WRENCH]
+        self._last_pose = v[ht.V_LAST_POSE]
+        self._tool_seen = -1.0  # the received tool command the link last looked at
+        self._powers = np.zeros(3)  # the port powers of a tick run from Python (the link writes its own)
         self.link_stale = False  # a remote master's link has gone quiet
+
+    # ------------------------------------------------------------------ packed scalars
+    @property
+    def nominal_rotation(self) -> np.ndarray:
+        return self._frames[ht.R_NOMINAL]
+
+    @property
+    def max_tilt(self) -> float:
+        return float(self._floats[ht.HF_MAX_TILT])
+
+    @property
+    def pressed(self) -> bool:
+        """The grasp as the replica last received it."""
+        return bool(self._ints[ht.H_PRESSED])
+
+    @property
+    def received_tool(self) -> float:
+        """The tool command as the replica last received it."""
+        return float(self._floats[ht.HF_RECEIVED_TOOL])
+
+    @property
+    def tool_button(self) -> float:
+        """The simulated hand's tool button this step (+1 pressed, -1 not)."""
+        return float(self._floats[ht.HF_TOOL_BUTTON])
+
+    @property
+    def drives_replica(self) -> bool:
+        """Whether the master commands its arm (False while another source does, shared mode)."""
+        return bool(self._ints[ht.H_DRIVES])
+
+    @property
+    def runs_compiled(self) -> bool:
+        """Whether the whole tick is compiled (:meth:`tick_call`): the simulated master, here."""
+        return self.config.person is None and self.config.remote is None
 
     # ------------------------------------------------------------------ episode / step
     def reset(self, tick: int, replica_position: np.ndarray, replica_rotation: np.ndarray) -> None:
-        self._tick = tick
         self.link_stale = False
         self.master.reset()
-        self._hand_from[:] = 0.0
-        self._hand_to[:] = 0.0
-        self._squeeze = False
-        self.tool_button = -1.0
-        self.pressed = False
-        self.received_tool = -1.0
+        i, f, v = self._ints, self._floats, self._vectors
+        i[ht.H_TICK], i[ht.H_SQUEEZE], i[ht.H_PRESSED], i[ht.H_STALE], i[ht.H_RAN_EARLY] = tick, 0, 0, 0, 0
+        i[ht.H_DRIVEN_BY], i[ht.H_DRIVES] = tick - 1, 1
+        f[ht.HF_TOOL_BUTTON] = f[ht.HF_RECEIVED_TOOL] = self._tool_seen = -1.0
+        for row in (ht.V_HAND_FROM, ht.V_HAND_TO, ht.V_TWIST, ht.V_FEEDFORWARD, ht.V_RECEIVED_WRENCH, ht.V_LAST_POSE):
+            v[row] = 0.0
         self.held_position[:] = replica_position
         self.held_rotation[:] = replica_rotation
-        self._twist[:] = 0.0
-        self._feedforward[:] = 0.0
-        self._driven_by = tick - 1
         self.master_port.reset()
         self.replica_port.reset()
         self._fill_command()
         self.command_channel.reset(self._command, tick)
         self.feedback_channel.reset(np.zeros(FEEDBACK_SIZE), tick)
-        self.received_wrench[:] = 0.0
-        self.drives_replica = True
-        self._last_pose[:] = 0.0
 
     def take_over(self, position: np.ndarray, rotation: np.ndarray) -> None:
         """The master starts to command the replica arm, which is at the set-point
@@ -226,154 +242,136 @@ class HapticTeleoperation:
         there, so the set-point moves on from where the other source left it."""
         self.held_position[:] = position
         self.held_rotation[:] = rotation
-        self._anchor_master[:] = self._last_pose
-        self._anchor_position[:] = position
-        self._anchor_rotation[:] = rotation
-        self._twist[:] = 0.0
-        self._feedforward[:] = 0.0
-        self.drives_replica = True
+        self._vectors[ht.V_ANCHOR_MASTER] = self._last_pose
+        self._points[ht.P_ANCHOR] = position
+        self._frames[ht.R_ANCHOR] = rotation
+        self._vectors[[ht.V_TWIST, ht.V_FEEDFORWARD]] = 0.0
+        self._ints[ht.H_DRIVES] = 1
 
     def hand_over(self) -> None:
         """Another source commands the replica arm from now on; the master keeps running
         (the hand, the device and the channel) and its set-point is no longer applied."""
-        self.drives_replica = False
-        self._twist[:] = 0.0
-        self._feedforward[:] = 0.0
+        self._ints[ht.H_DRIVES] = 0
+        self._vectors[[ht.V_TWIST, ht.V_FEEDFORWARD]] = 0.0
 
     def begin_step(self, action: np.ndarray, tick: int, n_ticks: int, np_random: np.random.Generator) -> None:
         """Take the operator's action for this step: ``[hand position (3), hand rotation
         (3), grasp, tool]`` in [-1, 1]; the hand target is reached at the step's end."""
         a = np.clip(action, -1.0, 1.0)
-        self._hand_from[:] = self._hand_to
-        self._hand_to[:] = a[:6] * self._reach
-        self._squeeze = bool(a[6] > 0.0)
-        self.tool_button = float(a[7])
-        self._step_start = tick
-        self._step_ticks = n_ticks
-        self._hand_rate[:] = (self._hand_to - self._hand_from) / (n_ticks * self.dt)
+        v = self._vectors
+        v[ht.V_HAND_FROM] = v[ht.V_HAND_TO]
+        v[ht.V_HAND_TO] = a[:6] * self._reach
+        v[ht.V_HAND_RATE] = (v[ht.V_HAND_TO] - v[ht.V_HAND_FROM]) / (n_ticks * self.dt)
+        self._ints[ht.H_SQUEEZE] = a[6] > 0.0
+        self._floats[ht.HF_TOOL_BUTTON] = a[7]
+        self._ints[ht.H_TICK], self._ints[ht.H_STEP_START], self._ints[ht.H_STEP_TICKS] = tick, tick, n_ticks
         self.command_channel.begin_step(n_ticks, np_random)
         self.feedback_channel.begin_step(n_ticks, np_random)
 
     # ------------------------------------------------------------------ tick
     def tick(self, tick: int, replica_wrench: np.ndarray, reference: TaskReference) -> None:
         """One tick: feedback channel, master dynamics (its port's passivity controller
-        first), command channel, replica reference. With a remote master the master's
-        half runs in its process and the link carries both directions."""
-        self._tick = tick
-        self._feedback[:6] = replica_wrench
-        self.replica_port.transmit(self._feedback[6:])
-        self.feedback_channel.send_if_due(tick, self._feedback)
-        received = self.feedback_channel.receive(tick)
+        first), command channel, replica reference. ``replica_wrench`` (n_arms, 6) holds the
+        arms' F/T readings (N, N m, world). With a remote master the master's half runs in
+        its process and the link carries both directions."""
+        self._ints[ht.H_TICK] = tick
+        if self.runs_compiled:
+            ht.coupling_tick(*self._tick_arguments(replica_wrench, reference.packed, self._powers))
+            return
+        wrench = replica_wrench[self.arm_index]
+        fb = self.feedback_channel.arrays
+        ht.feedback_half(self._ints, self._feedback, self.replica_port.side, wrench, *fb.send_receive, fb.held)
         remote = self.config.remote
         if remote is None:
-            self.command_channel.send_if_due(tick, self.master_tick(tick, received))
+            self.command_channel.send_if_due(tick, self.master_tick(tick, fb.held))
         else:
-            remote.send(received)
+            remote.send(fb.held)
             remote.poll()
             self.link_stale = remote.stale
+            self._ints[ht.H_STALE] = self.link_stale
             if not self.link_stale:
                 self.command_channel.send_if_due(tick, remote.held)
-        self._replica_tick(tick, replica_wrench, reference)
+        cmd = self.command_channel.arrays
+        ht.replica_half(
+            self._ints, self._floats, self._vectors, self._points, self._frames, self.replica_port.side, wrench,
+            cmd.ints, cmd.slots, cmd.payloads, cmd.held,
+        )  # fmt: skip
+        ht.write_reference(self._ints, self._vectors, self._points, self._frames, reference.packed)
+        self._ints[ht.H_TICK] = tick + 1
 
     def master_tick(self, tick: int, feedback: np.ndarray) -> np.ndarray:
         """The master's half of a tick: take the received ``feedback`` payload (the
         replica's wrench and channel energies), advance the master and its port's
         passivity controller, and return the command payload to send. A master process
         (``telecoop.station``) runs this alone."""
-        self.received_wrench = feedback[:6]
-        self.master_port.receive(feedback[6:])
-        alpha = min(1.0, (tick - self._step_start + 1) / self._step_ticks)
-        np.multiply(alpha, self._hand_to - self._hand_from, out=self._hand_pose)
-        self._hand_pose += self._hand_from
+        self._ints[ht.H_TICK] = tick
         m = self.master
+        if isinstance(m, HapticDevice):
+            ht.simulated_master(
+                self._ints, self._floats, self._vectors, self.master_port.side, feedback, self._command, *m.tick_arrays
+            )  # fmt: skip
+            return self._command
         # the ports carry the position channel: while the grasp is released the handle
         # commands a force (eq. 7), which is not theirs
         position_mode = m.grasp_pressed
-        self._twist_at_tick[:] = m.velocity
-        self._rendered[:] = self.received_wrench
-        if position_mode:
-            master_port_step(self.master_port.side, self._rendered, self._flow_map, self._twist_at_tick, self.dt, self.master_port.control)
-        m.tick(self._hand_pose, self._hand_rate, self._squeeze, self._rendered)
-        if position_mode:
-            master_port_account(self.master_port.side, m.feedback_wrench, m.feedback_gain, self._flow_map, self._twist_at_tick, self.dt)
-        self._fill_command()
+        v = self._vectors
+        ht.master_before(self._ints, self._floats, v, self.master_port.side, feedback, m.velocity, position_mode)
+        m.tick(v[ht.V_HAND_POSE], v[ht.V_HAND_RATE], bool(self._ints[ht.H_SQUEEZE]), v[ht.V_RENDERED])
+        self._fill_command(position_mode)
         return self._command
 
-    def _replica_tick(self, tick: int, replica_wrench: np.ndarray, reference: TaskReference) -> None:
-        """The replica's half: the newest command the channel delivers sets the reference."""
-        command = self.command_channel.receive(tick)
-        self.replica_port.receive(command[14:])
-        if self.command_channel.held_since != self._driven_by:  # a newer master state arrived
-            elapsed = (self.command_channel.held_since - self._driven_by) * self.dt
-            self._driven_by = self.command_channel.held_since
-            self._update_setpoint(command, elapsed, replica_wrench)
-        if self.link_stale:  # the master is gone: hold the set-point, push nothing
-            self._twist[:] = 0.0
-            self._feedforward[:] = 0.0
-        if self.drives_replica:
-            i = self.arm_index
-            reference.position[i] = self.held_position
-            reference.rotation[i] = self.held_rotation
-            reference.twist[i] = self._twist
-            reference.wrench[i] = self._feedforward
-
-    def _fill_command(self) -> None:
+    def _fill_command(self, position_mode: bool = False) -> None:
+        """The command payload from the master as it is now (its port's account first, in
+        ``position_mode``)."""
         m = self.master
-        self._command[0:6] = m.pose
-        self._command[6:12] = m.velocity
-        self._command[12] = 1.0 if m.grasp_pressed else 0.0
-        self._command[13] = m.tool if isinstance(m, PersonAtDevice) else self.tool_button
-        self.master_port.transmit(self._command[14:])
+        tool = m.tool if isinstance(m, PersonAtDevice) else self.tool_button
+        ht.master_after(
+            self._ints, self._floats, self._vectors, self.master_port.side, self._command, m.pose, m.velocity,
+            m.grasp_pressed, tool, m.feedback_wrench, m.feedback_gain, position_mode,
+        )  # fmt: skip
 
-    def _update_setpoint(self, command: np.ndarray, elapsed: float, replica_wrench: np.ndarray) -> None:
-        """The replica's set-point from a received master state (paper eqs. 6 and 7);
-        ``elapsed`` (s) since the previous one bounds the set-point's move, and its port's
-        passivity controller may make it yield along the measured ``replica_wrench``."""
-        pose, velocity = command[0:6], command[6:12]
-        pressed = command[12] > 0.5
-        self.received_tool = float(command[13])
-        self._last_pose[:] = pose
-        if not self.drives_replica:
-            self.pressed = pressed
-            return
-        if pressed and not self.pressed:  # clutch in: anchor master and replica here
-            self._anchor_master[:] = pose
-            self._anchor_position[:] = self.held_position
-            self._anchor_rotation[:] = self.held_rotation
-        self.pressed = pressed
-        if pressed:
-            start_position, start_rotation = self.held_position.copy(), self.held_rotation.copy()
-            # stay in the arm's workspace box, widened to the anchor (an arm that starts
-            # outside the box is not yanked into it; it only cannot move further out)
-            candidate = self._anchor_position + self._scale * (pose[:3] - self._anchor_master[:3])
-            low = np.minimum(self.workspace.low, self._anchor_position)
-            high = np.maximum(self.workspace.high, self._anchor_position)
-            move = np.clip(candidate, low, high) - self.held_position
-            reach = self._limits.max_speed * elapsed
-            distance = float(np.linalg.norm(move))
-            self.held_position += move if distance <= reach else move * (reach / distance)
-            relative = rotvec_to_matrix(pose[3:]) @ rotvec_to_matrix(self._anchor_master[3:]).T
-            turn = orientation_error(relative @ self._anchor_rotation, self.held_rotation)
-            reach = self._limits.max_angular_speed * elapsed
-            angle = float(np.linalg.norm(turn))
-            if angle > reach:
-                turn *= reach / angle
-            # within the via-points' tilt range of the nominal orientation, widened to the
-            # anchor's (as the workspace box): clutching lets the master ratchet the
-            # replica's orientation without bound, into the wrist's limits
-            bound = max(self.max_tilt, float(np.linalg.norm(orientation_error(self._anchor_rotation, self.nominal_rotation))))
-            self.held_rotation[:] = clip_tilt(rotvec_to_matrix(turn) @ self.held_rotation, self.nominal_rotation, bound)
-            self._step[:3] = self.held_position - start_position
-            self._step[3:] = orientation_error(self.held_rotation, start_rotation)
-            if replica_port_step(self.replica_port.side, replica_wrench, self._step, self.replica_port.control):
-                self.held_position[:] = start_position + self._step[:3]
-                self.held_rotation[:] = rotvec_to_matrix(self._step[3:]) @ start_rotation
-            self._twist[:3] = self._scale * velocity[:3]
-            self._twist[3:] = velocity[3:]
-            self._feedforward[:] = 0.0
-        else:
-            self._twist[:] = 0.0
-            np.multiply(self._virtual_k, pose, out=self._feedforward)
+    def _tick_arguments(self, replica_wrench: np.ndarray, reference: np.ndarray, powers: np.ndarray) -> tuple:
+        assert isinstance(self.master, HapticDevice)
+        fb, cmd = self.feedback_channel.arrays, self.command_channel.arrays
+        return (
+            self._ints, self._floats, self._vectors, self._points, self._frames, self._feedback, self._command,
+            self.master_port.side, self.replica_port.side, *fb.send_receive, fb.held, *cmd.send_receive, cmd.held,
+            *self.master.tick_arrays, replica_wrench, reference, powers,
+        )  # fmt: skip
+
+    # ------------------------------------------------------------------ compiled ticks
+    def tick_call(self, replica_wrench: np.ndarray, reference: TaskReference, powers: np.ndarray) -> KernelCall:
+        """The compiled loop's call for the step begun last (:meth:`begin_step` may grow the
+        channels' rings): :func:`~telecoop_envs.teleop.haptic_tick.coupling_tick` with
+        ``replica_wrench`` (n_arms, 6, the F/T readings), ``reference`` and the port
+        ``powers`` (3, W)."""
+        return KernelCall(ht.coupling_tick, self._tick_arguments(replica_wrench, reference.packed, powers))
+
+    def tool_change_ticks(self, end: int) -> list[int]:
+        """The ticks before ``end`` at which the tool command the replica holds changes,
+        from the packets in flight and this step's (all carrying the step's tool button),
+        for the step begun last; changes nothing."""
+        channel = self.command_channel
+        first = int(self._ints[ht.H_TICK])
+        sends = channel.planned_sends(first, end)
+        payload = np.full(COMMAND_SIZE, np.nan)
+        payload[CMD_TOOL] = self.tool_button
+        planned = [(s + t, s, payload) for s, t in zip(sends, channel.planned_arrivals(len(sends)), strict=True) if t is not None]
+        packets = sorted([*channel.in_flight_before(end), *(p for p in planned if p[0] < end)], key=lambda p: p[:2])
+        return value_change_ticks(packets, channel.held_since, self.received_tool, CMD_TOOL)
+
+    def run_tick_early(self, replica_wrench: np.ndarray, reference: TaskReference, powers: np.ndarray) -> None:
+        """Run this tick's coupling work now, from Python (a tool command arrives: its effect
+        on the task is Python's); the compiled call of the same tick then only writes the
+        reference."""
+        ht.coupling_tick(*self._tick_arguments(replica_wrench, reference.packed, powers))
+        self._ints[ht.H_RAN_EARLY] = 1
+
+    def take_tool_change(self) -> bool:
+        """Whether the received tool command changed since the last call."""
+        changed = self.received_tool != self._tool_seen
+        self._tool_seen = self.received_tool
+        return changed
 
     # ------------------------------------------------------------------ readouts
     @property
@@ -406,13 +404,11 @@ class HapticTeleoperation:
         fed-back wrench ``K_A F_FB`` on the handle); each ``-(its wrench on the handle) .
         v_master``."""
         master = self.master
-        out[0] = -(master.hand_wrench @ master.velocity)
-        out[1] = -(master.she_wrench @ master.velocity)
-        out[2] = -(master.feedback_wrench @ master.velocity)
+        ht.port_powers(master.hand_wrench, master.she_wrench, master.feedback_wrench, master.velocity, out)
 
     def info(self) -> dict[str, Any]:
         """The master's state for the env's ``info["master"]``."""
-        m = self.master
+        m, last_tick = self.master, int(self._ints[ht.H_TICK]) - 1
         return {
             "pose": (m.pose if self.config.remote is None else self._last_pose).copy(),  # a remote master's: as received
             "motor_wrench": m.motor_wrench.copy(),
@@ -424,8 +420,8 @@ class HapticTeleoperation:
             "link_stale": self.link_stale,
             # how old, at the last tick, the master state the replica follows and the wrench
             # the master renders are (s): the channel's delay as measured, not as configured
-            "command_age_s": (self._tick - self.command_channel.held_since) * self.dt,
-            "feedback_age_s": (self._tick - self.feedback_channel.held_since) * self.dt,
+            "command_age_s": (last_tick - self.command_channel.held_since) * self.dt,
+            "feedback_age_s": (last_tick - self.feedback_channel.held_since) * self.dt,
             "channel_ports": {"master": self.master_port.report(), "replica": self.replica_port.report()},
             "equivalent_action": self.equivalent_action(),
         }

@@ -22,6 +22,7 @@ the robots), SI units.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -271,6 +272,25 @@ def device_tick(
     _grasp_tick(state, squeeze, params, scalars)
 
 
+@kernel
+def grasp_is_pressed(state: np.ndarray, params: np.ndarray) -> bool:
+    """The grasp DoF is squeezed past half its travel."""
+    return state[ROW_POSITION, GRASP] < 0.5 * params[DOF_LIMIT_HIGH, GRASP]
+
+
+@kernel
+def held_device_tick(
+    state: np.ndarray, hand_target: np.ndarray, hand_pose: np.ndarray, hand_rate: np.ndarray, squeeze: bool,
+    replica_wrench: np.ndarray, params: np.ndarray, scalars: np.ndarray, she_axis: np.ndarray, she_continuous: bool,
+    she_passive: bool, she_state: np.ndarray, out: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`device_tick` with the hand's target set to ``hand_pose`` (6) and ``hand_rate`` (6)."""
+    for i in range(6):
+        hand_target[ROW_POSITION, i] = hand_pose[i]
+        hand_target[ROW_VELOCITY, i] = hand_rate[i]
+    device_tick(state, hand_target, squeeze, replica_wrench, params, scalars, she_axis, she_continuous, she_passive, she_state, out)
+
+
 class HapticDevice:
     """State and 1 kHz dynamics of the handle, its grasp DoF and the hand holding it.
 
@@ -342,7 +362,7 @@ class HapticDevice:
     @property
     def grasp_pressed(self) -> bool:
         """The grasp DoF is squeezed past half its travel."""
-        return bool(self._state[ROW_POSITION, GRASP] < 0.5 * self.device.grasp_travel)
+        return bool(grasp_is_pressed(self._state, self._params))
 
     def tick(self, hand_pose: np.ndarray, hand_velocity: np.ndarray, squeeze: bool, replica_wrench: np.ndarray) -> None:
         """Advance one tick.
@@ -354,6 +374,15 @@ class HapticDevice:
             replica_wrench: the replica's measured wrench as received through the channel
                 (6, world = device axes), N and N m.
         """
-        self._hand_target[ROW_POSITION] = hand_pose
-        self._hand_target[ROW_VELOCITY] = hand_velocity
-        device_tick(self._state, self._hand_target, squeeze, replica_wrench, self._params, self._scalars, *self.she.arrays, self._wrenches)
+        axis, continuous, passive, she_state = self.she.arrays
+        held_device_tick(
+            self._state, self._hand_target, hand_pose, hand_velocity, squeeze, replica_wrench, self._params, self._scalars,
+            axis, continuous, passive, she_state, self._wrenches,
+        )  # fmt: skip
+
+    @property
+    def tick_arrays(self) -> tuple[Any, ...]:
+        """The device's arrays as :func:`~telecoop_envs.teleop.haptic_tick.simulated_master`
+        takes them: the state, the hand target, the parameters, scalars, FIC_SHE's arrays
+        and the wrench outputs."""
+        return (self._state, self._hand_target, self._params, self._scalars, *self.she.arrays, self._wrenches)

@@ -40,6 +40,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from controllers.kernel_call import KernelCall
 from controllers.params import ImpedanceRange
 from controllers.state import TaskReference
 from controllers.trajectory import ViaPointTrajectory
@@ -48,7 +49,7 @@ from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_coupling import ENERGY_PORTS, HAPTIC_ARM_ACTION_SIZE, HapticConfig, HapticTeleoperation
 from telecoop_envs.teleop.impedance_actions import ImpedanceActionMap
 from telecoop_envs.teleop.operator_view import HapticView, OperatorView
-from telecoop_envs.teleop.tick_events import command_apply_ticks, feedback_samples_seen
+from telecoop_envs.teleop.tick_events import feedback_samples_seen, value_change_ticks
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, ViaPointActionMap, WorkspaceBounds
 
 ACTION_MODES = ("via_point", "via_point_impedance", "haptic", "shared")
@@ -136,6 +137,8 @@ class OperatorLink:
         self._feedback_plan: collections.deque[tuple[int, bool]] = collections.deque()  # (sample tick, seen)
         self._placeholder_sends: set[int] = set()
         self._placeholder = np.full(observation_size, np.nan)
+        self._tool_events: set[int] = set()  # this compiled step's ticks where the master's tool command arrives
+        self._tick_arrays: tuple[np.ndarray, np.ndarray] = (np.zeros((len(arm_names), 6)), np.zeros(3))  # tick_calls'
 
     # ------------------------------------------------------------------ what the link owns
     def observation_fields(self) -> list[ObservationField]:
@@ -238,11 +241,15 @@ class OperatorLink:
             self._take_commands(tick, time)
         reference = self.trajectory.evaluate(time)
         if self.haptic is not None:
-            tool = self.haptic.received_tool
-            self.haptic.tick(tick, replica_wrench[self.haptic.arm_index], reference)
-            if self.haptic.received_tool != tool and self.haptic.drives_replica:
-                self._set_tool(self.haptic.arm_index, self.haptic.received_tool)
+            self.haptic.tick(tick, replica_wrench, reference)
+            self._apply_tool_change()
         return reference
+
+    def _apply_tool_change(self) -> None:
+        """A tool command that reached the master's arm this tick takes effect on the replica."""
+        assert self.haptic is not None
+        if self.haptic.take_tool_change() and self.haptic.drives_replica:
+            self._set_tool(self.haptic.arm_index, self.haptic.received_tool)
 
     @property
     def has_feedback(self) -> bool:
@@ -272,20 +279,35 @@ class OperatorLink:
     # ------------------------------------------------------------------ compiled ticks
     @property
     def runs_compiled(self) -> bool:
-        """Whether the env's ticks may run compiled: the link has work at a few planned
-        ticks only (:meth:`plan_compiled_step`), which a master's per-tick work rules out."""
-        return self.haptic is None
+        """Whether the env's ticks may run compiled: the link has work in Python at a few
+        planned ticks only (:meth:`plan_compiled_step`) and its per-tick work, if any, is
+        compiled (:meth:`tick_calls`: the simulated master's; a person's device or a remote
+        master is read in Python every tick)."""
+        return self.haptic is None or self.haptic.runs_compiled
+
+    def tick_calls(self, replica_wrench: np.ndarray, powers: np.ndarray) -> list[KernelCall]:
+        """The link's compiled work of a tick, after the paths (for the step begun last):
+        the haptic coupling's (its set-point into the references), given the arms' F/T
+        readings ``replica_wrench`` (n_arms, 6) and the array of its port ``powers`` (W,
+        :meth:`energy_ports`); none without a master."""
+        if self.haptic is None:
+            return []
+        self._tick_arrays = (replica_wrench, powers)
+        return [self.haptic.tick_call(replica_wrench, self.trajectory.reference, powers)]
 
     def plan_compiled_step(self, tick: int, n_ticks: int) -> list[int]:
         """Prepare a step whose ticks run compiled (after :meth:`begin_step`): send the
-        step's command packets, and plan its feedback samples. Returns the ticks, ascending,
-        that need :meth:`event_tick` (:mod:`telecoop_envs.teleop.tick_events`)."""
+        step's command packets, and plan its feedback samples and the master's tool
+        changes. Returns the ticks, ascending, that need :meth:`event_tick`
+        (:mod:`telecoop_envs.teleop.tick_events`)."""
         end = tick + n_ticks
         events: set[int] = set()
+        self._tool_events = set() if self.haptic is None else set(self.haptic.tool_change_ticks(end))
+        events.update(self._tool_events)
         if self._commands is not None:
             self._commands.send_planned(self._commands.planned_sends(tick, end), self._payload)
             packets = self._commands.in_flight_before(end)
-            events.update(command_apply_ticks(packets, self._commands.held_since, self._applied_step))
+            events.update(value_change_ticks(packets, self._commands.held_since, self._applied_step, 0))
         self._feedback_plan.clear()
         if self._feedback is not None:
             sends = self._feedback.planned_sends(tick, end + 1)  # with the step end's own sample
@@ -296,10 +318,17 @@ class OperatorLink:
 
     def event_tick(self, tick: int, time: float, replica_observation: Callable[[], np.ndarray]) -> None:
         """A planned tick's work, after ``mj_step1``: the feedback sample, then the command
-        that arrives, as the Python loop does them."""
+        that arrives, then a tool command reaching the master's arm (the tick's coupling
+        runs here, the compiled tick then only writes its set-point), as the Python loop
+        does them."""
         self._send_planned_feedback(tick + 1, replica_observation, tick)
         if self._commands is not None:
             self._take_commands(tick, time)
+        if tick in self._tool_events:
+            assert self.haptic is not None
+            replica_wrench, powers = self._tick_arrays
+            self.haptic.run_tick_early(replica_wrench, self.trajectory.reference, powers)
+            self._apply_tool_change()
 
     def _take_commands(self, tick: int, time: float) -> None:
         """What the command channel holds at ``tick``: a new action becomes via-points at
@@ -317,6 +346,8 @@ class OperatorLink:
         self._send_planned_feedback(end, None, None)
         if self._commands is not None and self._commands.receive(end - 1)[0] != self._applied_step:
             raise RuntimeError(f"a command arrived by tick {end - 1} that the step's plan missed")
+        if self.haptic is not None and self.haptic.take_tool_change():
+            raise RuntimeError(f"a tool command reached the master's arm by tick {end - 1} that the step's plan missed")
 
     def _send_planned_feedback(self, before: int, replica_observation: Callable[[], np.ndarray] | None, now: int | None) -> None:
         """Send the planned feedback samples of ticks before ``before``: the one of tick

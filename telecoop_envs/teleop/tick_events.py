@@ -4,7 +4,7 @@ In the via-point modes a delayed channel does Python work at few ticks of a step
 compiled loop (``tick_loop="compiled"``) stops only there:
 
 - **a command arrives that carries a new action**: the replica decodes it into via-points
-  (:func:`command_apply_ticks`). The step's command packets all carry the step's action,
+  (:func:`value_change_ticks` of the step number). The step's command packets all carry the step's action,
   so they are sent at the step's start, each tagged with its own sample tick: the channel
   then holds what sending them tick by tick would hold whenever it is read.
 - **a feedback sample the operator will see**: the operator reads the feedback channel
@@ -16,7 +16,14 @@ compiled loop (``tick_loop="compiled"``) stops only there:
   Python loop. Packets of later steps are not known yet: they can only overtake more, so
   the seen set is a superset of what the operator ends up seeing.
 
-Both are worked out at the step's start from the channel's state and the step's loss and
+With the simulated haptic master (haptic and shared modes) the master, both haptic
+channel directions and the replica's set-point run compiled every tick
+(:mod:`telecoop_envs.teleop.haptic_tick`); the loop stops where the tool command the
+replica holds changes (:func:`value_change_ticks` of the tool entry: the step's packets
+all carry the step's tool button), because what the tool does to the task is Python's
+(:meth:`~telecoop_envs.core.env.TeleCoopEnv.after_tool_command`).
+
+All are worked out at the step's start from the channel's state and the step's loss and
 jitter draws (:class:`telecoop_envs.teleop.channel.DelayChannel`), so the packets, draws
 and what the operator sees are those of the Python loop, bit for bit.
 """
@@ -28,17 +35,17 @@ from collections.abc import Sequence
 import numpy as np
 
 
-def command_apply_ticks(packets: Sequence[tuple[int, int, np.ndarray]], held_since: int, applied_step: float) -> list[int]:
-    """The ticks at which the replica, reading the command channel every tick, gets a new
-    action: ``packets`` are ``(arrival tick, send tick, payload)`` in arrival order (the
-    payload's entry 0 is the action's step number), ``held_since`` the send tick of what the
-    receiver holds and ``applied_step`` the step number of the action applied now."""
+def value_change_ticks(packets: Sequence[tuple[int, int, np.ndarray]], held_since: int, value: float, entry: int) -> list[int]:
+    """The ticks at which entry ``entry`` of what the receiver holds, reading the channel
+    every tick, changes from ``value`` (the via-point command's step number: a new action;
+    the haptic command's tool): ``packets`` are ``(arrival tick, send tick, payload)`` in
+    arrival order and ``held_since`` the send tick of what the receiver holds."""
     ticks: list[int] = []
     for arrival, sent, payload in packets:
         if sent > held_since:  # a late, older packet never overwrites a newer one
             held_since = sent
-            if payload[0] != applied_step:
-                applied_step = float(payload[0])
+            if payload[entry] != value:
+                value = float(payload[entry])
                 if not ticks or ticks[-1] != arrival:
                     ticks.append(arrival)
     return ticks

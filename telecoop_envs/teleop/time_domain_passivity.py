@@ -171,6 +171,26 @@ def reflect_surplus(side: np.ndarray, reserve: float) -> None:
             side[SIDE_REFLECTED, p] += amount
 
 
+@kernel
+def port_transmit(side: np.ndarray, reflect: bool, out: np.ndarray) -> None:
+    """Reflect the surplus margin (with ``reflect``), then write what the side transmits
+    into ``out`` (ENERGY_PAYLOAD,), J: ``E_in`` per port, then the reflected energy per port."""
+    if reflect:
+        reflect_surplus(side, REFLECTION_RESERVE)
+    for p in range(N_PORTS):
+        out[p] = side[SIDE_IN, p]
+        out[N_PORTS + p] = side[SIDE_REFLECTED, p]
+
+
+@kernel
+def port_receive(side: np.ndarray, transmitted: np.ndarray) -> None:
+    """The other side's transmitted energies (ENERGY_PAYLOAD,) as they arrived: its
+    ``E_in``, then its reflected energy, per port."""
+    for p in range(N_PORTS):
+        side[SIDE_RECEIVED_IN, p] = transmitted[p]
+        side[SIDE_RECEIVED_REFLECTED, p] = transmitted[N_PORTS + p]
+
+
 class PortObserver:
     """One side's passivity observer (and, with ``control``, controller) over the
     translation and rotation ports: packed state ``side`` (N_SIDE_ROWS, 2), J. With
@@ -183,8 +203,6 @@ class PortObserver:
         self.control = control
         self.reflect = reflect
         self.side = np.zeros((N_SIDE_ROWS, N_PORTS))
-        self._transmitted = self.side[SIDE_IN : SIDE_REFLECTED + 1].reshape(ENERGY_PAYLOAD)  # views
-        self._received = self.side[SIDE_RECEIVED_IN : SIDE_RECEIVED_REFLECTED + 1].reshape(ENERGY_PAYLOAD)
 
     @classmethod
     def for_mode(cls, passivity: str) -> PortObserver:
@@ -199,14 +217,12 @@ class PortObserver:
         transmits into ``out`` (ENERGY_PAYLOAD,), J: ``E_in`` per port, then the reflected
         energy per port (both non-decreasing, so a lost or late packet errs on the safe
         side). Once per tick, before the side's packet is sampled."""
-        if self.reflect:
-            reflect_surplus(self.side, REFLECTION_RESERVE)
-        out[:] = self._transmitted
+        port_transmit(self.side, self.reflect, out)
 
     def receive(self, transmitted: np.ndarray) -> None:
         """The other side's transmitted energies (ENERGY_PAYLOAD,) as they arrived (held
         while no packet arrives): its ``E_in``, then its reflected energy, per port."""
-        self._received[:] = transmitted
+        port_receive(self.side, transmitted)
 
     @property
     def margin(self) -> np.ndarray:

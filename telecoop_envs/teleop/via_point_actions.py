@@ -81,16 +81,6 @@ def clip_rotvec(rotvec: np.ndarray, max_norm: float) -> np.ndarray:
     return rotvec if norm <= max_norm else rotvec * (max_norm / norm)
 
 
-def clip_tilt(rotation: np.ndarray, nominal: np.ndarray, max_tilt: float) -> np.ndarray:
-    """``rotation`` (3x3) turned back, if needed, to within ``max_tilt`` (rad) of ``nominal``:
-    the orientations a set-point may ask of an arm (beyond them the wrist folds to its
-    limits or through a singularity)."""
-    offset = orientation_error(rotation, nominal)
-    if float(np.linalg.norm(offset)) <= max_tilt:
-        return rotation
-    return rotvec_to_matrix(clip_rotvec(offset, max_tilt)) @ nominal
-
-
 class ViaPointActionMap:
     """Decodes (and, for scripted operators, encodes) normalised via-point actions."""
 
