@@ -164,11 +164,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         joint_friction: the Panda's identified joint friction (Gaz et al. 2019) on every arm
             joint: False (frictionless joints), True (the published values) or a
             :class:`telecoop_envs.physics.JointFrictionParams`.
-        tick_loop: "compiled" (each step's ticks as one compiled call into MuJoCo's C step
-            functions that releases the GIL, stopping only at a delayed channel's few ticks
-            with Python work: the via-point modes) or "python" (the reference loop, which
-            returns to Python every tick; the haptic and shared modes, whose master works
-            every tick, always run in it). Both give bit-equal rollouts.
+        tick_loop: "compiled" (each step's ticks, the simulated haptic master's included, as
+            one compiled call into MuJoCo's C step functions that releases the GIL, stopping
+            only at a delayed channel's few ticks with Python work) or "python" (the
+            reference loop, which returns to Python every tick; a person's device or a
+            remote master, read in Python every tick, always run in it). Both give
+            bit-equal rollouts.
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
@@ -592,8 +593,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     @property
     def _compiled_ticks(self) -> bool:
-        """Whether the step's ticks run compiled (``tick_loop="compiled"`` and a link
-        without per-tick work: the via-point modes)."""
+        """Whether the step's ticks run compiled (``tick_loop="compiled"`` and a link whose
+        per-tick work is compiled: all but a person's device or a remote master)."""
         return self.tick_loop == "compiled" and self.link.runs_compiled
 
     def _run_compiled_ticks(self, n_ticks: int, work: TickWork) -> None:
