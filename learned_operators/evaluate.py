@@ -4,6 +4,7 @@ with and without channel delay.
     python -m learned_operators.evaluate --env TeleCoop/ViaPointReach-v0 \
         --operators scripted random reach-fic [runs/my_run ...] \
         [--controllers fic ic] [--delays 0 0.25 1] [--episodes 5] \
+        [--env-kwargs '{"action_mode": "haptic", "frame_skip": 10}'] \
         [--backend serial|process|ray --workers 2 --ray-address auto] [--out results] [--name NAME]
 
 An operator is ``scripted`` (the env's scripted operator), ``random`` (uniform actions from
@@ -31,6 +32,7 @@ Writes ``<out>/<name>.json`` (the command that made it inside) and ``<out>/<name
 from __future__ import annotations
 
 import argparse
+import json
 import pathlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -254,19 +256,27 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--controllers", nargs="+", default=["fic", "ic"], choices=CONTROLLERS)
     parser.add_argument("--delays", nargs="+", type=float, default=[0.0, 0.25, 1.0], help="one-way channel delays, s")
     parser.add_argument("--episodes", type=int, default=5, help=f"episodes per cell (seeds {REPORT_SEED}...)")
+    example = '{"action_mode": "haptic", "frame_skip": 10}'
+    parser.add_argument("--env-kwargs", type=json.loads, default={}, help=f"more gym.make arguments as JSON, e.g. '{example}'")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
     parser.add_argument("--name", default=None, help="file name (default: evaluation_<env>)")
     add_parallel_arguments(parser)
     args = parser.parse_args(argv)
     where = parallelism(args, parser)
     try:
-        summary = evaluate(args.env, args.operators, controllers=args.controllers, delays=args.delays, episodes=args.episodes, where=where)
+        if not isinstance(args.env_kwargs, dict):
+            raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
+        summary = evaluate(
+            args.env, args.operators, controllers=args.controllers, delays=args.delays, episodes=args.episodes, where=where,
+            env_kwargs=args.env_kwargs,
+        )  # fmt: skip
     except ValueError as exc:
         parser.error(str(exc))
     name = args.name or "evaluation_" + args.env.split("/")[-1].split("-")[0].lower()
     command = (
         f"python -m learned_operators.evaluate --env {args.env} --operators {' '.join(args.operators)} --controllers "
         f"{' '.join(args.controllers)} --delays {' '.join(f'{d:g}' for d in args.delays)} --episodes {args.episodes}"
+        + (f" --env-kwargs '{json.dumps(args.env_kwargs)}'" if args.env_kwargs else "")
     )
     seeds = {"report": f"{REPORT_SEED}-{REPORT_SEED + args.episodes - 1}", "checkpoint_selection": f"{SELECTION_SEED}..."}
     path = write_json(args.out, name, {"env_id": args.env, "seeds": seeds, "cells": summary}, command)

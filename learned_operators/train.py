@@ -42,7 +42,7 @@ from learned_operators.evaluate import play
 from learned_operators.policy_input import PolicyInputWrapper
 from learned_operators.policy_operator import PolicyOperator, algorithm_class
 from learned_operators.seeds import SELECTION_SEED
-from scripted_operators.registry import SCRIPTED_OPERATORS
+from scripted_operators.registry import scripted_operators_for
 from telecoop_envs.teleop.operator_view import Operator
 
 
@@ -273,8 +273,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"saved {out}")
     success, mean = score(config.env_id, config.env_kwargs, lambda env: PolicyOperator.load(out, env), config.eval_episodes)
     print(f"learned operator: success {success:.2f}, mean return {mean:.2f} over {config.eval_episodes} episodes")
-    if config.env_id in SCRIPTED_OPERATORS and config.env_kwargs.get("action_mode", "via_point") == "via_point":
-        success, mean = score(config.env_id, config.env_kwargs, SCRIPTED_OPERATORS[config.env_id], config.eval_episodes)
+    scripted = scripted_operators_for(config.env_kwargs.get("action_mode", "via_point"))
+    if config.env_id in scripted:
+        success, mean = score(config.env_id, config.env_kwargs, scripted[config.env_id], config.eval_episodes)
         print(f"scripted operator: success {success:.2f}, mean return {mean:.2f}")
 
 

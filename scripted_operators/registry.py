@@ -1,5 +1,6 @@
-"""Which scripted operator drives which registered env (via-point action mode), and every
-scripted operator by name (for configs that name one, e.g. a training run's demonstrator)."""
+"""Which scripted operator drives which registered env (in the via-point modes, and in
+haptic mode where the env has a scripted human at the master), and every scripted
+operator by name (for configs that name one, e.g. a training run's demonstrator)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ import gymnasium as gym
 from scripted_operators.carry_operator import CarryOperator
 from scripted_operators.drilling_operator import DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator
+from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
+from scripted_operators.station import operator_view
 from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
 from telecoop_envs.teleop.operator_view import Operator
 
@@ -24,11 +27,31 @@ SCRIPTED_OPERATORS: dict[str, Callable[[gym.Env], Operator]] = {
 }
 
 
+# The scripted human at the master (action_mode="haptic"), per env.
+HAPTIC_SCRIPTED_OPERATORS: dict[str, Callable[[gym.Env], Operator]] = {
+    "TeleCoop/DrillWood-v0": HapticDrillingOperator,
+    "TeleCoop/DrillPLA-v0": HapticDrillingOperator,
+    "TeleCoop/DrillCarton-v0": HapticDrillingOperator,
+}
+
+
+def scripted_operators_for(action_mode: str) -> dict[str, Callable[[gym.Env], Operator]]:
+    """The scripted operators, by env id, of an action mode: the haptic humans in haptic
+    mode, the via-point operators in the via-point modes, none in shared mode (its action
+    is a via-point operator's and a master's together, composed by the caller)."""
+    if action_mode == "shared":
+        return {}
+    return HAPTIC_SCRIPTED_OPERATORS if action_mode == "haptic" else SCRIPTED_OPERATORS
+
+
 def scripted_operator(env_id: str, env: gym.Env) -> Operator:
-    """The scripted operator of ``env_id`` driving ``env`` (ValueError where none exists)."""
-    if env_id not in SCRIPTED_OPERATORS:
-        raise ValueError(f"no scripted operator for {env_id!r}; those with one: {sorted(SCRIPTED_OPERATORS)}")
-    return SCRIPTED_OPERATORS[env_id](env)
+    """The scripted operator of ``env_id`` driving ``env`` in its action mode (ValueError
+    where none exists)."""
+    mode = operator_view(env).action_mode
+    table = scripted_operators_for(mode)
+    if env_id not in table:
+        raise ValueError(f"no scripted operator for {env_id!r} in action_mode={mode!r}; those with one: {sorted(table)}")
+    return table[env_id](env)
 
 
 # Every scripted operator class by a name a config can hold; each takes the env first,
@@ -39,6 +62,7 @@ OPERATORS_BY_NAME: dict[str, Callable[..., Operator]] = {
     "drilling": DrillingOperator,
     "guided_drill": GuidedDrillOperator,
     "carry": CarryOperator,
+    "haptic_drilling": HapticDrillingOperator,
 }
 
 

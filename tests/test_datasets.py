@@ -105,7 +105,7 @@ def test_a_dataset_with_other_spaces_than_the_run_is_refused() -> None:
     via-point env a run uses."""
     record_dataset("TeleCoop/DrillWood-v0", "random", 1, max_episode_steps=2, env_kwargs={"action_mode": "haptic"})
     load_dataset_for("telecoop/drillwood/random-v0", "TeleCoop/DrillWood-v0")  # against its own kwargs: fine
-    with pytest.raises(ValueError, match=r"observation_space Box\(-inf, inf, \(108,\).*has Box\(-inf, inf, \(88,\)"):
+    with pytest.raises(ValueError, match=r"observation_space Box\(-inf, inf, \(114,\).*has Box\(-inf, inf, \(88,\)"):
         load_dataset_for("telecoop/drillwood/random-v0", "TeleCoop/DrillWood-v0", {})
 
 

@@ -433,6 +433,9 @@ class HapticTeleoperation:
             ObservationField("master/velocity", 6, "master handle velocity, m/s and rad/s"),
             ObservationField("master/grasp", 2, "grasp opening (m) and pressed (1) or released (0)"),
             ObservationField("master/motor_wrench", 6, "wrench the master's motors apply to the hand (F_M), N and N m"),
+            ObservationField(
+                "master/feedback_wrench", 6, "the fed-back share of F_M: K_A times the replica's wrench as received, N and N m"
+            ),
         ]
 
     def observation(self) -> dict[str, np.ndarray]:
@@ -443,4 +446,5 @@ class HapticTeleoperation:
             "master/velocity": m.velocity,
             "master/grasp": np.array([m.grasp, 1.0 if m.grasp_pressed else 0.0]),
             "master/motor_wrench": m.motor_wrench,
+            "master/feedback_wrench": m.feedback_wrench,
         }

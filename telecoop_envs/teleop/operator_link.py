@@ -187,6 +187,7 @@ class OperatorLink:
             channel=self.channel,
             haptic=haptic,
             task=task,
+            action_mode=self.action_mode,
         )
 
     # ------------------------------------------------------------------ episode

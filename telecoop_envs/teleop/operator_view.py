@@ -49,8 +49,10 @@ class OperatorView:
             orientations are rotation vectors from it.
         step_time: time per env step (per action), s.
         channel: the channel's nominal quality (delay, jitter, bandwidth, loss).
-        haptic: the haptic station (haptic mode), else None.
+        haptic: the haptic station (haptic and shared modes), else None.
         task: the task's facts for its operator (a task-specific frozen dataclass), or None.
+        action_mode: the env's action mode ("via_point", "via_point_impedance", "haptic"
+            or "shared"): which station the operator sits at.
     """
 
     observation_layout: ObservationLayout
@@ -60,6 +62,7 @@ class OperatorView:
     channel: ChannelConfig
     haptic: HapticView | None
     task: Any
+    action_mode: str
 
 
 class Operator(Protocol):
