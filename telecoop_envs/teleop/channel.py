@@ -320,6 +320,11 @@ class DelayChannel:
         rows = rows[np.lexsort((sent[rows], arrival[rows]))]
         return [(int(arrival[r]), int(sent[r]), a.payloads[r]) for r in rows]
 
+    def all_in_flight_carry(self, entry: int, value: float) -> bool:
+        """Whether entry ``entry`` of every packet newer than the held one equals ``value``."""
+        a = self.arrays
+        return bool(np.all(a.payloads[a.slots[:, SLOT_SENT] > a.ints[I_HELD_SENT], entry] == value))
+
     def receive(self, tick: int) -> np.ndarray:
         """What the receiver holds at ``tick``: the newest packet that has arrived by then.
 

@@ -352,6 +352,8 @@ class HapticTeleoperation:
         from the packets in flight and this step's (all carrying the step's tool button),
         for the step begun last; changes nothing."""
         channel = self.command_channel
+        if self.tool_button == self.received_tool and channel.all_in_flight_carry(CMD_TOOL, self.received_tool):
+            return []  # every packet that can arrive carries the tool command held now
         first = int(self._ints[ht.H_TICK])
         sends = channel.planned_sends(first, end)
         payload = np.full(COMMAND_SIZE, np.nan)
