@@ -137,7 +137,8 @@ class TrainConfig:
             return chosen
         n_envs = int(self.hyperparams.get("n_envs", 1))
         modes = {self.worker_env_kwargs(rank).get("action_mode", "via_point") for rank in range(n_envs)}
-        return "subproc" if modes & set(MASTER_ACTION_MODES) else "threaded"  # a master's ticks hold the GIL
+        # a master mode's step (10 ticks at 100 Hz) is mostly per-step Python, which holds the GIL
+        return "subproc" if modes & set(MASTER_ACTION_MODES) else "threaded"
 
     def worker_env_kwargs(self, rank: int) -> dict[str, Any]:
         """The kwargs of training env ``rank``: ``env_kwargs`` with its variant's."""

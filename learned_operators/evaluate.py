@@ -20,7 +20,9 @@ sees them), each episode one task of the chosen backend
 Reported per cell, with the standard deviation over episodes: the return, the success
 rate (``info["is_success"]`` at the episode's end), the episode length, divergences, and
 the task's metrics (:data:`TASK_METRICS`: ViaPointReach's mean distance to the targets;
-the drilling envs' hole error, depth and mean thrust; the carrying envs' return error).
+the drilling envs' hole error, depth and mean thrust; the carrying envs' return error and
+drops, HumanHeldDrill's brick displacement under the push and after the slip, BoxLoading's
+loaded tracking error and largest inclination).
 Each cell keeps its per-episode returns by seed; when ``scripted`` is evaluated too, every
 other cell gets ``return_minus_scripted``: its return minus the scripted operator's on the
 same seed, same controller and delay (mean, standard deviation, standard error). Seeds
@@ -70,7 +72,17 @@ _DRILLING: dict[str, Metric] = {
     "hole_depth_mm": lambda infos: 1e3 * float(infos[-1]["hole_depth"]),
     "mean_thrust_N": _mean_thrust,
 }
-_CARRYING: dict[str, Metric] = {"return_error_mm": lambda infos: 1e3 * float(infos[-1]["return_error"])}
+
+
+def _loaded_tracking_error_mm(infos: list[dict[str, Any]]) -> float:
+    errors = infos[-1]["tracking_error_loaded"]
+    return 1e3 * float(errors["worse"]["mean"]) if errors["steps"] else float("nan")
+
+
+_CARRYING: dict[str, Metric] = {
+    "return_error_mm": lambda infos: 1e3 * float(infos[-1]["return_error"]),
+    "dropped": lambda infos: float(infos[-1]["dropped"]),
+}
 # Per env: metric name -> its value from the episode's infos (one per step).
 TASK_METRICS: dict[str, dict[str, Metric]] = {
     "TeleCoop/ViaPointReach-v0": {"target_error_mm": _mean_target_error_mm},
@@ -78,8 +90,16 @@ TASK_METRICS: dict[str, dict[str, Metric]] = {
     "TeleCoop/DrillPLA-v0": _DRILLING,
     "TeleCoop/DrillCarton-v0": _DRILLING,
     "TeleCoop/GuidedDrill-v0": _DRILLING,
-    "TeleCoop/HumanHeldDrill-v0": _CARRYING,
-    "TeleCoop/BoxLoading-v0": _CARRYING,
+    "TeleCoop/HumanHeldDrill-v0": {
+        **_CARRYING,
+        "push_displacement_mm": lambda infos: 1e3 * float(infos[-1]["coworker"]["push_displacement"]),  # the brick under the push
+        "slip_rise_mm": lambda infos: 1e3 * float(infos[-1]["coworker"]["slip_rise"]),  # and after the slip
+    },
+    "TeleCoop/BoxLoading-v0": {
+        **_CARRYING,
+        "loaded_tracking_error_mm": _loaded_tracking_error_mm,  # the worse arm's, mean while loaded
+        "max_tilt_deg": lambda infos: float(np.degrees(max(i["object_tilt"] for i in infos))),  # the box's inclination
+    },
 }
 
 
@@ -165,8 +185,9 @@ def _cell_key(operator: str, controller: str, delay: float) -> str:
 
 def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
     """Per cell (``operator/controller/delay``): return, success rate, length and metrics
-    with their spread over episodes; divergences counted; the returns by seed; and, when
-    the scripted operator ran the same cell's seeds, the paired ``return_minus_scripted``."""
+    with their spread over episodes; divergences counted; the returns and metrics by seed;
+    and, when the scripted operator ran the same cell's seeds, the paired
+    ``return_minus_scripted`` and ``metrics_minus_scripted``."""
     cells: dict[str, list[EpisodeResult]] = {}
     for r in sorted(results, key=lambda r: r.seed):
         cells.setdefault(_cell_key(r.operator, r.controller, r.delay), []).append(r)
@@ -179,6 +200,7 @@ def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
             "length": _spread([float(r.length) for r in runs]), "diverged": sum(r.diverged for r in runs),
             "metrics": {m: _spread([r.metrics.get(m, float("nan")) for r in runs]) for m in metric_names},
             "returns_by_seed": {str(r.seed): r.episode_return for r in runs},
+            "metrics_by_seed": {m: {str(r.seed): r.metrics.get(m, float("nan")) for r in runs} for m in metric_names},
         }  # fmt: skip
     for cell in summary.values():
         scripted = summary.get(_cell_key("scripted", cell["controller"], cell["delay_s"]))
@@ -186,12 +208,22 @@ def summarise(results: list[EpisodeResult]) -> dict[str, Any]:
             continue
         if scripted["returns_by_seed"].keys() == cell["returns_by_seed"].keys():
             cell["return_minus_scripted"] = _paired_difference(cell["returns_by_seed"], scripted["returns_by_seed"])
+            cell["metrics_minus_scripted"] = {
+                m: _paired_difference(by_seed, scripted["metrics_by_seed"][m])
+                for m, by_seed in cell["metrics_by_seed"].items()
+                if m in scripted["metrics_by_seed"]
+            }
     return summary
 
 
-def _paired_difference(returns: dict[str, float], baseline: dict[str, float]) -> dict[str, float]:
-    """Mean, standard deviation and standard error of ``returns - baseline`` seed by seed."""
-    d = np.array([returns[seed] - baseline[seed] for seed in returns], dtype=np.float64)
+def _paired_difference(values: dict[str, float], baseline: dict[str, float]) -> dict[str, float]:
+    """Mean, standard deviation and standard error of ``values - baseline`` seed by seed,
+    over the seeds where both are finite (a metric is NaN where the episode had none of
+    it, e.g. no hole); ``n`` says how many."""
+    d = np.array([values[seed] - baseline[seed] for seed in values], dtype=np.float64)
+    d = d[np.isfinite(d)]
+    if d.size == 0:
+        return {"mean": float("nan"), "std": float("nan"), "standard_error": float("nan"), "n": 0}
     std = float(d.std(ddof=1)) if d.size > 1 else float("nan")
     return {"mean": float(d.mean()), "std": std, "standard_error": std / float(np.sqrt(d.size)), "n": int(d.size)}
 
@@ -285,6 +317,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         metrics = ", ".join(f"{m} {v['mean']:.2f}" for m, v in cell["metrics"].items())
         paired = cell.get("return_minus_scripted")
         versus = f"  minus scripted {paired['mean']:+.3f} (s.e. {paired['standard_error']:.3f})" if paired else ""
+        for m, d in cell.get("metrics_minus_scripted", {}).items():
+            versus += f", {m} {d['mean']:+.2f} ({d['standard_error']:.2f})"
         print(f"{key:36s} return {cell['return']['mean']:8.2f} +- {cell['return']['std']:6.2f}{versus}  "
               f"success {cell['success_rate']:.2f}  diverged {cell['diverged']}  {metrics}")  # fmt: skip
     print(f"wrote {path}")

@@ -14,8 +14,9 @@ at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize
 same selection seeds 1000..., with the normalisation of that moment; the tables report on 3000...), ``evaluations.json``,
 ``pretraining.json`` (with ``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
 the train extra). Several envs run in threads of this process
-(:mod:`learned_operators.threaded_vec_env`) where their ticks run compiled (the via-point
-modes), else in subprocesses (``SubprocVecEnv``); ``vec_env`` picks either. A progress bar shows the ETA when ``tqdm`` and ``rich``
+(:mod:`learned_operators.threaded_vec_env`) in the via-point modes, whose steps are mostly
+compiled ticks that release the GIL, and in subprocesses (``SubprocVecEnv``) in the haptic
+and shared modes, whose 100 Hz steps are mostly Python; ``vec_env`` picks either. A progress bar shows the ETA when ``tqdm`` and ``rich``
 are installed. At the end the learned operator's mean return is printed next to the
 scripted operator's (when the env has one).
 """

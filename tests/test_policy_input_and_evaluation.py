@@ -152,6 +152,31 @@ def test_a_residual_run_reloads_with_its_env_and_needs_it(tmp_path: pathlib.Path
 @needs_sb3
 @pytest.mark.parametrize("name", shipped_policies())
 def test_every_shipped_policy_loads_and_runs_an_episode(name: str) -> None:
-    env_id = TrainConfig.load(MODELS_FOLDER / name / "config.json").env_id
-    result = run_episode(env_id, {}, name, "fic", 0.0, 1000)
+    """On its env in its action mode (the training's env kwargs, an episode of at most
+    6 s: a haptic episode at 100 Hz steps is 60 s long)."""
+    config = TrainConfig.load(MODELS_FOLDER / name / "config.json")
+    kwargs = {k: v for k, v in config.env_kwargs.items() if k not in ("controller", "delay", "max_episode_steps")}
+    steps = 600 if kwargs.get("action_mode") == "haptic" else None
+    result = run_episode(config.env_id, {**kwargs, "max_episode_steps": steps}, name, "fic", 0.0, 1000)
     assert not result.diverged and result.length > 0 and np.isfinite(result.episode_return)
+
+
+@needs_sb3
+def test_the_haptic_policy_feels_the_fed_back_wrench_and_moves_the_master() -> None:
+    """``drill-wood-haptic-fic`` acts at the operator's seat of the paper: its action is the
+    hand's on the master (the master's arm's set-point moves only through the channel), and
+    what it sees includes the wrench fed back to the master."""
+    env = gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", frame_skip=10, delay=0.1, max_episode_steps=50)
+    task = unwrap(env, TeleCoopEnv)
+    operator = PolicyOperator.load("drill-wood-haptic-fic", env)
+    layout = task.observation_layout
+    seen = set(operator.policy_input.indices.tolist())
+    feedback = layout.slices["master/feedback_wrench"]
+    assert set(range(feedback.start, feedback.stop)) <= seen
+    haptic = task.link.haptic
+    observation, _ = env.reset(seed=0)
+    held = haptic.held_position.copy()
+    action = operator.act(observation)
+    env.step(action)
+    np.testing.assert_allclose(haptic.hand_target, np.clip(action[:6], -1.0, 1.0) * haptic.hand_reach)
+    np.testing.assert_array_equal(haptic.held_position, held)  # 10 ms in: the master's state is still on its way (0.1 s)

@@ -182,17 +182,8 @@ class HapticTeleoperation:
         self._last_pose = v[ht.V_LAST_POSE]
         self._tool_seen = -1.0  # the received tool command the link last looked at
         self._powers = np.zeros(3)  # the port powers of a tick run from Python (the link writes its own)
-        self.link_stale = False  # a remote master's link has gone quiet
 
     # ------------------------------------------------------------------ packed scalars
-    @property
-    def nominal_rotation(self) -> np.ndarray:
-        return self._frames[ht.R_NOMINAL]
-
-    @property
-    def max_tilt(self) -> float:
-        return float(self._floats[ht.HF_MAX_TILT])
-
     @property
     def pressed(self) -> bool:
         """The grasp as the replica last received it."""
@@ -214,13 +205,17 @@ class HapticTeleoperation:
         return bool(self._ints[ht.H_DRIVES])
 
     @property
+    def link_stale(self) -> bool:
+        """A remote master's link has gone quiet: the replica holds its set-point."""
+        return bool(self._ints[ht.H_STALE])
+
+    @property
     def runs_compiled(self) -> bool:
         """Whether the whole tick is compiled (:meth:`tick_call`): the simulated master, here."""
         return self.config.person is None and self.config.remote is None
 
     # ------------------------------------------------------------------ episode / step
     def reset(self, tick: int, replica_position: np.ndarray, replica_rotation: np.ndarray) -> None:
-        self.link_stale = False
         self.master.reset()
         i, f, v = self._ints, self._floats, self._vectors
         i[ht.H_TICK], i[ht.H_SQUEEZE], i[ht.H_PRESSED], i[ht.H_STALE], i[ht.H_RAN_EARLY] = tick, 0, 0, 0, 0
@@ -287,8 +282,7 @@ class HapticTeleoperation:
         else:
             remote.send(fb.held)
             remote.poll()
-            self.link_stale = remote.stale
-            self._ints[ht.H_STALE] = self.link_stale
+            self._ints[ht.H_STALE] = remote.stale
             if not self.link_stale:
                 self.command_channel.send_if_due(tick, remote.held)
         cmd = self.command_channel.arrays
@@ -376,6 +370,12 @@ class HapticTeleoperation:
         return changed
 
     # ------------------------------------------------------------------ readouts
+    @property
+    def hand_target(self) -> np.ndarray:
+        """(6,) the simulated hand's target at the step's end, from the step's action:
+        position (m) and rotation vector (rad), device frame."""
+        return self._vectors[ht.V_HAND_TO].copy()
+
     @property
     def hand_reach(self) -> np.ndarray:
         """Hand target per action unit (6): m in translation, rad in rotation (device frame)."""

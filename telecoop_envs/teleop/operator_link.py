@@ -138,7 +138,7 @@ class OperatorLink:
         self._placeholder_sends: set[int] = set()
         self._placeholder = np.full(observation_size, np.nan)
         self._tool_events: set[int] = set()  # this compiled step's ticks where the master's tool command arrives
-        self._tick_arrays: tuple[np.ndarray, np.ndarray] = (np.zeros((len(arm_names), 6)), np.zeros(3))  # tick_calls'
+        self._tick_arrays: tuple[np.ndarray, np.ndarray] | None = None  # what tick_calls was given: F/T readings, port powers
 
     # ------------------------------------------------------------------ what the link owns
     def observation_fields(self) -> list[ObservationField]:
@@ -326,7 +326,7 @@ class OperatorLink:
         if self._commands is not None:
             self._take_commands(tick, time)
         if tick in self._tool_events:
-            assert self.haptic is not None
+            assert self.haptic is not None and self._tick_arrays is not None
             replica_wrench, powers = self._tick_arrays
             self.haptic.run_tick_early(replica_wrench, self.trajectory.reference, powers)
             self._apply_tool_change()
