@@ -169,11 +169,13 @@ def test_the_haptic_policy_feels_the_fed_back_wrench_and_moves_the_master() -> N
     env = gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", frame_skip=10, delay=0.1, max_episode_steps=50)
     task = unwrap(env, TeleCoopEnv)
     operator = PolicyOperator.load("drill-wood-haptic-fic", env)
-    layout = task.observation_layout
-    seen = set(operator.policy_input.indices.tolist())
+    layout, policy_input = task.observation_layout, operator.policy_input
+    assert policy_input is not None
+    seen = set(policy_input.indices.tolist())
     feedback = layout.slices["master/feedback_wrench"]
     assert set(range(feedback.start, feedback.stop)) <= seen
     haptic = task.link.haptic
+    assert haptic is not None
     observation, _ = env.reset(seed=0)
     held = haptic.held_position.copy()
     action = operator.act(observation)
