@@ -162,23 +162,31 @@ def test_every_shipped_policy_loads_and_runs_an_episode(name: str) -> None:
 
 
 @needs_sb3
-def test_the_haptic_policy_feels_the_fed_back_wrench_and_moves_the_master() -> None:
-    """``drill-wood-haptic-fic`` acts at the operator's seat of the paper: its action is the
-    hand's on the master (the master's arm's set-point moves only through the channel), and
-    what it sees includes the wrench fed back to the master."""
-    env = gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", frame_skip=10, delay=0.1, max_episode_steps=50)
+def test_a_haptic_policy_feels_the_fed_back_wrench_and_moves_the_master(tmp_path: pathlib.Path) -> None:
+    """A policy trained in haptic mode acts at the operator's seat of the paper: a residual
+    on the scripted human's hand action at 100 Hz (the master's arm's set-point moves only
+    through the channel), seeing the wrench fed back to the master."""
+    env_id = "TeleCoop/DrillWood-v0"
+    env_kwargs: dict[str, Any] = {"controller": "fic", "action_mode": "haptic", "frame_skip": 10, "delay": 0.1, "max_episode_steps": 40}
+    hyperparams = default_hyperparams(env_id, "ppo") | {
+        "n_envs": 1, "n_timesteps": 64, "n_steps": 32, "batch_size": 32, "residual_scale": 0.005,
+        "exclude_observations": ["*/setpoint_*"],
+    }  # fmt: skip
+    run = train(TrainConfig(env_id, "ppo", env_kwargs, hyperparams, seed=0, eval_freq=10**9, eval_episodes=1), tmp_path, progress=False)
+    env = gym.make(env_id, **env_kwargs)
     task = unwrap(env, TeleCoopEnv)
-    operator = PolicyOperator.load("drill-wood-haptic-fic", env)
+    operator = PolicyOperator.load(run, env)
     layout, policy_input = task.observation_layout, operator.policy_input
     assert policy_input is not None
-    seen = set(policy_input.indices.tolist())
     feedback = layout.slices["master/feedback_wrench"]
-    assert set(range(feedback.start, feedback.stop)) <= seen
+    assert set(range(feedback.start, feedback.stop)) <= set(policy_input.indices.tolist())
     haptic = task.link.haptic
     assert haptic is not None
     observation, _ = env.reset(seed=0)
     held = haptic.held_position.copy()
-    action = operator.act(observation)
-    env.step(action)
-    np.testing.assert_allclose(haptic.hand_target, np.clip(action[:6], -1.0, 1.0) * haptic.hand_reach)
-    np.testing.assert_array_equal(haptic.held_position, held)  # 10 ms in: the master's state is still on its way (0.1 s)
+    for _ in range(5):  # the grasp pressed, the hand moving; the master's state 0.1 s on its way
+        action = operator.act(observation)
+        observation, *_ = env.step(action)
+        np.testing.assert_allclose(haptic.hand_target, np.clip(action[:6], -1.0, 1.0) * haptic.hand_reach)
+        np.testing.assert_array_equal(haptic.held_position, held)
+    env.close()
