@@ -458,8 +458,7 @@ def throughput_tables(record: dict[str, Any]) -> Sequence[Table]:
     ]
 
 
-def _paired(cell: dict[str, Any]) -> str:
-    d = cell.get("return_minus_scripted")
+def _paired(d: dict[str, Any] | None) -> str:
     return "-" if d is None else f"{d['mean']:+.2f} (s.e. {_f(d['standard_error'], 2)})"
 
 
@@ -467,14 +466,22 @@ def _evaluation_tables(record: dict[str, Any]) -> Sequence[Table]:
     columns = [("return", "return", 1), ("paired", "minus scripted, same seeds", 0)]
     columns += [("success_rate", "success rate", 2), ("diverged", "diverged", 0)]
     metrics = sorted({m for cell in record["cells"].values() for m in cell.get("metrics", {})})
-    rows = {name: {**cell, **cell.get("metrics", {}), "paired": _paired(cell)} for name, cell in record["cells"].items()}
+    paired_metrics = sorted({m for cell in record["cells"].values() for m in cell.get("metrics_minus_scripted", {})})
+    rows = {
+        name: {
+            **cell, **cell.get("metrics", {}), "paired": _paired(cell.get("return_minus_scripted")),
+            **{f"{m} paired": _paired(cell.get("metrics_minus_scripted", {}).get(m)) for m in paired_metrics},
+        }
+        for name, cell in record["cells"].items()
+    }  # fmt: skip
+    columns += [(m, m, 2) for m in metrics] + [(f"{m} paired", f"{m} minus scripted", 0) for m in paired_metrics]
     seeds = record.get("seeds")
     said = (
         f"seeds {seeds['report']}; checkpoints chosen on {seeds['checkpoint_selection']}"
         if seeds
         else "seeds 1000..., the checkpoints' selection seeds too"  # files before 0.14.0
     )
-    return [metric_table(rows, [*columns, *((m, m, 2) for m in metrics)], f"operator / controller / delay (s); {said}")]
+    return [metric_table(rows, columns, f"operator / controller / delay (s); {said}")]
 
 
 def _reach_probes_tables(record: dict[str, Any]) -> Sequence[Table]:
@@ -556,6 +563,15 @@ MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
         "Learned against scripted operators: ViaPointReach", _evaluation_tables, "evaluation_viapointreach.png"
     ),
     "evaluation_drillwood": _named("Learned against scripted operators: DrillWood", _evaluation_tables, "evaluation_drillwood.png"),
+    "evaluation_boxloading": _named("Learned against scripted operators: BoxLoading", _evaluation_tables, "evaluation_boxloading.png"),
+    "evaluation_guideddrill": _named(
+        "Learned against scripted operators: GuidedDrill (a residual not shipped)", _evaluation_tables, "evaluation_guideddrill.png"
+    ),
+    "evaluation_humanhelddrill": _named(
+        "Learned against scripted operators: HumanHeldDrill (the residual's starting checkpoint)",
+        _evaluation_tables,
+        "evaluation_humanhelddrill.png",
+    ),
     "reach_learning_probes": _named("What a learner faces on ViaPointReach (probes of the scripted operator)", _reach_probes_tables),
     "rl_card": rl_card_section,
     "speed": speed_tables,

@@ -41,6 +41,18 @@ def test_make_vec_steps_in_threads_with_the_sync_results(autoreset_mode: Autores
             np.testing.assert_array_equal(a, b)
 
 
+def test_a_master_mode_steps_in_sync_unless_workers_are_asked_for() -> None:
+    """At 100 Hz a haptic step is mostly Python: threads would cost more than they overlap."""
+    kwargs: dict[str, Any] = {"num_envs": 2, "action_mode": "haptic", "frame_skip": 10, "max_episode_steps": 3}
+    plain, threaded = gym.make_vec("TeleCoop/DrillWood-v0", **kwargs), gym.make_vec("TeleCoop/DrillWood-v0", workers=2, **kwargs)
+    assert type(plain) is gym.vector.SyncVectorEnv and isinstance(threaded, ThreadedVectorEnv)
+    for a, b in zip(_vector_rollout(plain, 4), _vector_rollout(threaded, 4), strict=True):
+        if isinstance(a, str):
+            assert a == b
+        else:
+            np.testing.assert_array_equal(a, b)
+
+
 def test_the_threaded_spec_stays_json() -> None:
     spec = gym.spec(ENV_ID)
     assert json.loads(spec.to_json())["vector_entry_point"] == spec.vector_entry_point

@@ -5,8 +5,12 @@ Each TeleCoop env runs the ticks of a step as one compiled call that releases th
 the envs' physics and controllers in parallel, without the processes, pickling and pipes
 of ``AsyncVectorEnv`` or SB3's ``SubprocVecEnv``. What holds the GIL (the action decode,
 observation, reward and info of each step, and every tick of a step that runs the Python
-loop: a delayed channel or the haptic master) runs one env at a time, so the speed-up is
+loop: a person's device or a remote master) runs one env at a time, so the speed-up is
 the share of a step spent in the compiled ticks (``benchmarks.throughput`` measures it).
+In the haptic and shared modes a step is 10 ticks at 100 Hz and mostly Python, and
+handing steps to threads costs more than it overlaps (measured on haptic DrillWood: two
+envs on threads stepped slower than one after the other), so there
+``gymnasium.make_vec`` gives Gymnasium's ``SyncVectorEnv`` unless ``workers`` is given.
 
 :class:`ThreadedVectorEnv` is Gymnasium's ``SyncVectorEnv`` with the envs' ``step`` and
 ``reset`` run on a thread pool: the same envs, seeds and autoreset, so the same results
@@ -30,6 +34,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import concatenate, iterate
+
+from telecoop_envs.teleop.operator_link import MASTER_ACTION_MODES
 
 StepResult = tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]
 T = TypeVar("T")
@@ -158,12 +164,16 @@ class ThreadedVectorEnv(SyncVectorEnv):
 def make_threaded_vector_env(
     env_id: str, num_envs: int = 1, *, workers: int | None = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
     **kwargs: Any,
-) -> ThreadedVectorEnv:  # fmt: skip
+) -> SyncVectorEnv:  # fmt: skip
     """``num_envs`` envs of ``env_id`` (each ``gymnasium.make(env_id, **kwargs)``) in a
-    :class:`ThreadedVectorEnv`; the TeleCoop envs' ``vector_entry_point``."""
+    :class:`ThreadedVectorEnv`, or, in the haptic and shared modes without ``workers``, in
+    a ``SyncVectorEnv`` (see the module docstring); the TeleCoop envs' ``vector_entry_point``."""
     if not (isinstance(num_envs, int) and num_envs >= 1):
         raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
-    return ThreadedVectorEnv([lambda: gym.make(env_id, **kwargs) for _ in range(num_envs)], workers=workers, autoreset_mode=autoreset_mode)
+    makers = [lambda: gym.make(env_id, **kwargs) for _ in range(num_envs)]
+    if workers is None and kwargs.get("action_mode") in MASTER_ACTION_MODES:
+        return SyncVectorEnv(makers, autoreset_mode=autoreset_mode)
+    return ThreadedVectorEnv(makers, workers=workers, autoreset_mode=autoreset_mode)
 
 
 def vector_entry_point(env_id: str) -> str:
@@ -176,7 +186,7 @@ def _attribute(env_id: str) -> str:
     return env_id.replace("/", "__").replace("-", "_")
 
 
-def __getattr__(name: str) -> Callable[..., ThreadedVectorEnv]:
+def __getattr__(name: str) -> Callable[..., SyncVectorEnv]:
     """The vector env creator of the registered env that :func:`vector_entry_point` names ``name``."""
     for env_id in gym.registry:
         if _attribute(env_id) == name:
