@@ -228,9 +228,13 @@ class ChannelArrays:
             where = self.slots[kept, SLOT_SENT] % capacity
             slots[where], payloads[where] = self.slots[kept], self.payloads[kept]
             self.slots, self.payloads = slots, payloads
-        draws = int(math.ceil(n_ticks / self.floats[F_PERIOD])) + 1
+        draws = self.draws_per_step(n_ticks)
         if draws > self.draws.shape[1]:
             self.draws = np.zeros((N_DRAW_ROWS, draws))
+
+    def draws_per_step(self, n_ticks: int) -> int:
+        """The loss and jitter draws a step of ``n_ticks`` makes: one per send it can have."""
+        return int(math.ceil(n_ticks / self.floats[F_PERIOD])) + 1
 
 
 class DelayChannel:
@@ -257,7 +261,7 @@ class DelayChannel:
         """Draw the loss and jitter of every packet this step can send (at most one per tick)."""
         a = self.arrays
         a.fit_step(n_ticks)
-        n = int(math.ceil(n_ticks / a.floats[F_PERIOD])) + 1
+        n = a.draws_per_step(n_ticks)
         if self.config.loss > 0.0:
             a.draws[DRAW_LOSS, :n] = np_random.random(n)
         if a.floats[F_JITTER] > 0.0:
