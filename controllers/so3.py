@@ -147,6 +147,12 @@ def skew_series_apply(e: np.ndarray, y: np.ndarray, first: float, second: float,
 
 
 @kernel
+def norm3(v: np.ndarray) -> float:
+    """The Euclidean norm of a 3-vector (a rotation vector's angle, rad)."""
+    return np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
+@kernel
 def matmul3_into(A: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
     """``out = A B`` for 3x3 matrices (``out`` may not alias ``A`` or ``B``); a fixed order of
     operations, the same on every CPU (no BLAS)."""
@@ -162,7 +168,7 @@ def clip_tilt_into(rotation: np.ndarray, nominal: np.ndarray, max_tilt: float, o
     (beyond them the wrist folds to its limits or through a singularity)."""
     offset = np.empty(3)
     orientation_error_into(rotation, nominal, offset)
-    norm = np.sqrt(offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2])
+    norm = norm3(offset)
     if norm <= max_tilt:
         out[:, :] = rotation
         return

@@ -13,7 +13,7 @@ import tomllib
 
 import telecoop_envs
 from learned_operators.demonstrations import DemonstrationConfig
-from telecoop_envs.teleop.operator_link import MASTER_ACTION_MODES
+from telecoop_envs.core.threaded_vector_env import threads_pay_off
 
 ALGORITHMS = ("ppo", "sac")
 VEC_ENV_NAMES = ("auto", "subproc", "threaded")  # how several training envs run (learned_operators.train.VEC_ENVS)
@@ -45,8 +45,9 @@ class TrainConfig:
             from ``hyperparams.toml``): ``n_envs``, ``vec_env`` (how several envs run:
             "threaded", threads of this process, :mod:`learned_operators.threaded_vec_env`;
             "subproc", SB3's ``SubprocVecEnv``, one process each; "auto", the default:
-            threads where every env's ticks run compiled (the via-point modes), processes
-            otherwise; the same results either way), ``n_timesteps``, ``normalize``, and what
+            threads in the via-point modes, processes in the haptic and shared modes
+            (:func:`telecoop_envs.core.threaded_vector_env.threads_pay_off`); the same
+            results either way), ``n_timesteps``, ``normalize``, and what
             the policy sees and does (:mod:`learned_operators.policy_input`):
             ``exclude_observations`` (field patterns it does not see) and
             ``residual_scale`` (> 0: it corrects the scripted operator's action by up to
@@ -137,8 +138,7 @@ class TrainConfig:
             return chosen
         n_envs = int(self.hyperparams.get("n_envs", 1))
         modes = {self.worker_env_kwargs(rank).get("action_mode", "via_point") for rank in range(n_envs)}
-        # a master mode's step (10 ticks at 100 Hz) is mostly per-step Python, which holds the GIL
-        return "subproc" if modes & set(MASTER_ACTION_MODES) else "threaded"
+        return "threaded" if all(map(threads_pay_off, modes)) else "subproc"
 
     def worker_env_kwargs(self, rank: int) -> dict[str, Any]:
         """The kwargs of training env ``rank``: ``env_kwargs`` with its variant's."""

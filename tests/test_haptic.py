@@ -57,7 +57,7 @@ def test_a_replica_wrench_step_reaches_the_master_exactly_delay_later(delay: flo
         if k % 100 == 0:
             teleop.begin_step(np.zeros(8), k, 100, rng)
         wrench = np.array([0.0, 0.0, 10.0 if k >= step_at else 0.0, 0.0, 0.0, 0.0])
-        teleop.tick(k, wrench[None], reference)
+        teleop.tick(k, wrench[None], reference, np.zeros(3))
         seen.append(teleop.received_wrench[2])
     received = np.array(seen)
     assert np.all(received[: step_at + d] == 0.0) and np.all(received[step_at + d :] == 10.0)

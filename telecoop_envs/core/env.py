@@ -622,7 +622,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         m, d = self.model, self.data
         link = self.link
         before_physics, after_physics = work.before, work.after
-        direct, feedback, link_ports = link.passes_through, link.has_feedback, bool(link.energy_ports())
+        direct, feedback = link.passes_through, link.has_feedback
         link_power = self.passivity.external_power
         wrench = self.flange_sensors.wrench  # F/T sensors as the last physics tick left them
         clock = self._clock
@@ -633,11 +633,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                 link.send_feedback(tick, self._replica_flat_observation())
             if direct:  # the paths are evaluated in before_physics, at this time
                 clock[0] = d.time
-            else:  # the references, into trajectory.reference
-                link.reference(tick, d.time, wrench)
+            else:  # the references, into trajectory.reference, and the master's port powers
+                link.reference(tick, d.time, wrench, link_power)
             before_physics()  # (paths), tool Jacobians, both controllers, tick models
-            if link_ports:
-                link.write_port_powers(link_power)
             mujoco.mj_step2(m, d)
             # this step's F/T wrench, read once into flange_sensors.wrench: the observer's
             # (its velocities, the new ones, move each port over the tick, q' = q + dt v')

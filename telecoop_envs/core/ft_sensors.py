@@ -67,19 +67,17 @@ class FlangeWrenchSensors:
     def measure(self) -> np.ndarray:
         """The wrench (n_arms, 6) from the current sensor data, in a buffer of its own
         (read it, do not keep it: the next call overwrites it)."""
-        self._call(self._measured)
+        _flange_wrench_kernel(*self._arguments(self._measured))
         return self._measured
 
     def refresh(self) -> None:
         """Update the loop's ``wrench`` from the current sensor data (after the state is set)."""
-        self._call(self.wrench)
+        _flange_wrench_kernel(*self._arguments(self.wrench))
 
     def read_call(self) -> KernelCall:
         """The kernel call that updates ``wrench`` in place from the current sensor data."""
-        d = self.data
-        arguments = (d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, self.wrench)
-        return KernelCall(_flange_wrench_kernel, arguments)
+        return KernelCall(_flange_wrench_kernel, self._arguments(self.wrench))
 
-    def _call(self, out: np.ndarray) -> None:
+    def _arguments(self, out: np.ndarray) -> tuple[np.ndarray, ...]:
         d = self.data
-        _flange_wrench_kernel(d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, out)
+        return (d.sensordata, d.site_xmat, d.site_xpos, d.subtree_com, self._index, self._weight, out)

@@ -161,6 +161,13 @@ class ThreadedVectorEnv(SyncVectorEnv):
         super().close_extras(**kwargs)
 
 
+def threads_pay_off(action_mode: str) -> bool:
+    """Whether envs in ``action_mode`` step faster on threads than one after the other: in
+    the via-point modes, whose steps are mostly compiled ticks that release the GIL; not in
+    the haptic and shared modes, whose 100 Hz steps are mostly Python (module docstring)."""
+    return action_mode not in MASTER_ACTION_MODES
+
+
 def make_threaded_vector_env(
     env_id: str, num_envs: int = 1, *, workers: int | None = None, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
     **kwargs: Any,
@@ -171,7 +178,7 @@ def make_threaded_vector_env(
     if not (isinstance(num_envs, int) and num_envs >= 1):
         raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
     makers = [lambda: gym.make(env_id, **kwargs) for _ in range(num_envs)]
-    if workers is None and kwargs.get("action_mode") in MASTER_ACTION_MODES:
+    if workers is None and not threads_pay_off(kwargs.get("action_mode", "via_point")):
         return SyncVectorEnv(makers, autoreset_mode=autoreset_mode)
     return ThreadedVectorEnv(makers, workers=workers, autoreset_mode=autoreset_mode)
 

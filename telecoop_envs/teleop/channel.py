@@ -212,7 +212,7 @@ class ChannelArrays:
         self.held = np.zeros(size)
 
     @property
-    def send_receive(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def send_arguments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The arguments of the send kernels before ``tick``: ints, floats, draws, slots, payloads."""
         return self.ints, self.floats, self.draws, self.slots, self.payloads
 
@@ -290,11 +290,11 @@ class DelayChannel:
 
     def send_if_due(self, tick: int, value: np.ndarray) -> None:
         """Sample ``value`` and send it if ``tick`` is a sample tick."""
-        channel_send_if_due(*self.arrays.send_receive, tick, self._checked(value))
+        channel_send_if_due(*self.arrays.send_arguments, tick, self._checked(value))
 
     def send(self, tick: int, value: np.ndarray) -> None:
         """Send a packet sampled at ``tick`` (call at sample ticks, see :meth:`due`)."""
-        channel_send(*self.arrays.send_receive, tick, self._checked(value))
+        channel_send(*self.arrays.send_arguments, tick, self._checked(value))
 
     def planned_sends(self, first: int, end: int) -> list[int]:
         """The ticks in ``[first, end)`` at which the sender samples when it is asked every
@@ -305,7 +305,7 @@ class DelayChannel:
         """Send ``value`` at each of ``ticks`` (sample ticks, ascending, from
         :meth:`planned_sends`), as :meth:`send` at each would."""
         if len(ticks):
-            channel_send_at(*self.arrays.send_receive, np.asarray(ticks, dtype=np.int64), self._checked(value))
+            channel_send_at(*self.arrays.send_arguments, np.asarray(ticks, dtype=np.int64), self._checked(value))
 
     def planned_arrivals(self, count: int) -> list[int | None]:
         """The arrival tick offsets (delay plus jitter, ticks) of the next ``count`` packets

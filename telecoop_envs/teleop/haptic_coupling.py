@@ -111,7 +111,8 @@ class HapticConfig:
     remote: RemoteMaster | None = None
 
 
-# The energy ports this coupling owns, in the order of :meth:`HapticTeleoperation.write_port_powers`.
+# The energy ports this coupling owns, in the order of the port powers its tick writes
+# (:func:`telecoop_envs.teleop.haptic_tick.port_powers`).
 ENERGY_PORTS = ("hand", "master_she", "channel_master")
 
 
@@ -181,7 +182,6 @@ class HapticTeleoperation:
         self.received_wrench = v[ht.V_RECEIVED_WRENCH]
         self._last_pose = v[ht.V_LAST_POSE]
         self._tool_seen = -1.0  # the received tool command the link last looked at
-        self._powers = np.zeros(3)  # the port powers of a tick run from Python (the link writes its own)
 
     # ------------------------------------------------------------------ packed scalars
     @property
@@ -264,18 +264,19 @@ class HapticTeleoperation:
         self.feedback_channel.begin_step(n_ticks, np_random)
 
     # ------------------------------------------------------------------ tick
-    def tick(self, tick: int, replica_wrench: np.ndarray, reference: TaskReference) -> None:
+    def tick(self, tick: int, replica_wrench: np.ndarray, reference: TaskReference, powers: np.ndarray) -> None:
         """One tick: feedback channel, master dynamics (its port's passivity controller
-        first), command channel, replica reference. ``replica_wrench`` (n_arms, 6) holds the
+        first), command channel, replica reference, and this tick's power (W) at each of
+        :data:`ENERGY_PORTS` into ``powers`` (3). ``replica_wrench`` (n_arms, 6) holds the
         arms' F/T readings (N, N m, world). With a remote master the master's half runs in
         its process and the link carries both directions."""
         self._ints[ht.H_TICK] = tick
         if self.runs_compiled:
-            ht.coupling_tick(*self._tick_arguments(replica_wrench, reference.packed, self._powers))
+            ht.coupling_tick(*self._tick_arguments(replica_wrench, reference.packed, powers))
             return
         wrench = replica_wrench[self.arm_index]
         fb = self.feedback_channel.arrays
-        ht.feedback_half(self._ints, self._feedback, self.replica_port.side, wrench, *fb.send_receive, fb.held)
+        ht.feedback_half(self._ints, self._feedback, self.replica_port.side, wrench, *fb.send_arguments, fb.held)
         remote = self.config.remote
         if remote is None:
             self.command_channel.send_if_due(tick, self.master_tick(tick, fb.held))
@@ -291,6 +292,8 @@ class HapticTeleoperation:
             cmd.ints, cmd.slots, cmd.payloads, cmd.held,
         )  # fmt: skip
         ht.write_reference(self._ints, self._vectors, self._points, self._frames, reference.packed)
+        m = self.master
+        ht.port_powers(m.hand_wrench, m.she_wrench, m.feedback_wrench, m.velocity, powers)
         self._ints[ht.H_TICK] = tick + 1
 
     def master_tick(self, tick: int, feedback: np.ndarray) -> np.ndarray:
@@ -329,7 +332,7 @@ class HapticTeleoperation:
         fb, cmd = self.feedback_channel.arrays, self.command_channel.arrays
         return (
             self._ints, self._floats, self._vectors, self._points, self._frames, self._feedback, self._command,
-            self.master_port.side, self.replica_port.side, *fb.send_receive, fb.held, *cmd.send_receive, cmd.held,
+            self.master_port.side, self.replica_port.side, *fb.send_arguments, fb.held, *cmd.send_arguments, cmd.held,
             *self.master.tick_arrays, replica_wrench, reference, powers,
         )  # fmt: skip
 
@@ -399,14 +402,6 @@ class HapticTeleoperation:
         action[6] = 1.0 if pressed else -1.0
         action[7] = 1.0 if tool > 0.0 else -1.0
         return action
-
-    def write_port_powers(self, out: np.ndarray) -> None:
-        """This tick's power (W) into the elements of :data:`ENERGY_PORTS`, written to ``out``
-        (3): the hand, FIC_SHE, and the channel at the master's port (it renders the
-        fed-back wrench ``K_A F_FB`` on the handle); each ``-(its wrench on the handle) .
-        v_master``."""
-        master = self.master
-        ht.port_powers(master.hand_wrench, master.she_wrench, master.feedback_wrench, master.velocity, out)
 
     def info(self) -> dict[str, Any]:
         """The master's state for the env's ``info["master"]``."""

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from controllers.compiled import kernel
-from controllers.so3 import clip_tilt_into, matmul3_into, orientation_error_into, rotvec_to_matrix_into
+from controllers.so3 import clip_tilt_into, matmul3_into, norm3, orientation_error_into, rotvec_to_matrix_into
 from controllers.state import REF_POSITION, REF_ROTATION, REF_TWIST, REF_WRENCH
 from telecoop_envs.teleop.channel import I_HELD_SENT, channel_receive, channel_send_if_due
 from telecoop_envs.teleop.haptic_master import (
@@ -190,11 +190,6 @@ def simulated_master(
 
 
 @kernel
-def _norm3(v: np.ndarray) -> float:
-    return np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-
-
-@kernel
 def _follow_master(
     floats: np.ndarray, vectors: np.ndarray, points: np.ndarray, frames: np.ndarray, pose: np.ndarray, elapsed: float
 ) -> None:
@@ -209,7 +204,7 @@ def _follow_master(
         low, high = min(points[P_LOW, i], anchor[i]), max(points[P_HIGH, i], anchor[i])
         move[i] = min(max(candidate, low), high) - held[i]
     reach = floats[HF_MAX_SPEED] * elapsed
-    distance = _norm3(move)
+    distance = norm3(move)
     shrink = 1.0 if distance <= reach else reach / distance
     for i in range(3):
         held[i] += move[i] * shrink
@@ -221,13 +216,13 @@ def _follow_master(
     turn = np.empty(3)
     orientation_error_into(target, frames[R_HELD], turn)
     reach = floats[HF_MAX_ANGULAR_SPEED] * elapsed
-    angle = _norm3(turn)
+    angle = norm3(turn)
     if angle > reach:
         for i in range(3):
             turn[i] *= reach / angle
     anchor_tilt = np.empty(3)
     orientation_error_into(frames[R_ANCHOR], frames[R_NOMINAL], anchor_tilt)
-    bound = max(floats[HF_MAX_TILT], _norm3(anchor_tilt))
+    bound = max(floats[HF_MAX_TILT], norm3(anchor_tilt))
     turned = np.empty((3, 3))
     rotvec_to_matrix_into(turn, target)
     matmul3_into(target, frames[R_HELD], turned)
@@ -321,8 +316,9 @@ def write_reference(ints: np.ndarray, vectors: np.ndarray, points: np.ndarray, f
 def port_powers(
     hand_wrench: np.ndarray, she_wrench: np.ndarray, feedback_wrench: np.ndarray, velocity: np.ndarray, out: np.ndarray
 ) -> None:
-    """This tick's power (W) of the hand, FIC_SHE and the channel at the master's port
-    (each ``-(its wrench on the handle) . v_master``) into ``out`` (3)."""
+    """This tick's power (W) of the hand, FIC_SHE and the channel at the master's port (it
+    renders the fed-back wrench ``K_A F_FB`` on the handle), each ``-(its wrench on the
+    handle) . v_master``, into ``out`` (3)."""
     hand, she, channel = 0.0, 0.0, 0.0
     for i in range(6):
         hand -= hand_wrench[i] * velocity[i]

@@ -152,11 +152,6 @@ class OperatorLink:
         """Names of the energy ports on the operator's side (the master's, in haptic mode)."""
         return () if self.haptic is None else ENERGY_PORTS
 
-    def write_port_powers(self, out: np.ndarray) -> None:
-        """This tick's power (W) at each of :meth:`energy_ports` into ``out``."""
-        if self.haptic is not None:
-            self.haptic.write_port_powers(out)
-
     def info(self) -> dict[str, Any]:
         """The operator side's entries of the env's info (``"master"`` in haptic and shared
         mode; ``drives_replica`` says which source commands the master's arm)."""
@@ -233,16 +228,17 @@ class OperatorLink:
         the env may evaluate the paths itself."""
         return self._commands is None and self.haptic is None
 
-    def reference(self, tick: int, time: float, replica_wrench: np.ndarray) -> TaskReference:
+    def reference(self, tick: int, time: float, replica_wrench: np.ndarray, powers: np.ndarray) -> TaskReference:
         """Deliver what has arrived by ``tick`` to the replica and return the references its
         controllers follow at ``time`` (call after ``mj_step1``); ``replica_wrench`` (n_arms,
-        6) is the F/T reading fed back to a haptic master."""
+        6) is the F/T reading fed back to a haptic master, and the tick's power (W) at each
+        of :meth:`energy_ports` goes into ``powers``."""
         if self._commands is not None:
             self._commands.send_if_due(tick, self._payload)
             self._take_commands(tick, time)
         reference = self.trajectory.evaluate(time)
         if self.haptic is not None:
-            self.haptic.tick(tick, replica_wrench, reference)
+            self.haptic.tick(tick, replica_wrench, reference, powers)
             self._apply_tool_change()
         return reference
 
