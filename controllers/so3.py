@@ -43,11 +43,20 @@ def matrix_to_rotvec_into(R: np.ndarray, out: np.ndarray) -> None:
     Accurate over the whole range, including angles close to pi, where the skew part
     vanishes and the axis is read from the symmetric part instead.
     """
-    cos_theta = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    _rotvec_of_entries(R[0, 0], R[0, 1], R[0, 2], R[1, 0], R[1, 1], R[1, 2], R[2, 0], R[2, 1], R[2, 2], out)
+
+
+@kernel
+def _rotvec_of_entries(
+    r00: float, r01: float, r02: float, r10: float, r11: float, r12: float, r20: float, r21: float, r22: float, out: np.ndarray
+) -> None:
+    """:func:`matrix_to_rotvec_into` of the matrix with these entries (row-major), so a
+    caller that forms the matrix from products needs no array for it."""
+    cos_theta = 0.5 * (r00 + r11 + r22 - 1.0)
     cos_theta = min(1.0, max(-1.0, cos_theta))
-    wx = 0.5 * (R[2, 1] - R[1, 2])
-    wy = 0.5 * (R[0, 2] - R[2, 0])
-    wz = 0.5 * (R[1, 0] - R[0, 1])
+    wx = 0.5 * (r21 - r12)
+    wy = 0.5 * (r02 - r20)
+    wz = 0.5 * (r10 - r01)
     sin_theta = np.sqrt(wx * wx + wy * wy + wz * wz)
     theta = np.arctan2(sin_theta, cos_theta)
     if theta < _SMALL_ANGLE:
@@ -56,24 +65,21 @@ def matrix_to_rotvec_into(R: np.ndarray, out: np.ndarray) -> None:
         k = theta / sin_theta
         out[0], out[1], out[2] = k * wx, k * wy, k * wz
     else:
-        # Near pi: R = I + 2 [u u^T - I] sin^2(theta/2)-ish; take the axis from the
-        # largest diagonal entry of (R + I) / 2 = u u^T (1 - cos) / 2 + cos I.
+        # Near pi: (R + I) / 2 = u u^T (1 - cos) / 2 + cos I; take the axis from its
+        # largest diagonal entry.
         one_minus_cos = 1.0 - cos_theta
-        i = 0
-        if R[1, 1] > R[i, i]:
-            i = 1
-        if R[2, 2] > R[i, i]:
-            i = 2
-        ui = np.sqrt(max(0.0, (R[i, i] - cos_theta) / one_minus_cos))
-        u0 = (R[0, i] + R[i, 0]) / (2.0 * one_minus_cos * ui)
-        u1 = (R[1, i] + R[i, 1]) / (2.0 * one_minus_cos * ui)
-        u2 = (R[2, i] + R[i, 2]) / (2.0 * one_minus_cos * ui)
+        i, largest = 0, r00
+        if r11 > largest:
+            i, largest = 1, r11
+        if r22 > largest:
+            i, largest = 2, r22
+        ui = np.sqrt(max(0.0, (largest - cos_theta) / one_minus_cos))
         if i == 0:
-            u0 = ui
+            u0, u1, u2 = ui, (r10 + r01) / (2.0 * one_minus_cos * ui), (r20 + r02) / (2.0 * one_minus_cos * ui)
         elif i == 1:
-            u1 = ui
+            u0, u1, u2 = (r01 + r10) / (2.0 * one_minus_cos * ui), ui, (r21 + r12) / (2.0 * one_minus_cos * ui)
         else:
-            u2 = ui
+            u0, u1, u2 = (r02 + r20) / (2.0 * one_minus_cos * ui), (r12 + r21) / (2.0 * one_minus_cos * ui), ui
         # Pick the sign that agrees with the (small but non-zero) skew part.
         if u0 * wx + u1 * wy + u2 * wz < 0.0:
             u0, u1, u2 = -u0, -u1, -u2
@@ -83,11 +89,19 @@ def matrix_to_rotvec_into(R: np.ndarray, out: np.ndarray) -> None:
 @kernel
 def orientation_error_into(R_desired: np.ndarray, R: np.ndarray, out: np.ndarray) -> None:
     """World-frame rotation-vector error ``log(R_d R^T)`` (rad) written into ``out``."""
-    E = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            E[i, j] = R_desired[i, 0] * R[j, 0] + R_desired[i, 1] * R[j, 1] + R_desired[i, 2] * R[j, 2]
-    matrix_to_rotvec_into(E, out)
+    D, A = R_desired, R
+    _rotvec_of_entries(
+        D[0, 0] * A[0, 0] + D[0, 1] * A[0, 1] + D[0, 2] * A[0, 2],
+        D[0, 0] * A[1, 0] + D[0, 1] * A[1, 1] + D[0, 2] * A[1, 2],
+        D[0, 0] * A[2, 0] + D[0, 1] * A[2, 1] + D[0, 2] * A[2, 2],
+        D[1, 0] * A[0, 0] + D[1, 1] * A[0, 1] + D[1, 2] * A[0, 2],
+        D[1, 0] * A[1, 0] + D[1, 1] * A[1, 1] + D[1, 2] * A[1, 2],
+        D[1, 0] * A[2, 0] + D[1, 1] * A[2, 1] + D[1, 2] * A[2, 2],
+        D[2, 0] * A[0, 0] + D[2, 1] * A[0, 1] + D[2, 2] * A[0, 2],
+        D[2, 0] * A[1, 0] + D[2, 1] * A[1, 1] + D[2, 2] * A[1, 2],
+        D[2, 0] * A[2, 0] + D[2, 1] * A[2, 1] + D[2, 2] * A[2, 2],
+        out,
+    )
 
 
 def rotvec_to_matrix(r: ArrayLike) -> np.ndarray:

@@ -35,7 +35,7 @@ import numpy as np
 
 from controllers.compiled import kernel
 from controllers.kernel_call import KernelCall
-from controllers.so3 import matrix_to_rotvec_into, rotvec_to_matrix_into, skew_series_apply
+from controllers.so3 import orientation_error_into, rotvec_to_matrix_into, skew_series_apply
 from controllers.state import TaskReference
 
 # Set-points closer than this (m, and rotation-matrix entries) count as unchanged: a
@@ -306,10 +306,8 @@ class ViaPointTrajectory:
         self._start_rot[:] = start_rot
         self._start_twist[:] = start_twist
         self._delta_pos[:] = position - self._start_pos
-        rotvec = np.empty(3)
-        for a in range(self.n_arms):
-            matrix_to_rotvec_into(np.ascontiguousarray(rotation[a] @ self._start_rot[a].T), rotvec)
-            self._delta_rotvec[a] = rotvec
+        for a in range(self.n_arms):  # log(R_goal R_start^T), without BLAS
+            orientation_error_into(np.ascontiguousarray(rotation[a]), self._start_rot[a], self._delta_rotvec[a])
         self.goal_position[:] = position
         self.goal_rotation[:] = rotation
         at_least = max(SHORTEST_PATH, self._remaining(t))

@@ -15,7 +15,7 @@ from scripted_operators import CarryOperator
 from scripted_operators.registry import scripted_operator
 from telecoop_envs import unwrap
 from telecoop_envs.core.env import TeleCoopEnv
-from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
+from telecoop_envs.teleop.channel import LOST, ChannelConfig, DelayChannel
 from telecoop_envs.teleop.person_at_device import MasterReading
 from telecoop_envs.teleop.tick_events import feedback_samples_seen, value_change_ticks
 
@@ -193,11 +193,11 @@ def test_unknown_tick_loop_is_refused() -> None:
 
 
 def test_value_change_ticks_follow_the_newest_packet() -> None:
-    payload = {step: np.array([float(step)]) for step in range(5)}
-    packets = [(10, 3, payload[1]), (11, 4, payload[1]), (12, 2, payload[0]), (15, 6, payload[2]), (15, 7, payload[3])]
+    arrival, sent = np.array([10, 11, 12, 15, 15]), np.array([3, 4, 2, 6, 7])
+    values = np.array([1.0, 1.0, 0.0, 2.0, 3.0])
     # a late older packet (sent at 2) changes nothing; two arrivals in one tick apply once
-    assert value_change_ticks(packets, held_since=1, value=0.0, entry=0) == [10, 15]
-    assert value_change_ticks(packets, held_since=5, value=1.0, entry=0) == [15]
+    assert value_change_ticks(arrival, sent, values, 1, 0.0).tolist() == [10, 15]
+    assert value_change_ticks(arrival, sent, values, 5, 1.0).tolist() == [15]
 
 
 def _seen_by_reading(sends: list[int], travel: list[int | None], step_end: int, step_ticks: int, reads: int) -> set[int]:
@@ -221,7 +221,8 @@ def test_the_feedback_plan_marks_every_sample_the_operator_can_see() -> None:
         sends = list(range(1000, step_end, period))
         base, jitter, loss = int(rng.integers(0, 60)), int(rng.integers(0, 30)), rng.uniform(0.0, 0.5)
         travel = [None if rng.random() < loss else base + int(rng.integers(0, jitter + 1)) for _ in sends]
-        seen = feedback_samples_seen(sends, travel, step_end, step_ticks)
+        travel_ticks = np.array([LOST if t is None else t for t in travel], dtype=np.int64)
+        seen = feedback_samples_seen(np.array(sends, dtype=np.int64), travel_ticks, step_end, step_ticks)
         marked = {s for s, v in zip(sends, seen, strict=True) if v}
         got = _seen_by_reading(sends, travel, step_end, step_ticks, reads=200)
         assert got <= marked  # nothing the operator gets is skipped
@@ -237,7 +238,7 @@ def test_planned_sends_and_arrivals_are_what_sending_tick_by_tick_gives() -> Non
         first = 37 * step
         planned.begin_step(37, np.random.default_rng(step))
         sent.begin_step(37, np.random.default_rng(step))
-        ticks, travel = planned.planned_sends(first, first + 37), planned.planned_arrivals(40)
+        ticks, travel = planned.planned_sends(first, first + 37).tolist(), planned.planned_arrivals(40)
         for tick in ticks:
             planned.send(tick, np.array([float(tick)]))
         actual = []
@@ -246,9 +247,9 @@ def test_planned_sends_and_arrivals_are_what_sending_tick_by_tick_gives() -> Non
                 before = (sent.sent, sent.lost)
                 sent.send(tick, np.array([float(tick)]))
                 actual.append(tick)
-                assert (sent.lost > before[1]) == (travel[len(actual) - 1] is None)
+                assert (sent.lost > before[1]) == (travel[len(actual) - 1] == LOST)
         assert ticks == actual
-        in_flight = [[(a, s, float(p[0])) for a, s, p in c.in_flight_before(10**6)] for c in (planned, sent)]
+        in_flight = [[(a, s, float(p[0])) for a, s, p in zip(*c.in_flight_before(10**6), strict=True)] for c in (planned, sent)]
         assert in_flight[0] == in_flight[1]
         for channel in (planned, sent):  # the receiver reads once a step, as the env does (the ring's contract)
             channel.receive(first + 36)

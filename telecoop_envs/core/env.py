@@ -725,14 +725,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         return observation
 
     def pose_errors(self, positions: np.ndarray, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per-arm distance (m) and angle (rad) from each TCP to the given world poses."""
-        distance = np.empty(self.n_arms)
-        angle = np.empty(self.n_arms)
-        for i in range(self.n_arms):
-            p, R = self.tool_pose(i)
-            distance[i] = np.linalg.norm(positions[i] - p)
-            angle[i] = np.linalg.norm(orientation_error(rotations[i], R))
-        return distance, angle
+        """Per-arm distance (m) and angle (rad) from each TCP to the given world poses
+        (``positions`` (n_arms, 3), ``rotations`` (n_arms, 3, 3))."""
+        return self.robot.pose_errors(positions, rotations)
 
     def tracking_errors(self) -> tuple[np.ndarray, np.ndarray]:
         """Per-arm distance (m) and angle (rad) between the TCP and its controller's desired

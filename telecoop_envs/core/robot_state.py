@@ -26,6 +26,7 @@ import numpy as np
 
 from controllers.compiled import kernel
 from controllers.kernel_call import KernelCall
+from controllers.so3 import norm3, orientation_error_into
 from controllers.state import RobotState
 from telecoop_envs.core.scene import ArmHandles
 
@@ -70,6 +71,24 @@ def arm_mass_matrices(
                         mass[a, j, i] = M[k]
 
 
+@kernel
+def tcp_pose_errors(
+    site_xpos: np.ndarray, site_xmat: np.ndarray, sites: np.ndarray, positions: np.ndarray, rotations: np.ndarray,
+    distance: np.ndarray, angle: np.ndarray, turn: np.ndarray,
+) -> None:  # fmt: skip
+    """Per arm ``a``: ``distance[a]`` (m) from site ``sites[a]`` to ``positions[a]`` (3,) and
+    ``angle[a]`` (rad), the angle of ``rotations[a] R_site^T`` (``rotations`` (n, 3, 3),
+    world frame). ``turn`` (3,) is scratch."""
+    for a in range(sites.shape[0]):
+        s = sites[a]
+        dx = positions[a, 0] - site_xpos[s, 0]
+        dy = positions[a, 1] - site_xpos[s, 1]
+        dz = positions[a, 2] - site_xpos[s, 2]
+        distance[a] = np.sqrt(dx * dx + dy * dy + dz * dz)
+        orientation_error_into(rotations[a], site_xmat[s].reshape((3, 3)), turn)
+        angle[a] = norm3(turn)
+
+
 def dof_chain(model: mujoco.MjModel, body: int) -> list[int]:
     """The dofs that move ``body``: its own and its ancestors', from the body outward."""
     while body > 0 and model.body_dofnum[body] == 0:  # welded bodies move with their parent
@@ -96,6 +115,7 @@ class MujocoRobotState:
         for i, chain in enumerate(chains):
             self._chains[i, : len(chain)] = chain
         self._roots = np.array([model.body_rootid[model.site_bodyid[s]] for s in sites], dtype=np.int64)
+        self._turn = np.empty(3)  # scratch of tcp_pose_errors
         jacobian = np.zeros((len(arms), 6, model.nv))
         mass = np.zeros((len(arms), 7, 7))
         self.state = RobotState(
@@ -121,6 +141,18 @@ class MujocoRobotState:
         if mass:
             calls.append(KernelCall(arm_mass_matrices, (d.M, m.M_rowadr, m.M_rownnz, m.M_colind, state.dof_index, state.mass)))
         return calls
+
+    def pose_errors(self, positions: np.ndarray, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per arm: the distance (m) and angle (rad) from its TCP, as ``data`` has it now, to
+        the world poses ``positions`` (n_arms, 3) and ``rotations`` (n_arms, 3, 3)."""
+        n = self.state.n_arms
+        positions = np.ascontiguousarray(positions, dtype=np.float64)
+        rotations = np.ascontiguousarray(rotations, dtype=np.float64)
+        if positions.shape != (n, 3) or rotations.shape != (n, 3, 3):
+            raise ValueError(f"pose_errors needs positions ({n}, 3) and rotations ({n}, 3, 3), got {positions.shape}, {rotations.shape}")
+        distance, angle = np.empty(n), np.empty(n)
+        tcp_pose_errors(self.data.site_xpos, self.data.site_xmat, self.state.site_index, positions, rotations, distance, angle, self._turn)
+        return distance, angle
 
     def refresh(self) -> RobotState:
         """Recompute the tool Jacobians and mass matrices for the current kinematics;

@@ -96,6 +96,7 @@ DRAW_LOSS, DRAW_JITTER, N_DRAW_ROWS = range(3)
 # Columns of a ring slot (capacity, N_SLOT_COLUMNS): its packet's send and arrival ticks.
 SLOT_SENT, SLOT_ARRIVAL, N_SLOT_COLUMNS = range(3)
 EMPTY = -(2**62)  # SLOT_SENT of a slot that holds no packet
+LOST = -1  # the travel time (ticks) of a packet that is lost
 
 
 @kernel
@@ -119,9 +120,16 @@ def packet_travel(ints: np.ndarray, floats: np.ndarray, draws: np.ndarray, draw:
     draw is reused past the step's), or -1 when it is lost."""
     i = min(draw, ints[I_N_DRAWS] - 1)
     if floats[F_LOSS] > 0.0 and draws[DRAW_LOSS, i] < floats[F_LOSS]:
-        return -1
+        return LOST
     jitter = int(np.rint(draws[DRAW_JITTER, i] * floats[F_JITTER])) if floats[F_JITTER] > 0.0 else 0
     return ints[I_DELAY] + jitter
+
+
+@kernel
+def packet_travels(ints: np.ndarray, floats: np.ndarray, draws: np.ndarray, travel: np.ndarray) -> None:
+    """:func:`packet_travel` of the step's next ``travel.shape[0]`` sends, into ``travel``."""
+    for j in range(travel.shape[0]):
+        travel[j] = packet_travel(ints, floats, draws, ints[I_DRAW] + j)
 
 
 @kernel
@@ -296,33 +304,35 @@ class DelayChannel:
         """Send a packet sampled at ``tick`` (call at sample ticks, see :meth:`due`)."""
         channel_send(*self.arrays.send_arguments, tick, self._checked(value))
 
-    def planned_sends(self, first: int, end: int) -> list[int]:
-        """The ticks in ``[first, end)`` at which the sender samples when it is asked every
-        tick (:meth:`send_if_due`), from its state now; changes nothing."""
-        return planned_sample_ticks(self.arrays.floats, first, end).tolist()
+    def planned_sends(self, first: int, end: int) -> np.ndarray:
+        """The ticks (int64, ascending) in ``[first, end)`` at which the sender samples when
+        it is asked every tick (:meth:`send_if_due`), from its state now; changes nothing."""
+        return planned_sample_ticks(self.arrays.floats, first, end)
 
-    def send_planned(self, ticks: Sequence[int], value: np.ndarray) -> None:
+    def send_planned(self, ticks: Sequence[int] | np.ndarray, value: np.ndarray) -> None:
         """Send ``value`` at each of ``ticks`` (sample ticks, ascending, from
         :meth:`planned_sends`), as :meth:`send` at each would."""
         if len(ticks):
             channel_send_at(*self.arrays.send_arguments, np.asarray(ticks, dtype=np.int64), self._checked(value))
 
-    def planned_arrivals(self, count: int) -> list[int | None]:
-        """The arrival tick offsets (delay plus jitter, ticks) of the next ``count`` packets
-        sent this step, None for a lost one, from the step's draws; changes nothing."""
+    def planned_arrivals(self, count: int) -> np.ndarray:
+        """The arrival tick offsets (delay plus jitter, ticks; int64) of the next ``count``
+        packets sent this step, ``LOST`` for a lost one, from the step's draws; changes
+        nothing."""
         a = self.arrays
-        travels = (packet_travel(a.ints, a.floats, a.draws, int(a.ints[I_DRAW]) + j) for j in range(count))
-        return [None if t < 0 else int(t) for t in travels]
+        travel = np.empty(count, dtype=np.int64)
+        packet_travels(a.ints, a.floats, a.draws, travel)
+        return travel
 
-    def in_flight_before(self, end: int) -> list[tuple[int, int, np.ndarray]]:
-        """The packets newer than the held one that arrive before tick ``end``, as
-        ``(arrival tick, send tick, payload)`` in the order the receiver takes them
-        (older ones can never be taken); changes nothing."""
+    def in_flight_before(self, end: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The packets newer than the held one that arrive before tick ``end``, in the order
+        the receiver takes them (older ones can never be taken), as their arrival and send
+        ticks (int64) and payloads (a copy, one row each); changes nothing."""
         a = self.arrays
         sent, arrival = a.slots[:, SLOT_SENT], a.slots[:, SLOT_ARRIVAL]
         rows = np.flatnonzero((sent > a.ints[I_HELD_SENT]) & (arrival < end))
         rows = rows[np.lexsort((sent[rows], arrival[rows]))]
-        return [(int(arrival[r]), int(sent[r]), a.payloads[r]) for r in rows]
+        return arrival[rows], sent[rows], a.payloads[rows]
 
     def all_in_flight_carry(self, entry: int, value: float) -> bool:
         """Whether entry ``entry`` of every packet newer than the held one equals ``value``."""

@@ -47,7 +47,7 @@ from controllers.state import TaskReference
 from controllers.trajectory import TrajectoryLimits
 from telecoop_envs.core.observations import ObservationField
 from telecoop_envs.teleop import haptic_tick as ht
-from telecoop_envs.teleop.channel import ChannelConfig, DelayChannel
+from telecoop_envs.teleop.channel import LOST, ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
 from telecoop_envs.teleop.haptic_tick import CMD_TOOL, COMMAND_SIZE, FEEDBACK_SIZE
 from telecoop_envs.teleop.person_at_device import MasterSource, PersonAtDevice
@@ -353,11 +353,15 @@ class HapticTeleoperation:
             return []  # every packet that can arrive carries the tool command held now
         first = int(self._ints[ht.H_TICK])
         sends = channel.planned_sends(first, end)
-        payload = np.full(COMMAND_SIZE, np.nan)
-        payload[CMD_TOOL] = self.tool_button
-        planned = [(s + t, s, payload) for s, t in zip(sends, channel.planned_arrivals(len(sends)), strict=True) if t is not None]
-        packets = sorted([*channel.in_flight_before(end), *(p for p in planned if p[0] < end)], key=lambda p: p[:2])
-        return value_change_ticks(packets, channel.held_since, self.received_tool, CMD_TOOL)
+        travel = channel.planned_arrivals(sends.shape[0])
+        arrives = sends + travel
+        planned = (travel != LOST) & (arrives < end)
+        arrival, sent, payloads = channel.in_flight_before(end)
+        arrival = np.concatenate([arrival, arrives[planned]])
+        sent = np.concatenate([sent, sends[planned]])
+        tool = np.concatenate([payloads[:, CMD_TOOL], np.full(int(planned.sum()), self.tool_button)])
+        order = np.lexsort((sent, arrival))
+        return value_change_ticks(arrival[order], sent[order], tool[order], channel.held_since, self.received_tool).tolist()
 
     def run_tick_early(self, replica_wrench: np.ndarray, reference: TaskReference, powers: np.ndarray) -> None:
         """Run this tick's coupling work now, from Python (a tool command arrives: its effect

@@ -123,6 +123,7 @@ class OperatorLink:
                 self.via_point_arms = tuple(i for i in range(len(arm_names)) if i != h)
         self.shared = action_mode == "shared"
         arms = list(self.via_point_arms)
+        self._via_point_rows = np.array(arms, dtype=np.int64)  # the via-point action's arm per row
         impedance = ImpedanceActionMap(impedance_range) if action_mode == "via_point_impedance" else None  # checked by the env
         self.action_map = ViaPointActionMap(action_config, tuple(workspaces[i] for i in arms), nominal_rotations[arms], impedance)
         n_via = self.action_map.space.shape[0] + (1 if self.shared else 0)  # shared: the source selector last
@@ -270,7 +271,8 @@ class OperatorLink:
         if self._placeholder_sends:
             if self._feedback.held_since in self._placeholder_sends:
                 raise RuntimeError(f"the feedback sample of tick {self._feedback.held_since} was skipped but reached the operator")
-            self._placeholder_sends = {t for t in self._placeholder_sends if t > self._feedback.held_since}
+            held = self._feedback.held_since
+            self._placeholder_sends = {t for t in self._placeholder_sends if t > held}
         return delivered
 
     # ------------------------------------------------------------------ compiled ticks
@@ -303,14 +305,15 @@ class OperatorLink:
         events.update(self._tool_events)
         if self._commands is not None:
             self._commands.send_planned(self._commands.planned_sends(tick, end), self._payload)
-            packets = self._commands.in_flight_before(end)
-            events.update(value_change_ticks(packets, self._commands.held_since, self._applied_step, 0))
+            arrival, sent, payloads = self._commands.in_flight_before(end)
+            events.update(value_change_ticks(arrival, sent, payloads[:, 0], self._commands.held_since, self._applied_step).tolist())
         self._feedback_plan.clear()
         if self._feedback is not None:
             sends = self._feedback.planned_sends(tick, end + 1)  # with the step end's own sample
-            seen = feedback_samples_seen(sends, self._feedback.planned_arrivals(len(sends)), end, n_ticks)
-            self._feedback_plan.extend((sample, v) for sample, v in zip(sends, seen, strict=True) if sample < end)
-            events.update(sample for sample, v in self._feedback_plan if v)
+            seen = feedback_samples_seen(sends, self._feedback.planned_arrivals(sends.shape[0]), end, n_ticks)
+            in_step = sends < end
+            self._feedback_plan.extend(zip(sends[in_step].tolist(), seen[in_step].tolist(), strict=True))
+            events.update(sends[in_step & seen].tolist())
         return sorted(events)
 
     def event_tick(self, tick: int, time: float, replica_observation: Callable[[], np.ndarray]) -> None:
@@ -371,27 +374,27 @@ class OperatorLink:
     # ------------------------------------------------------------------ via-points
     def _apply_via_points(self, via: np.ndarray, time: float) -> None:
         t = self.trajectory
-        commanded = list(self.via_point_arms)  # the arms the via-points command now
+        arms = self._via_point_rows  # the arms the via-point action has rows for, as an index array
         if self.shared:
             self._select_source(bool(via[-1] > 0.0), time)
             via = via[:-1]
-        position, rotation, tool = self.action_map.decode(via, t.goal_position[commanded], t.goal_rotation[commanded])
+        position, rotation, tool = self.action_map.decode(via, t.goal_position[arms], t.goal_rotation[arms])
+        commanded = range(len(arms))  # the rows of the arms the via-points command now
         if self.shared and self.master_drives:
             assert self.haptic is not None
-            h = self.haptic.arm_index
-            position[h], rotation[h] = t.goal_position[h], t.goal_rotation[h]  # its path is not used; keep it
-            commanded.remove(h)
+            row = self.via_point_arms.index(self.haptic.arm_index)
+            position[row], rotation[row] = t.goal_position[arms[row]], t.goal_rotation[arms[row]]  # its path is not used; keep it
+            commanded = [r for r in commanded if r != row]
         goal_position, goal_rotation = t.goal_position.copy(), t.goal_rotation.copy()
-        goal_position[list(self.via_point_arms)] = position
-        goal_rotation[list(self.via_point_arms)] = rotation
+        goal_position[arms] = position
+        goal_rotation[arms] = rotation
         t.set_via_points(time, goal_position, goal_rotation)
-        rows = {i: list(self.via_point_arms).index(i) for i in commanded}  # arm -> its row of the via-point action
-        for i in commanded:
-            self._set_tool(i, float(tool[rows[i]]))
+        for row in commanded:
+            self._set_tool(int(arms[row]), float(tool[row]))
         if self.action_map.impedance is not None:
             stiffness, damping_ratio = self.action_map.decode_impedance(via)
-            for i in commanded:
-                self._set_impedance(i, stiffness[rows[i]], damping_ratio[rows[i]])
+            for row in commanded:
+                self._set_impedance(int(arms[row]), stiffness[row], damping_ratio[row])
 
     def _select_source(self, master: bool, time: float) -> None:
         """Shared mode: switch the master's arm to the selected source without a set-point

@@ -30,39 +30,43 @@ and what the operator sees are those of the Python loop, bit for bit.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
-
-def value_change_ticks(packets: Sequence[tuple[int, int, np.ndarray]], held_since: int, value: float, entry: int) -> list[int]:
-    """The ticks at which entry ``entry`` of what the receiver holds, reading the channel
-    every tick, changes from ``value`` (the via-point command's step number: a new action;
-    the haptic command's tool): ``packets`` are ``(arrival tick, send tick, payload)`` in
-    arrival order and ``held_since`` the send tick of what the receiver holds."""
-    ticks: list[int] = []
-    for arrival, sent, payload in packets:
-        if sent > held_since:  # a late, older packet never overwrites a newer one
-            held_since = sent
-            if payload[entry] != value:
-                value = float(payload[entry])
-                if not ticks or ticks[-1] != arrival:
-                    ticks.append(arrival)
-    return ticks
+from controllers.compiled import kernel
 
 
-def feedback_samples_seen(sends: Sequence[int], travel: Sequence[int | None], step_end: int, step_ticks: int) -> list[bool]:
+@kernel
+def value_change_ticks(arrival: np.ndarray, sent: np.ndarray, values: np.ndarray, held_since: int, value: float) -> np.ndarray:
+    """The ticks (int64, ascending) at which a value the receiver holds, reading the
+    channel every tick, changes from ``value`` (the via-point command's step number: a new
+    action; the haptic command's tool). The packets are given in arrival order by their
+    ``arrival`` and ``sent`` ticks (int64) and the ``values`` (float) they carry;
+    ``held_since`` is the send tick of what the receiver holds."""
+    ticks = np.empty(arrival.shape[0], dtype=np.int64)
+    n = 0
+    for k in range(arrival.shape[0]):
+        if sent[k] > held_since:  # a late, older packet never overwrites a newer one
+            held_since = sent[k]
+            if values[k] != value:
+                value = values[k]
+                if n == 0 or ticks[n - 1] != arrival[k]:
+                    ticks[n] = arrival[k]
+                    n += 1
+    return ticks[:n]
+
+
+@kernel
+def feedback_samples_seen(sends: np.ndarray, travel: np.ndarray, step_end: int, step_ticks: int) -> np.ndarray:
     """For each sample of a step (send ticks ``sends``, ascending; ``travel`` its ticks to
-    arrival, None: lost), whether the operator, who reads the channel at the step ends
-    ``step_end + k * step_ticks`` (k = 0, 1, ...), can see it before a newer sample of the
-    step overtakes it."""
-    arrivals = [None if t is None else s + t for s, t in zip(sends, travel, strict=True)]
-    seen = [False] * len(sends)
-    overtaken_at = np.inf  # the first arrival of any newer sample
-    for j in range(len(sends) - 1, -1, -1):
-        arrival = arrivals[j]
-        if arrival is None:
+    arrival, ``LOST`` (-1) if lost; both int64), whether the operator, who reads the channel
+    at the step ends ``step_end + k * step_ticks`` (k = 0, 1, ...), can see it before a
+    newer sample of the step overtakes it."""
+    seen = np.zeros(sends.shape[0], dtype=np.bool_)
+    overtaken_at = np.iinfo(np.int64).max  # the first arrival of any newer sample
+    for j in range(sends.shape[0] - 1, -1, -1):
+        if travel[j] < 0:
             continue
+        arrival = sends[j] + travel[j]
         read = step_end + step_ticks * max(0, -(-(arrival - step_end) // step_ticks))  # the first step end >= arrival
         seen[j] = read < overtaken_at
         overtaken_at = min(overtaken_at, arrival)

@@ -23,7 +23,8 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
-from controllers.so3 import orientation_error, rotvec_to_matrix
+from controllers.compiled import kernel
+from controllers.so3 import matmul3_into, norm3, orientation_error, orientation_error_into, rotvec_to_matrix_into
 from telecoop_envs.teleop.impedance_actions import IMPEDANCE_ACTION_SIZE, ImpedanceActionMap
 
 ARM_ACTION_SIZE = 7
@@ -81,6 +82,39 @@ def clip_rotvec(rotvec: np.ndarray, max_norm: float) -> np.ndarray:
     return rotvec if norm <= max_norm else rotvec * (max_norm / norm)
 
 
+@kernel
+def decode_set_points(
+    action: np.ndarray, goal_position: np.ndarray, goal_rotation: np.ndarray, low: np.ndarray, high: np.ndarray,
+    nominal: np.ndarray, absolute: bool, max_tilt: float, max_position_step: float, max_rotation_step: float,
+    position: np.ndarray, rotation: np.ndarray, scratch: np.ndarray,
+) -> None:  # fmt: skip
+    """Per arm ``i``, the set-point the clipped action row ``action[i]`` asks for (module
+    docstring) into ``position[i]`` (m) and ``rotation[i]`` (3, 3), world frame; ``low``,
+    ``high`` (n, 3) are the workspace boxes, ``nominal`` (n, 3, 3) the nominal tool
+    orientations and ``scratch`` (3, 3, 3) holds intermediate rotations. Plain arithmetic
+    in a fixed order (no BLAS), so every CPU decodes the same set-points."""
+    turn, moved, offset_matrix = scratch[0], scratch[1], scratch[2]
+    offset = np.empty(3)
+    for i in range(action.shape[0]):
+        if absolute:
+            for k in range(3):
+                position[i, k] = low[i, k] + 0.5 * (action[i, k] + 1.0) * (high[i, k] - low[i, k])
+                offset[k] = action[i, 3 + k] * max_tilt
+        else:
+            for k in range(3):
+                position[i, k] = min(max(goal_position[i, k] + action[i, k] * max_position_step, low[i, k]), high[i, k])
+                offset[k] = action[i, 3 + k] * max_rotation_step
+            rotvec_to_matrix_into(offset, turn)
+            matmul3_into(turn, goal_rotation[i], moved)
+            orientation_error_into(moved, nominal[i], offset)
+            norm = norm3(offset)
+            if norm > max_tilt:
+                for k in range(3):
+                    offset[k] *= max_tilt / norm
+        rotvec_to_matrix_into(offset, offset_matrix)
+        matmul3_into(offset_matrix, nominal[i], rotation[i])
+
+
 class ViaPointActionMap:
     """Decodes (and, for scripted operators, encodes) normalised via-point actions."""
 
@@ -94,7 +128,10 @@ class ViaPointActionMap:
         self.config = config
         self.workspaces = workspaces
         self.n_arms = len(workspaces)
-        self.nominal_rotations = np.asarray(nominal_rotations, dtype=np.float64)
+        self.nominal_rotations = np.ascontiguousarray(nominal_rotations, dtype=np.float64)
+        self._low = np.array([box.low for box in workspaces], dtype=np.float64)
+        self._high = np.array([box.high for box in workspaces], dtype=np.float64)
+        self._scratch = np.empty((3, 3, 3))  # decode_set_points' rotation scratch
         self.impedance = impedance
         self.arm_size = ARM_ACTION_SIZE + (IMPEDANCE_ACTION_SIZE if impedance is not None else 0)
         self.space = gym.spaces.Box(-1.0, 1.0, shape=(self.n_arms * self.arm_size,), dtype=np.float32)
@@ -112,16 +149,11 @@ class ViaPointActionMap:
         cfg = self.config
         position = np.empty((self.n_arms, 3))
         rotation = np.empty((self.n_arms, 3, 3))
-        for i, box in enumerate(self.workspaces):
-            low, high = np.asarray(box.low), np.asarray(box.high)
-            if cfg.target_mode == "absolute":
-                position[i] = low + 0.5 * (a[i, :3] + 1.0) * (high - low)
-                offset = a[i, 3:6] * cfg.max_tilt
-            else:
-                position[i] = box.clip(goal_position[i] + a[i, :3] * cfg.max_position_step)
-                moved = rotvec_to_matrix(a[i, 3:6] * cfg.max_rotation_step) @ goal_rotation[i]
-                offset = clip_rotvec(self._rotation_offset(moved, i), cfg.max_tilt)
-            rotation[i] = rotvec_to_matrix(offset) @ self.nominal_rotations[i]
+        decode_set_points(
+            a, np.ascontiguousarray(goal_position, dtype=np.float64), np.ascontiguousarray(goal_rotation, dtype=np.float64),
+            self._low, self._high, self.nominal_rotations, cfg.target_mode == "absolute", cfg.max_tilt, cfg.max_position_step,
+            cfg.max_rotation_step, position, rotation, self._scratch,
+        )  # fmt: skip
         return position, rotation, a[:, 6].copy()
 
     def decode_impedance(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
