@@ -76,6 +76,9 @@ class EnvState:
     task: Any
 
 
+MAX_TICK_WORKS = 64  # compiled loops kept per env (one per set of tick-model and link arguments)
+
+
 def default_workspace(base_position: np.ndarray) -> WorkspaceBounds:
     """Set-point box in front of an arm: 0.30-0.65 m ahead, +-0.30 m aside, 5-55 cm above
     the table.
@@ -661,9 +664,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             d.xfrc_applied[:] = 0.0
         compiled = self._compiled_ticks
         link_calls = self.link.tick_calls(self.flange_sensors.wrench, self.passivity.external_power) if compiled else []
-        # the tick models' and the link's arrays may change between steps; the rest's are the env's for life
-        key = tuple((call.kernel, *(id(a) if isinstance(a, np.ndarray) else a for a in call.arguments)) for call in [*link_calls, *models])
-        if key not in self._tick_works:  # each holds its arrays, so their ids stay theirs while kept
+        # the tick models' and the link's arguments may change between steps; the rest's are the env's for life.
+        # Keyed by identity: each TickWork holds its arguments, so their ids stay theirs while it is kept
+        key = tuple((call.kernel, *map(id, call.arguments)) for call in [*link_calls, *models])
+        if key not in self._tick_works:
+            if len(self._tick_works) >= MAX_TICK_WORKS:  # arguments made anew each step: keep the cache bounded
+                self._tick_works.clear()
             state = self.robot.state
             paths = [self.trajectory.evaluate_call(self._clock)] if self.link.passes_through or compiled else []
             control = self.controller.tick_call(state, self.trajectory.reference, d.ctrl, self._ctrl_index)

@@ -20,7 +20,10 @@ class TickModel(Protocol):
       ``np_random`` (the env's generator), into the model's packed arrays;
     - ``tick_call()``: the model's compiled kernel and its arguments for this step's ticks
       (:class:`~controllers.kernel_call.KernelCall`), or None when the model has
-      nothing to do for the whole step (an idle co-worker).
+      nothing to do for the whole step (an idle co-worker). Its arguments are the
+      model's own objects (its arrays, MuJoCo's, scalars held as attributes): the env keeps
+      the compiled loop of each set of arguments, by identity, for the steps that pass the
+      same ones.
 
     The env joins the step's calls, after the tool Jacobians and both arms' controllers,
     into one compiled call per tick (:func:`~controllers.kernel_call.fuse`), run after

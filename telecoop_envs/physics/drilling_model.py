@@ -44,7 +44,7 @@ from controllers.compiled import kernel
 from controllers.kernel_call import KernelCall
 from telecoop_envs.core.step_noise import StepNoise, next_noise_row
 from telecoop_envs.physics.materials import DrillingMaterial
-from telecoop_envs.physics.rigid_body import add_scaled_force_at_point, dot, point_velocity, rotate, rotate_back
+from telecoop_envs.physics.rigid_body import add_scaled_force_at_point, dot, point_velocity_into, rotate_back_into, rotate_into
 
 # Highest spindle speed the 1 ms loop represents: 30,000 rpm is 500 Hz, the Nyquist rate.
 MAX_SPINDLE_SPEED_RPM = 25_000.0
@@ -98,10 +98,19 @@ ST_THRUST_SUM, ST_THRUST_PEAK, ST_LATERAL_SUM, ST_CONTACT_TICKS, ST_TICKS, ST_LA
 ID_TOOL, ID_WORKPIECE, ID_TIP_SITE, ID_TOOL_ROOT, ID_WORKPIECE_ROOT, N_IDS = range(6)
 
 
+# Rows of the tick's scratch vectors (N_WORK_ROWS, 3): filled and read within one tick, so
+# the tick allocates nothing.
+(
+    W_TIP, W_AXIS, W_AXIS_WORLD, W_OFFSET, W_VELOCITY, W_TOOL_VELOCITY, W_PIECE_VELOCITY, W_DIFFERENCE, W_FORCE,
+    W_WORLD_FORCE, W_POINT, W_POINT_WORLD, N_WORK_ROWS,
+) = range(13)  # fmt: skip
+
+
 # Inside the tick: where the bit is (the workpiece frame R, origin (world); the tip and the
-# bit axis in that frame; the tip in the world) and the two bodies the wrenches act on.
+# bit axis in that frame; the tip in the world), the two bodies the wrenches act on, and
+# the scratch vectors (rows ``W_*``).
 BitPose = namedtuple("BitPose", ["R", "origin", "tip", "axis", "tip_world"])
-BodyPair = namedtuple("BodyPair", ["cvel", "subtree_com", "xipos", "ids", "xfrc"])
+BodyPair = namedtuple("BodyPair", ["cvel", "subtree_com", "xipos", "ids", "xfrc", "work"])
 
 
 class BodyKinematics(NamedTuple):
@@ -216,6 +225,7 @@ class DrillingModel:
         self._holes = np.zeros((self.max_holes, N_HOLE_COLUMNS))
         self._state = np.zeros(N_STATE)
         self._stats = np.zeros(N_STATS)
+        self._work = np.zeros((N_WORK_ROWS, 3))  # the tick's scratch vectors
         self._noise = StepNoise(2)
         self.top_height = 0.5 * material.geometry.size[2]
         self.reset()
@@ -274,7 +284,7 @@ class DrillingModel:
         ``mj_step2``."""
         noise = self._noise
         arguments = (self._params, self._state, self._holes, noise.table, noise.tick, *self._kinematics, self._ids,
-                     self.data.xfrc_applied, self._stats)  # fmt: skip
+                     self.data.xfrc_applied, self._stats, self._work)  # fmt: skip
         return KernelCall(drilling_tick, arguments)
 
     @property
@@ -339,11 +349,16 @@ def _pack_params(material: DrillingMaterial, bit: DrillBit, workpiece_mass: floa
 
 @kernel
 def _relative_velocity(pose: BitPose, bodies: BodyPair, point: np.ndarray) -> np.ndarray:
-    """Velocity of the tool point over the coincident workpiece point, workpiece frame."""
-    ids = bodies.ids
-    v_tool = point_velocity(bodies.cvel, bodies.subtree_com, ids[ID_TOOL], ids[ID_TOOL_ROOT], point)
-    v_workpiece = point_velocity(bodies.cvel, bodies.subtree_com, ids[ID_WORKPIECE], ids[ID_WORKPIECE_ROOT], point)
-    return rotate_back(pose.R, v_tool - v_workpiece)
+    """Velocity of the tool point over the coincident workpiece point, workpiece frame
+    (m/s): the scratch row ``W_VELOCITY``, valid until the next call."""
+    ids, work = bodies.ids, bodies.work
+    v_tool, v_workpiece, difference = work[W_TOOL_VELOCITY], work[W_PIECE_VELOCITY], work[W_DIFFERENCE]
+    point_velocity_into(bodies.cvel, bodies.subtree_com, ids[ID_TOOL], ids[ID_TOOL_ROOT], point, v_tool)
+    point_velocity_into(bodies.cvel, bodies.subtree_com, ids[ID_WORKPIECE], ids[ID_WORKPIECE_ROOT], point, v_workpiece)
+    for i in range(3):
+        difference[i] = v_tool[i] - v_workpiece[i]
+    rotate_back_into(pose.R, difference, work[W_VELOCITY])
+    return work[W_VELOCITY]
 
 
 @kernel
@@ -353,6 +368,25 @@ def _apply_pair(bodies: BodyPair, force: np.ndarray, point: np.ndarray) -> None:
     tool, workpiece = bodies.ids[ID_TOOL], bodies.ids[ID_WORKPIECE]
     add_scaled_force_at_point(xfrc, xipos, tool, force, point, 1.0)
     add_scaled_force_at_point(xfrc, xipos, workpiece, force, point, -1.0)
+
+
+@kernel
+def _apply_local_pair(pose: BitPose, bodies: BodyPair, force: np.ndarray, point: np.ndarray) -> None:
+    """:func:`_apply_pair` of a force given in the workpiece frame (N)."""
+    world = bodies.work[W_WORLD_FORCE]
+    rotate_into(pose.R, force, world)
+    _apply_pair(bodies, world, point)
+
+
+@kernel
+def _apply_local_spindle_torque(pose: BitPose, bodies: BodyPair, magnitude: float, direction: np.ndarray) -> None:
+    """:func:`_apply_spindle_torque` of ``magnitude`` (N m) about ``direction``, a unit
+    vector in the workpiece frame."""
+    world = bodies.work[W_WORLD_FORCE]
+    rotate_into(pose.R, direction, world)
+    for i in range(3):
+        world[i] *= magnitude
+    _apply_spindle_torque(bodies, world)
 
 
 @kernel
@@ -380,18 +414,28 @@ def _engaged_hole(params: np.ndarray, state: np.ndarray, holes: np.ndarray, tip:
     the bit does not collide with, is not in the hole: a bottom spring on that depth would
     fling the part)."""
     k = int(state[S_ENGAGED_HOLE])
-    if k >= 0 and dot(tip - holes[k, H_ENTRY : H_ENTRY + 3], holes[k, H_AXIS : H_AXIS + 3]) < 0.0:
+    if k >= 0 and _depth_along_hole(holes, k, tip) < 0.0:
         k = -1
     if k < 0 and state[S_FROM_ABOVE] > 0.0:
         for j in range(int(state[S_HOLE_COUNT])):
-            u = holes[j, H_AXIS : H_AXIS + 3]
-            rel = tip - holes[j, H_ENTRY : H_ENTRY + 3]
-            z = dot(rel, u)
-            radial = rel - z * u
-            if 0.0 <= z < params[P_BIT_LENGTH] and np.sqrt(dot(radial, radial)) < params[P_BIT_RADIUS]:
+            z = _depth_along_hole(holes, j, tip)
+            rx = (tip[0] - holes[j, H_ENTRY]) - z * holes[j, H_AXIS]
+            ry = (tip[1] - holes[j, H_ENTRY + 1]) - z * holes[j, H_AXIS + 1]
+            rz = (tip[2] - holes[j, H_ENTRY + 2]) - z * holes[j, H_AXIS + 2]
+            if 0.0 <= z < params[P_BIT_LENGTH] and np.sqrt(rx * rx + ry * ry + rz * rz) < params[P_BIT_RADIUS]:
                 k = j
                 break
     return k
+
+
+@kernel
+def _depth_along_hole(holes: np.ndarray, k: int, point: np.ndarray) -> float:
+    """How far ``point`` (workpiece frame, m) is past hole ``k``'s entry along its axis."""
+    return (
+        (point[0] - holes[k, H_ENTRY]) * holes[k, H_AXIS]
+        + (point[1] - holes[k, H_ENTRY + 1]) * holes[k, H_AXIS + 1]
+        + (point[2] - holes[k, H_ENTRY + 2]) * holes[k, H_AXIS + 2]
+    )
 
 
 @kernel
@@ -401,7 +445,7 @@ def _rub_on_face(
     """The bit on the face outside any hole: normal spring-damper, Coulomb friction,
     runout and walking forces, the lips' friction torque, and the start of a hole when the
     thrust passes the threshold. Returns (thrust, lateral force), N."""
-    tip, axis, R = pose.tip, pose.axis, pose.R
+    tip, axis = pose.tip, pose.axis
     thrust, lateral = 0.0, 0.0
     penetration = params[P_TOP_HEIGHT] - tip[2]
     over_face = abs(tip[0]) <= params[P_HALF_X] and abs(tip[1]) <= params[P_HALF_Y]
@@ -415,7 +459,7 @@ def _rub_on_face(
         normal = params[P_SURFACE_STIFFNESS] * penetration - params[P_SURFACE_DAMPING] * v[2]
         if normal > 0.0:
             mu = params[P_RUB_FRICTION]
-            f = np.zeros(3)
+            f = bodies.work[W_FORCE]
             f[2] = normal
             slip = np.sqrt(v[0] * v[0] + v[1] * v[1] + params[P_SLIP_SPEED] * params[P_SLIP_SPEED])
             f[0] = -mu * normal * v[0] / slip
@@ -425,9 +469,9 @@ def _rub_on_face(
                 f[0] += normal * (runout * np.cos(state[S_SPINDLE_PHASE]) + params[P_WALK_RATIO] * state[S_WALK_X])
                 f[1] += normal * (runout * np.sin(state[S_SPINDLE_PHASE]) + params[P_WALK_RATIO] * state[S_WALK_Y])
                 # friction torque of the rotating lips on the face (flat disc: 2/3 mu F r)
-                _apply_spindle_torque(bodies, (2.0 / 3.0) * mu * normal * params[P_BIT_RADIUS] * rotate(R, axis))
+                _apply_local_spindle_torque(pose, bodies, (2.0 / 3.0) * mu * normal * params[P_BIT_RADIUS], axis)
                 _maybe_start_hole(params, state, holes, tip, axis, normal, penetration)
-            _apply_pair(bodies, rotate(R, f), pose.tip_world)
+            _apply_local_pair(pose, bodies, f, pose.tip_world)
             thrust = normal
             lateral = np.sqrt(f[0] * f[0] + f[1] * f[1])
     state[S_MEAN_FEED] += -state[S_MEAN_FEED] * params[P_DT] / params[P_THERMAL_TIME]
@@ -462,9 +506,8 @@ def _cut_in_hole(
     u = holes[k, H_AXIS : H_AXIS + 3]
     depth = holes[k, H_DEPTH]
     through = holes[k, H_THROUGH] > 0.5
-    z = dot(pose.tip - entry, u)
-    v_tip = _relative_velocity(pose, bodies, pose.tip_world)
-    z_rate = dot(v_tip, u)
+    z = _depth_along_hole(holes, k, pose.tip)
+    z_rate = dot(_relative_velocity(pose, bodies, pose.tip_world), u)
     wall = params[P_THICKNESS] / max(-u[2], MIN_ENTRY_COSINE)  # wall length along this axis
     thrust = 0.0
     if not through and z > depth:
@@ -473,11 +516,14 @@ def _cut_in_hole(
     material_end = wall if holes[k, H_THROUGH] > 0.5 else holes[k, H_DEPTH]
     lateral = _guide_bit(params, entry, u, z, material_end, pose, bodies)
     axial = -thrust - params[P_HOLE_FRICTION] * lateral * np.tanh(z_rate / params[P_SLIP_SPEED])
-    _apply_pair(bodies, rotate(pose.R, axial * u), pose.tip_world)
+    f = bodies.work[W_FORCE]
+    for i in range(3):
+        f[i] = axial * u[i]
+    _apply_local_pair(pose, bodies, f, pose.tip_world)
     if spindle_on:
         radius = params[P_BIT_RADIUS]
-        torque = (params[P_TORQUE_RATIO] * thrust * 2.0 * radius + params[P_HOLE_FRICTION] * lateral * radius) * rotate(pose.R, u)
-        _apply_spindle_torque(bodies, torque)
+        torque = params[P_TORQUE_RATIO] * thrust * 2.0 * radius + params[P_HOLE_FRICTION] * lateral * radius
+        _apply_local_spindle_torque(pose, bodies, torque, u)
     return thrust, lateral
 
 
@@ -517,20 +563,27 @@ def _guide_bit(
         k_lat = 0.5 * params[P_HOLE_LATERAL_STIFFNESS] * guide
         c_lat = 0.5 * params[P_HOLE_LATERAL_DAMPING] * np.sqrt(guide)
         cap = 0.5 * params[P_CRUSH_STRENGTH] * 2.0 * params[P_BIT_RADIUS] * engaged
+        work = bodies.work
+        point, point_world, f = work[W_POINT], work[W_POINT_WORLD], work[W_FORCE]
         for s in (s0, s1):
-            point = pose.tip - pose.axis * (z - s)
-            rel = point - entry
-            offset = rel - dot(rel, u) * u
-            point_world = pose.origin + rotate(pose.R, point)
+            for i in range(3):
+                point[i] = pose.tip[i] - pose.axis[i] * (z - s)
+            along = (point[0] - entry[0]) * u[0] + (point[1] - entry[1]) * u[1] + (point[2] - entry[2]) * u[2]
+            rotate_into(pose.R, point, point_world)
+            for i in range(3):
+                point_world[i] += pose.origin[i]
             v = _relative_velocity(pose, bodies, point_world)
-            v_perp = v - dot(v, u) * u
-            f = -k_lat * offset - c_lat * v_perp
+            v_along = dot(v, u)
+            for i in range(3):
+                offset = (point[i] - entry[i]) - along * u[i]
+                f[i] = -k_lat * offset - c_lat * (v[i] - v_along * u[i])
             magnitude = np.sqrt(dot(f, f))
             if magnitude > cap:
-                f *= cap / magnitude
+                for i in range(3):
+                    f[i] *= cap / magnitude
                 magnitude = cap
             lateral += magnitude
-            _apply_pair(bodies, rotate(pose.R, f), point_world)
+            _apply_local_pair(pose, bodies, f, point_world)
     return lateral
 
 
@@ -551,6 +604,7 @@ def drilling_tick(
     ids: np.ndarray,
     xfrc: np.ndarray,
     stats: np.ndarray,
+    work: np.ndarray,
 ) -> None:
     """One tick of the bit-workpiece interaction (see the module docstring).
 
@@ -562,15 +616,21 @@ def drilling_tick(
         xpos ... site_xmat: :class:`BodyKinematics`.
         ids: body and site ids (``ID_*``).
         xfrc: ``data.xfrc_applied``; the wrenches are added to it.
+        work: (N_WORK_ROWS, 3) scratch vectors (rows ``W_*``).
     """
     workpiece, site = ids[ID_WORKPIECE], ids[ID_TIP_SITE]
     R = xmat[workpiece].reshape(3, 3)
     origin = xpos[workpiece]
     tip_world = site_xpos[site]
-    axis_world = site_xmat[site].reshape(3, 3)[:, 2].copy()
-    tip = rotate_back(R, tip_world - origin)
-    pose = BitPose(R, origin, tip, rotate_back(R, axis_world), tip_world)
-    bodies = BodyPair(cvel, subtree_com, xipos, ids, xfrc)
+    offset, axis_world = work[W_OFFSET], work[W_AXIS_WORLD]
+    for i in range(3):
+        offset[i] = tip_world[i] - origin[i]
+        axis_world[i] = site_xmat[site, 3 * i + 2]  # the tip frame's z axis, world
+    tip, axis = work[W_TIP], work[W_AXIS]
+    rotate_back_into(R, offset, tip)
+    rotate_back_into(R, axis_world, axis)
+    pose = BitPose(R, origin, tip, axis, tip_world)
+    bodies = BodyPair(cvel, subtree_com, xipos, ids, xfrc, work)
     noise = next_noise_row(noise_table, noise_tick)
     spindle_on = state[S_SPINDLE_ON] > 0.0
     if spindle_on:

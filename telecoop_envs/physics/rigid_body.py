@@ -24,32 +24,56 @@ def dot(a: np.ndarray, b: np.ndarray) -> float:
 
 
 @kernel
+def rotate_into(R: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """``out = R v`` for a 3x3 rotation (numba's ``@`` would need a BLAS); ``out`` may not
+    alias ``v``."""
+    out[0] = R[0, 0] * v[0] + R[0, 1] * v[1] + R[0, 2] * v[2]
+    out[1] = R[1, 0] * v[0] + R[1, 1] * v[1] + R[1, 2] * v[2]
+    out[2] = R[2, 0] * v[0] + R[2, 1] * v[1] + R[2, 2] * v[2]
+
+
+@kernel
 def rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``R v`` for a 3x3 rotation (numba's ``@`` would need a BLAS)."""
-    return np.array([dot(R[0], v), dot(R[1], v), dot(R[2], v)])
+    """``R v`` for a 3x3 rotation, as a new array."""
+    out = np.empty(3)
+    rotate_into(R, v, out)
+    return out
+
+
+@kernel
+def rotate_back_into(R: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """``out = R^T v``; ``out`` may not alias ``v``."""
+    out[0] = R[0, 0] * v[0] + R[1, 0] * v[1] + R[2, 0] * v[2]
+    out[1] = R[0, 1] * v[0] + R[1, 1] * v[1] + R[2, 1] * v[2]
+    out[2] = R[0, 2] * v[0] + R[1, 2] * v[1] + R[2, 2] * v[2]
 
 
 @kernel
 def rotate_back(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``R^T v``."""
-    return np.array(
-        [
-            R[0, 0] * v[0] + R[1, 0] * v[1] + R[2, 0] * v[2],
-            R[0, 1] * v[0] + R[1, 1] * v[1] + R[2, 1] * v[2],
-            R[0, 2] * v[0] + R[1, 2] * v[1] + R[2, 2] * v[2],
-        ]
-    )
+    """``R^T v``, as a new array."""
+    out = np.empty(3)
+    rotate_back_into(R, v, out)
+    return out
+
+
+@kernel
+def point_velocity_into(cvel: np.ndarray, subtree_com: np.ndarray, body: int, root: int, point: np.ndarray, out: np.ndarray) -> None:
+    """World velocity (m/s) of a point fixed to ``body`` into ``out`` (cvel is given at the
+    root's subtree CoM). Written out per component: these helpers run several times per
+    tick, and numpy-style temporaries each cost a heap allocation."""
+    w = cvel[body]
+    rx, ry, rz = point[0] - subtree_com[root, 0], point[1] - subtree_com[root, 1], point[2] - subtree_com[root, 2]
+    out[0] = w[3] + (w[1] * rz - w[2] * ry)
+    out[1] = w[4] + (w[2] * rx - w[0] * rz)
+    out[2] = w[5] + (w[0] * ry - w[1] * rx)
 
 
 @kernel
 def point_velocity(cvel: np.ndarray, subtree_com: np.ndarray, body: int, root: int, point: np.ndarray) -> np.ndarray:
-    """World velocity of a point fixed to ``body`` (cvel is given at the root's subtree CoM), m/s.
-
-    Written out per component: these helpers run several times per tick, and numpy-style
-    temporaries each cost a heap allocation."""
-    w = cvel[body]
-    rx, ry, rz = point[0] - subtree_com[root, 0], point[1] - subtree_com[root, 1], point[2] - subtree_com[root, 2]
-    return np.array([w[3] + (w[1] * rz - w[2] * ry), w[4] + (w[2] * rx - w[0] * rz), w[5] + (w[0] * ry - w[1] * rx)])
+    """:func:`point_velocity_into` as a new array, m/s."""
+    out = np.empty(3)
+    point_velocity_into(cvel, subtree_com, body, root, point, out)
+    return out
 
 
 @kernel
