@@ -97,6 +97,12 @@ STATE_E_MAX, STATE_PHASE, STATE_ERROR, STATE_WRENCH, N_STATE_ROWS = range(5)
 ) = range(8)  # fmt: skip
 # Rows of the per-arm joint array (n_arms, N_JOINT_ROWS, 7).
 JOINT_POSTURE, JOINT_TORQUE_LIMIT, N_JOINT_ROWS = range(3)
+# Rows of the tick's scratch (N_WORK_ROWS, 7): blocks for the arm's Jacobian J (6 rows), J J^T
+# (6 rows of 6), R and R_d (3 rows of 3 each) and the SO(3) helpers' scratch (4 rows of 3),
+# then one row per vector.
+WORK_J, WORK_JJT, WORK_R, WORK_R_D, WORK_SO3 = 0, 6, 12, 15, 18
+WORK_V, WORK_U, WORK_RATE, WORK_PORT, WORK_SPRING, WORK_W, WORK_Y, WORK_JTN, WORK_TN, WORK_ROT_ERR, WORK_VARIABLE = range(22, 33)
+N_WORK_ROWS = 33
 
 
 @kernel
@@ -247,6 +253,7 @@ def task_space_torque_kernel(
     tau: np.ndarray,
     ctrl: np.ndarray,
     ctrl_index: np.ndarray,
+    work: np.ndarray,
 ) -> None:
     """One control tick for every arm (arguments packed: numba's per-argument dispatch
     cost dominates a tick otherwise).
@@ -272,6 +279,7 @@ def task_space_torque_kernel(
         tau: (n, 7) previous torque on entry (for the rate clamp), new torque on exit.
         ctrl, ctrl_index: the torques are also written to ``ctrl[ctrl_index[a]]``
             (``ctrl_index`` with 0 columns skips this).
+        work: (N_WORK_ROWS, 7) scratch, rows ``WORK_*`` (the tick allocates nothing).
     """
     law = int(scalars[SCALAR_LAW])
     continuous = scalars[SCALAR_CONTINUOUS] != 0.0
@@ -281,22 +289,15 @@ def task_space_torque_kernel(
     null_kd = scalars[SCALAR_NULL_KD]
     max_step = scalars[SCALAR_MAX_TORQUE_STEP]
     n_arms = index.shape[0]
-    J = np.empty((6, ARM_DOF))
-    JJt = np.empty((6, 6))
-    v = np.empty(6)
-    u = np.empty(6)
-    rate = np.empty(6)
-    port = np.empty(6)
-    spring = np.empty(6)
-    w = np.empty(6)
-    y = np.empty(6)
-    Jtn = np.empty(6)
-    tn = np.empty(ARM_DOF)
-    R = np.empty((3, 3))
-    R_d = np.empty((3, 3))
-    rot_err = np.empty(3)
-    variable = np.zeros(6)
-    so3_scratch = np.empty((4, 3))
+    J = work[WORK_J : WORK_J + 6]
+    JJt = work[WORK_JJT : WORK_JJT + 6, :6]
+    R = work[WORK_R : WORK_R + 3, :3]
+    R_d = work[WORK_R_D : WORK_R_D + 3, :3]
+    so3_scratch = work[WORK_SO3 : WORK_SO3 + 4, :3]
+    v, u, rate, port = work[WORK_V, :6], work[WORK_U, :6], work[WORK_RATE, :6], work[WORK_PORT, :6]
+    spring, w, y, Jtn = work[WORK_SPRING, :6], work[WORK_W, :6], work[WORK_Y, :6], work[WORK_JTN, :6]
+    tn, rot_err, variable = work[WORK_TN], work[WORK_ROT_ERR, :3], work[WORK_VARIABLE, :6]
+    variable[:] = 0.0
     for a in range(n_arms):
         arm_jacobian_error_and_twist(a, jacobian, site_pos, site_mat, qvel, index, reference, axis_state, J, v, R, R_d, rot_err)
         if law != LAW_CONSTANT:  # the stateful laws' phases read the error's rate
@@ -333,8 +334,8 @@ def task_space_torque_kernel(
         # Null-space posture torque, projected with I - J^T (J J^T)^-1 J.
         posture_torque(a, qpos, qvel, index, joint, null_kp, null_kd, tn)
         jacobian_product(J, tn, Jtn)
-        for r in range(6):
-            for r2 in range(6):
+        for r in range(6):  # the lower triangle, all the Cholesky solve reads
+            for r2 in range(r + 1):
                 acc2 = 0.0
                 for c in range(ARM_DOF):
                     acc2 += J[r, c] * J[r2, c]
@@ -404,6 +405,7 @@ class TaskSpaceImpedanceController:
         self.torque = np.zeros((n_arms, ARM_DOF))
         self._no_ctrl = np.zeros(1)
         self._no_ctrl_index = np.zeros((n_arms, 0), dtype=np.int64)
+        self._work = np.zeros((N_WORK_ROWS, ARM_DOF))  # the kernel's scratch
         self._call: KernelCall | None = None  # compute()'s call for the inputs it last had (held, so never stale)
         self._call_inputs: tuple[object, ...] = ()
         self.reset(np.zeros((n_arms, ARM_DOF)))
@@ -533,7 +535,7 @@ class TaskSpaceImpedanceController:
         arguments = (
             state.qpos, state.qvel, state.bias, state.site_pos, state.site_mat, state.jacobian, state.packed_index,
             reference.packed, self._axis, self._scalars, self._joint, self.damping, self._constant_stiffness,
-            self._axis_state, self._tank, self._tank_params, self.torque, ctrl, ctrl_index,
+            self._axis_state, self._tank, self._tank_params, self.torque, ctrl, ctrl_index, self._work,
         )  # fmt: skip
         return KernelCall(task_space_torque_kernel, arguments)
 

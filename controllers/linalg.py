@@ -51,6 +51,13 @@ def symmetric_eigen_in_place(A: np.ndarray, V: np.ndarray, n: int) -> None:
     for r in range(n):
         for c in range(n):
             V[r, c] = 1.0 if r == c else 0.0
+    jacobi_sweeps(A, V, n)
+
+
+@kernel
+def jacobi_sweeps(A: np.ndarray, V: np.ndarray, n: int) -> None:
+    """Cyclic Jacobi rotations on the symmetric ``A[:n, :n]`` until its off-diagonal part
+    is round-off, each rotation also applied to the columns of ``V[:n, :n]``."""
     for _ in range(30):
         off = 0.0
         scale = 0.0
@@ -109,4 +116,67 @@ def thresholded_inverse(A: np.ndarray, V: np.ndarray, out: np.ndarray, n: int, r
             vr = V[r, k] / value
             for c in range(n):
                 out[r, c] += vr * V[c, k]
+    return dropped
+
+
+@kernel
+def tracked_thresholded_inverse(
+    A: np.ndarray, basis: np.ndarray, B: np.ndarray, V: np.ndarray, out: np.ndarray, n: int, rcond: float
+) -> int:
+    """:func:`thresholded_inverse` of a matrix that changes little between calls, warm
+    started: ``A`` is first turned into the last call's eigenbasis ``basis`` (n x n,
+    orthonormal columns; updated), where it is nearly diagonal, so the Jacobi rotations
+    converge in a sweep or two instead of five to eight. The result is the same
+    pseudo-inverse to round-off. ``A`` is kept; ``B`` and ``V`` are n x n scratch."""
+    for r in range(n):  # out = A basis, then B = basis^T out
+        for c in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += A[r, k] * basis[k, c]
+            out[r, c] = acc
+    for r in range(n):
+        for c in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += basis[k, r] * out[k, c]
+            B[r, c] = acc
+    for r in range(n):
+        for c in range(n):
+            V[r, c] = 1.0 if r == c else 0.0
+    jacobi_sweeps(B, V, n)
+    for r in range(n):  # the eigenvectors of A: basis V, into out, then kept as the next call's basis
+        for c in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += basis[r, k] * V[k, c]
+            out[r, c] = acc
+    for c in range(n):  # re-orthonormalised (modified Gram-Schmidt), so round-off cannot build up over the calls
+        for p in range(c):
+            projection = 0.0
+            for r in range(n):
+                projection += basis[r, p] * out[r, c]
+            for r in range(n):
+                out[r, c] -= projection * basis[r, p]
+        norm = 0.0
+        for r in range(n):
+            norm += out[r, c] * out[r, c]
+        norm = np.sqrt(norm)
+        for r in range(n):
+            basis[r, c] = out[r, c] / norm
+    largest = 0.0
+    for k in range(n):
+        largest = max(largest, B[k, k])
+    dropped = 0
+    for r in range(n):
+        for c in range(n):
+            out[r, c] = 0.0
+    for k in range(n):
+        value = B[k, k]
+        if value <= rcond * largest:
+            dropped += 1
+            continue
+        for r in range(n):
+            vr = basis[r, k] / value
+            for c in range(n):
+                out[r, c] += vr * basis[c, k]
     return dropped

@@ -71,7 +71,7 @@ from controllers.impedance import (
     write_arm_torque,
 )
 from controllers.kernel_call import KernelCall
-from controllers.linalg import cholesky_in_place, cholesky_solve, thresholded_inverse
+from controllers.linalg import cholesky_in_place, cholesky_solve, tracked_thresholded_inverse
 from controllers.params import ControllerParams
 from controllers.state import ARM_DOF, REF_WRENCH, RobotState, TaskReference
 
@@ -91,18 +91,34 @@ GAIN_KP, GAIN_KD, N_GAIN_ROWS = range(3)
 # Entries of the OSC's option array (N_OPTIONS,): separate position and orientation
 # inertias (0/1), null-space torque times M (0/1), LAMBDA_RCOND.
 OPTION_UNCOUPLED, OPTION_NULL_MASS_WEIGHTED, OPTION_RCOND, N_OPTIONS = range(4)
+# Rows of the kernel's scratch (N_OSC_WORK_ROWS, 7): the first row of each matrix block
+# (J 6 x 7, the mass matrix's factor L 7 x 7, M^-1 J^T 7 x 6, the 6 x 6 blocks, the 3 x 3
+# blocks), then one row per vector.
+OSC_J, OSC_L, OSC_MINV_JT, OSC_A, OSC_ROTATED, OSC_SCRATCH, OSC_LAMBDA, OSC_LAMBDA_TASK = 0, 6, 13, 20, 26, 32, 38, 44
+OSC_BLOCK, OSC_BLOCK_V, OSC_BLOCK_INV, OSC_BLOCK_B, OSC_R, OSC_R_D = 50, 53, 56, 59, 62, 65
+(
+    OSC_COLUMN, OSC_SOLVED, OSC_TN, OSC_V, OSC_U, OSC_ACCEL, OSC_F, OSC_JY, OSC_PROJECTED, OSC_ROT_ERR,
+    N_OSC_WORK_ROWS,
+) = range(68, 79)  # fmt: skip
+# The eigenbases each arm's inverses start from (n_arms, N_BASES, 6, 6; the 3 x 3 blocks'
+# in the top-left corner), the last tick's (linalg.tracked_thresholded_inverse).
+BASIS_FULL, BASIS_POSITION, BASIS_ORIENTATION, N_BASES = range(4)
 
 
 @kernel
 def operational_space_torque_kernel(
     qpos: np.ndarray, qvel: np.ndarray, bias: np.ndarray, site_pos: np.ndarray, site_mat: np.ndarray, jacobian: np.ndarray,
     mass: np.ndarray, index: np.ndarray, reference: np.ndarray, scalars: np.ndarray, joint: np.ndarray, gains: np.ndarray,
-    options: np.ndarray, axis_state: np.ndarray, tau: np.ndarray, ctrl: np.ndarray, ctrl_index: np.ndarray,
+    options: np.ndarray, axis_state: np.ndarray, tau: np.ndarray, ctrl: np.ndarray, ctrl_index: np.ndarray, work: np.ndarray,
+    eigenbasis: np.ndarray,
 ) -> None:  # fmt: skip
     """One control tick for every arm; the arguments are those of
     :func:`controllers.impedance.task_space_torque_kernel`, plus ``mass`` (n, 7, 7, kg m^2),
     ``gains`` (n, N_GAIN_ROWS, 6: k_p in 1/s^2, k_d in 1/s) instead of the damping, and
-    ``options`` (N_OPTIONS,, entries ``OPTION_*``)."""
+    ``options`` (N_OPTIONS,, entries ``OPTION_*``) and ``work`` (N_OSC_WORK_ROWS, 7), the
+    scratch (rows ``OSC_*``: the tick allocates nothing), and ``eigenbasis`` (n, N_BASES, 6, 6),
+    where each inverse of ``J M^-1 J^T`` (or of its blocks) starts from the last tick's
+    eigenvectors; updated."""
     null_kp = scalars[SCALAR_NULL_KP]
     null_kd = scalars[SCALAR_NULL_KD]
     max_step = scalars[SCALAR_MAX_TORQUE_STEP]
@@ -110,29 +126,15 @@ def operational_space_torque_kernel(
     uncoupled = options[OPTION_UNCOUPLED] != 0.0
     mass_weighted = options[OPTION_NULL_MASS_WEIGHTED] != 0.0
     rcond = options[OPTION_RCOND]
-    J = np.empty((6, ARM_DOF))
-    L = np.empty((ARM_DOF, ARM_DOF))
-    Minv_Jt = np.empty((ARM_DOF, 6))
-    A = np.empty((6, 6))
-    A_work = np.empty((6, 6))
-    scratch = np.empty((6, 6))
-    lam = np.empty((6, 6))
-    lam_task = np.empty((6, 6))
-    block = np.empty((3, 3))
-    block_v = np.empty((3, 3))
-    block_inv = np.empty((3, 3))
-    column = np.empty(ARM_DOF)
-    solved = np.empty(ARM_DOF)
-    v = np.empty(6)
-    u = np.empty(6)
-    accel = np.empty(6)
-    F = np.empty(6)
-    tn = np.empty(ARM_DOF)
-    Jy = np.empty(6)
-    projected = np.empty(6)
-    R = np.empty((3, 3))
-    R_d = np.empty((3, 3))
-    rot_err = np.empty(3)
+    J, L, Minv_Jt = work[OSC_J : OSC_J + 6], work[OSC_L : OSC_L + ARM_DOF], work[OSC_MINV_JT : OSC_MINV_JT + ARM_DOF, :6]
+    A, rotated, scratch = work[OSC_A : OSC_A + 6, :6], work[OSC_ROTATED : OSC_ROTATED + 6, :6], work[OSC_SCRATCH : OSC_SCRATCH + 6, :6]
+    lam, lam_task = work[OSC_LAMBDA : OSC_LAMBDA + 6, :6], work[OSC_LAMBDA_TASK : OSC_LAMBDA_TASK + 6, :6]
+    block, block_v = work[OSC_BLOCK : OSC_BLOCK + 3, :3], work[OSC_BLOCK_V : OSC_BLOCK_V + 3, :3]
+    block_inv, block_b = work[OSC_BLOCK_INV : OSC_BLOCK_INV + 3, :3], work[OSC_BLOCK_B : OSC_BLOCK_B + 3, :3]
+    R, R_d = work[OSC_R : OSC_R + 3, :3], work[OSC_R_D : OSC_R_D + 3, :3]
+    column, solved, tn = work[OSC_COLUMN], work[OSC_SOLVED], work[OSC_TN]
+    v, u, accel, F = work[OSC_V, :6], work[OSC_U, :6], work[OSC_ACCEL, :6], work[OSC_F, :6]
+    Jy, projected, rot_err = work[OSC_JY, :6], work[OSC_PROJECTED, :6], work[OSC_ROT_ERR, :3]
     for a in range(index.shape[0]):
         arm_jacobian_error_and_twist(a, jacobian, site_pos, site_mat, qvel, index, reference, axis_state, J, v, R, R_d, rot_err)
         for r in range(ARM_DOF):
@@ -152,19 +154,16 @@ def operational_space_torque_kernel(
                 for c in range(ARM_DOF):
                     acc += J[r, c] * Minv_Jt[c, k]
                 A[r, k] = acc
-        for r in range(6):  # the inverse destroys its input: A is still needed for the blocks
-            for k in range(6):
-                A_work[r, k] = A[r, k]
-        thresholded_inverse(A_work, scratch, lam, 6, rcond)
+        tracked_thresholded_inverse(A, eigenbasis[a, BASIS_FULL], rotated, scratch, lam, 6, rcond)
         if uncoupled:  # blockdiag((J_p M^-1 J_p^T)^+, (J_o M^-1 J_o^T)^+)
             for r in range(6):
                 for k in range(6):
                     lam_task[r, k] = 0.0
-            for start in (0, 3):
+            for start, basis in ((0, BASIS_POSITION), (3, BASIS_ORIENTATION)):
                 for r in range(3):
                     for k in range(3):
                         block[r, k] = A[start + r, start + k]
-                thresholded_inverse(block, block_v, block_inv, 3, rcond)
+                tracked_thresholded_inverse(block, eigenbasis[a, basis, :3, :3], block_b, block_v, block_inv, 3, rcond)
                 for r in range(3):
                     for k in range(3):
                         lam_task[start + r, start + k] = block_inv[r, k]
@@ -247,6 +246,8 @@ class OperationalSpaceController(TaskSpaceImpedanceController):
         self._options[OPTION_UNCOUPLED] = 1.0 if self.uncouple_position_orientation else 0.0
         self._options[OPTION_NULL_MASS_WEIGHTED] = 1.0 if self.null_space_mass_weighted else 0.0
         self._options[OPTION_RCOND] = LAMBDA_RCOND
+        self._osc_work = np.zeros((N_OSC_WORK_ROWS, ARM_DOF))  # the kernel's scratch
+        self._eigenbasis = np.zeros((n_arms, N_BASES, 6, 6))  # set by reset()
         super().__init__(params, n_arms=n_arms, dt=dt, tools=tools)
 
     def default_kp(self, n_arms: int) -> np.ndarray:
@@ -264,6 +265,10 @@ class OperationalSpaceController(TaskSpaceImpedanceController):
         super().restore_impedance()
         self.gains[:] = self._default_gains
 
+    def reset(self, initial_torque: np.ndarray) -> None:
+        super().reset(initial_torque)
+        self._eigenbasis[:] = np.eye(6)  # no last tick: the first inverses start cold
+
     def tick_call(
         self, state: RobotState, reference: TaskReference, ctrl: np.ndarray | None = None, ctrl_index: np.ndarray | None = None
     ) -> KernelCall:
@@ -273,7 +278,7 @@ class OperationalSpaceController(TaskSpaceImpedanceController):
         arguments = (
             state.qpos, state.qvel, state.bias, state.site_pos, state.site_mat, state.jacobian, state.mass, state.packed_index,
             reference.packed, self._scalars, self._joint, self.gains, self._options, self._axis_state, self.torque, ctrl,
-            ctrl_index,
+            ctrl_index, self._osc_work, self._eigenbasis,
         )  # fmt: skip
         return KernelCall(operational_space_torque_kernel, arguments)
 

@@ -55,20 +55,35 @@ def site_jacobians(
 
 
 @kernel
-def arm_mass_matrices(
-    M: np.ndarray, rowadr: np.ndarray, rownnz: np.ndarray, colind: np.ndarray, dofs: np.ndarray, mass: np.ndarray
-) -> None:
-    """Per arm ``a``: ``mass[a]`` (7, 7) = the rows and columns ``dofs[a]`` of the sparse
-    joint-space mass matrix ``M`` (lower triangle, compressed rows)."""
-    for a in range(dofs.shape[0]):
-        for i in range(dofs.shape[1]):
-            row = dofs[a, i]
-            for k in range(rowadr[row], rowadr[row] + rownnz[row]):
-                col = colind[k]
-                for j in range(dofs.shape[1]):
-                    if dofs[a, j] == col:
-                        mass[a, i, j] = M[k]
-                        mass[a, j, i] = M[k]
+def arm_mass_matrices(M: np.ndarray, entries: np.ndarray, mass: np.ndarray) -> None:
+    """Per arm ``a``: ``mass[a]`` (7, 7) from the sparse joint-space mass matrix ``M`` (lower
+    triangle, compressed rows): ``entries[a]`` (k, 3) lists each stored element of the arm's
+    block as (index into ``M``, row, column) (:func:`arm_mass_entries`)."""
+    for a in range(entries.shape[0]):
+        for e in range(entries.shape[1]):
+            k, i, j = entries[a, e, 0], entries[a, e, 1], entries[a, e, 2]
+            mass[a, i, j] = M[k]
+            mass[a, j, i] = M[k]
+
+
+def arm_mass_entries(model: mujoco.MjModel, dofs: np.ndarray) -> np.ndarray:
+    """(n_arms, 28, 3) for :func:`arm_mass_matrices`: per arm, where each element of the lower
+    triangle of its 7 x 7 block lies in MuJoCo's sparse ``data.M`` (``M_rowadr``,
+    ``M_rownnz``, ``M_colind``), with its row and column in the block. A chain's dofs are
+    ancestors of one another, so the whole triangle is stored."""
+    entries = []
+    for arm_dofs in dofs:
+        where = {int(d): i for i, d in enumerate(arm_dofs)}
+        arm = []
+        for i, row in enumerate(arm_dofs):
+            for k in range(model.M_rowadr[row], model.M_rowadr[row] + model.M_rownnz[row]):
+                j = where.get(int(model.M_colind[k]))
+                if j is not None:
+                    arm.append((k, i, j))
+        if len(arm) != len(arm_dofs) * (len(arm_dofs) + 1) // 2:
+            raise ValueError(f"the mass matrix does not store the whole block of the dofs {list(arm_dofs)}")
+        entries.append(arm)
+    return np.array(entries, dtype=np.int64)
 
 
 @kernel
@@ -116,6 +131,7 @@ class MujocoRobotState:
             self._chains[i, : len(chain)] = chain
         self._roots = np.array([model.body_rootid[model.site_bodyid[s]] for s in sites], dtype=np.int64)
         self._turn = np.empty(3)  # scratch of tcp_pose_errors
+        self._mass_entries = arm_mass_entries(model, np.stack([a.dof_index for a in arms]))
         jacobian = np.zeros((len(arms), 6, model.nv))
         mass = np.zeros((len(arms), 7, 7))
         self.state = RobotState(
@@ -135,11 +151,11 @@ class MujocoRobotState:
         """The kernel calls that recompute the tool Jacobians and (with ``mass``) the arms'
         mass matrices in place. A loop whose controller does not read the mass matrices
         leaves them out of its tick."""
-        d, m, state = self.data, self.model, self.state
+        d, state = self.data, self.state
         jacobians = (d.cdof, d.subtree_com, d.site_xpos, state.site_index, self._roots, self._chains, self._chain_length, state.jacobian)
         calls = [KernelCall(site_jacobians, jacobians)]
         if mass:
-            calls.append(KernelCall(arm_mass_matrices, (d.M, m.M_rowadr, m.M_rownnz, m.M_colind, state.dof_index, state.mass)))
+            calls.append(KernelCall(arm_mass_matrices, (d.M, self._mass_entries, state.mass)))
         return calls
 
     def pose_errors(self, positions: np.ndarray, rotations: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
