@@ -423,7 +423,8 @@ def _reproducibility_tables(record: dict[str, Any]) -> Sequence[Table]:
 def speed_tables(record: dict[str, Any]) -> Sequence[Table]:
     rows = {f"{case}, {controller_label(c)}": r for case, by_c in record["results"].items() for c, r in by_c.items()}
     columns = [("env_tick_us", "env tick (us)", 1), ("raw_mj_step_us", "raw mj_step (us)", 1), ("env_over_raw", "env / raw", 2),
-               ("compiled_loop", "compiled ticks", 0), ("python_loop_over_raw", "Python loop / raw", 2),
+               ("compiled_loop", "compiled ticks", 0), ("compiled_ticks_over_raw", "ticks alone / raw", 2),
+               ("step_python_us_per_tick", "step's Python (us per tick)", 1), ("python_loop_over_raw", "Python loop / raw", 2),
                ("controller_per_arm_tick_us", "controller per arm (us)", 2),
                ("kernel_per_arm_tick_us", "kernel alone (us)", 2)]  # fmt: skip
     return [metric_table(rows, columns, "case, controller")]

@@ -21,10 +21,17 @@ replay runs the model as the episode left it, with the load in.)
 - raw ``mj_step``: the same compiled model over the same states (each env step's start
   state restored, the controllers' torques of that moment held for the step's ticks, one
   ``mj_step(model, data, nstep=frame_skip)`` per step);
+- the compiled ticks alone (via-point modes): the env's compiled call of a step's ticks
+  over the same states (physics and every tick kernel, no per-step Python), so the env
+  tick splits into the ticks and the step's Python (observation, reward, info, action
+  decode, the channel's plan), given per tick;
 - controller per arm: ``MujocoRobotState.refresh`` (the tool Jacobians and the arms' mass
   matrices) plus the compiled torque kernel for both arms, divided by two; and the kernel
-  alone; for every controller in ``--controllers`` (FIC, IC and OSC by default);
-- drilling model: one tick of the drilling model alone with the bit in its hole (via-point DrillWood).
+  alone; for every controller in ``--controllers`` (FIC, IC and OSC by default); each a
+  call from Python, so with its argument unboxing (inside the compiled loop a call costs
+  less);
+- drilling model: one tick of the drilling model alone with the bit in its hole (via-point
+  DrillWood), also a call from Python.
 
 Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out; the
 env and raw runs of a case alternate, so both see the machine in the same state.
@@ -140,13 +147,17 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
 
     # the env's runs (both loops) and the raw runs alternate, so a busy spell of the
     # machine reaches all alike; the best of each is kept
-    env_best, python_best, raw_best = np.inf, np.inf, np.inf
+    run_ticks = _compiled_ticks_alone(u, snapshots)
+    env_best, python_best, raw_best, ticks_best = np.inf, np.inf, np.inf, np.inf
     for _ in range(repeats):
         env_best = min(env_best, _best(run(env), 1))
         python_best = min(python_best, _best(run(reference), 1))
         raw_best = min(raw_best, _best(run_raw, 1))
+        if run_ticks is not None:
+            ticks_best = min(ticks_best, _best(run_ticks, 1))
     env_tick, python_tick, raw_tick = env_best / ticks, python_best / ticks, raw_best / ticks
     reference.close()
+    ticks_alone = None if run_ticks is None else ticks_best / ticks
 
     robot, ctrl, ref = u.robot, u.controller, u.trajectory.evaluate(u.data.time)
     n_calls = 20_000
@@ -173,6 +184,9 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
         "bit_contact_share": contact,
         "env_tick_us": 1e6 * env_tick,
         "raw_mj_step_us": 1e6 * raw_tick,
+        "compiled_ticks_us": None if ticks_alone is None else 1e6 * ticks_alone,
+        "compiled_ticks_over_raw": None if ticks_alone is None else ticks_alone / raw_tick,
+        "step_python_us_per_tick": None if ticks_alone is None else 1e6 * (env_tick - ticks_alone),
         "env_over_raw": env_tick / raw_tick,
         "compiled_loop": u._compiled_ticks,
         "python_loop_tick_us": 1e6 * python_tick,
@@ -182,6 +196,28 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
         "controller_per_arm_over_raw": controller_per_arm / raw_tick,
         "kernel_per_arm_tick_us": 1e6 * kernel_per_arm,
     }
+
+
+def _compiled_ticks_alone(task: TeleCoopEnv, snapshots: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> Callable[[], None] | None:
+    """A run of the env's compiled ticks alone (physics, paths, Jacobians, both
+    controllers, tick models, F/T sensors, passivity observer; no per-step Python) over the
+    raw run's states: from each step's start state, one compiled call of ``frame_skip``
+    ticks, as the raw run makes one ``mj_step``. Via-point modes only (None otherwise: a
+    haptic master's channels must be read every step); the paths and the tick models run
+    on as the step before left them, so the work is alike, not the same."""
+    if not task.action_mode.startswith("via_point"):
+        return None
+    d, dt = task.data, task.model.opt.timestep
+
+    def run_ticks() -> None:
+        ticks = task._tick_work(task.frame_skip).ticks()
+        for qpos, qvel, ctrl in snapshots:
+            d.qpos[:] = qpos
+            d.qvel[:] = qvel
+            d.ctrl[:] = ctrl
+            ticks.run(task._model_address, task._data_address, task.frame_skip, False, d.time, dt, task._clock)
+
+    return run_ticks
 
 
 def _drilling_model_tick(env: gym.Env, task: DrillingEnv, actions: list[np.ndarray], n_calls: int, repeats: int) -> float:
@@ -222,11 +258,15 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]
     for label, per_controller in results.items():
         for controller, r in per_controller.items():
             drilling = f"; drilling model {r['drilling_model_tick_us']:.1f} us/tick" if "drilling_model_tick_us" in r else ""
+            split = ""
+            if r["compiled_ticks_us"] is not None:
+                alone, per_step = r["compiled_ticks_over_raw"], r["step_python_us_per_tick"]
+                split = f"the compiled ticks alone {alone:.2f}x, the step's Python {per_step:.1f} us/tick; "
             print(
                 f"{label} {controller.upper()} ({r['simulated_s']:.0f} s at {r['step_rate_hz']:.0f} Hz steps, bit in contact "
                 f"{100 * r['bit_contact_share']:.0f} % of ticks): env {r['env_tick_us']:.1f} us/tick = {r['env_over_raw']:.2f}x raw "
                 f"mj_step ({r['raw_mj_step_us']:.1f} us; the Python loop {r['python_loop_over_raw']:.2f}x), "
-                f"{r['real_time_factor']:.0f}x real time; controller "
+                f"{r['real_time_factor']:.0f}x real time; {split}controller "
                 f"{r['controller_per_arm_tick_us']:.1f} us/arm/tick (kernel alone {r['kernel_per_arm_tick_us']:.1f}){drilling}"
             )
     print(f"wrote {path}")
