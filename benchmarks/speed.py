@@ -31,7 +31,12 @@ replay runs the model as the episode left it, with the load in.)
   call from Python, so with its argument unboxing (inside the compiled loop a call costs
   less);
 - drilling model: one tick of the drilling model alone with the bit in its hole (via-point
-  DrillWood), also a call from Python.
+  DrillWood), also a call from Python, and the same inside a compiled loop;
+- the tick's kernels, each alone in a compiled loop (``controllers.kernel_call.repeated``:
+  what it costs inside the fused tick) on the state the case's last step left: the paths,
+  the tool Jacobians (and mass matrices), both arms' controller, the tick models, the F/T
+  sensors and the passivity observer. Repeating one tick's call on the same state flatters
+  the kernels that warm-start from the last tick (the OSCs' inverses converge at once).
 
 Writes ``results/speed.json``. Best of ``--repeats`` runs, to keep scheduler noise out; the
 env and raw runs of a case alternate, so both see the machine in the same state.
@@ -40,6 +45,7 @@ env and raw runs of a case alternate, so both see the machine in the same state.
 from __future__ import annotations
 
 import argparse
+import functools
 import pathlib
 import time
 from collections.abc import Callable
@@ -51,6 +57,7 @@ import mujoco
 import numpy as np
 
 from benchmarks.results_io import write_json
+from controllers.kernel_call import repeated
 from controllers.registry import CONTROLLERS
 from scripted_operators import CarryOperator, DrillingOperator, GuidedDrillOperator, HapticDrillingOperator
 from telecoop_envs import DrillingEnv, TeleCoopEnv, unwrap
@@ -107,7 +114,7 @@ def _record_actions(env: gym.Env, case: SpeedCase, steps: int) -> tuple[list[np.
     return actions, contact / steps
 
 
-def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> dict[str, float]:
+def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> dict[str, Any]:
     env = gym.make(case.env_id, controller=controller, max_episode_steps=None, **case.kwargs)
     reference = gym.make(case.env_id, controller=controller, max_episode_steps=None, tick_loop="python", **case.kwargs)
     u = unwrap(env, TeleCoopEnv)
@@ -173,9 +180,10 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
 
     controller_per_arm = _best(run_controller, repeats) / n_calls / u.n_arms
     kernel_per_arm = _best(run_kernel, repeats) / n_calls / u.n_arms
-    extra = {}
+    extra: dict[str, Any] = {"tick_kernels_us": _tick_kernels(u, n_calls, repeats) if u.action_mode.startswith("via_point") else None}
     if isinstance(u, DrillingEnv) and u.action_mode == "via_point":
-        extra["drilling_model_tick_us"] = 1e6 * _drilling_model_tick(env, u, actions, n_calls, repeats)
+        from_python, in_loop = _drilling_model_tick(env, u, actions, n_calls, repeats)
+        extra["drilling_model_tick_us"], extra["drilling_model_in_loop_us"] = 1e6 * from_python, 1e6 * in_loop
     env.close()
     return {
         **extra,
@@ -220,8 +228,21 @@ def _compiled_ticks_alone(task: TeleCoopEnv, snapshots: list[tuple[np.ndarray, n
     return run_ticks
 
 
-def _drilling_model_tick(env: gym.Env, task: DrillingEnv, actions: list[np.ndarray], n_calls: int, repeats: int) -> float:
-    """Seconds per tick of the drilling model alone (its ``tick_call()``) with the bit in its hole."""
+def _tick_kernels(task: TeleCoopEnv, n_calls: int, repeats: int) -> dict[str, float]:
+    """Microseconds per call of each of the tick's kernels, alone in a compiled loop
+    (via-point modes: a haptic master's coupling sends packets that must be read every step)."""
+    costs = {}
+    for call in task._tick_work(task.frame_skip).calls:
+        run = repeated(call)
+        run(1)  # compiled, or loaded from the cache, before it is timed
+        name = getattr(call.kernel, "py_func", call.kernel).__name__
+        costs[name] = 1e6 * _best(functools.partial(run, n_calls), repeats) / n_calls
+    return costs
+
+
+def _drilling_model_tick(env: gym.Env, task: DrillingEnv, actions: list[np.ndarray], n_calls: int, repeats: int) -> tuple[float, float]:
+    """Seconds per tick of the drilling model alone (its ``tick_call()``) with the bit in its
+    hole: called from Python, and inside a compiled loop."""
     env.reset(seed=0)
     for a in actions:  # stop where the bit is in its hole
         env.step(a)
@@ -235,10 +256,15 @@ def _drilling_model_tick(env: gym.Env, task: DrillingEnv, actions: list[np.ndarr
         for _ in range(n_calls):
             tick()
 
-    return _best(run_drilling, repeats) / n_calls
+    def run_in_loop() -> None:
+        task.drilling.begin_step(n_calls, task.np_random)
+        repeated(task.drilling.tick_call())(n_calls)
+
+    repeated(task.drilling.tick_call())(1)  # compiled before it is timed
+    return _best(run_drilling, repeats) / n_calls, _best(run_in_loop, repeats) / n_calls
 
 
-def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]]:
+def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, Any]]]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=45.0, help="simulated time per timing run, s (every case)")
     parser.add_argument("--repeats", type=int, default=3, help="timing runs; the best is kept")
@@ -257,7 +283,9 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]
     path = write_json(args.out, "speed", {"results": results}, command)
     for label, per_controller in results.items():
         for controller, r in per_controller.items():
-            drilling = f"; drilling model {r['drilling_model_tick_us']:.1f} us/tick" if "drilling_model_tick_us" in r else ""
+            drilling = ""
+            if "drilling_model_tick_us" in r:
+                drilling = f"; drilling model {r['drilling_model_tick_us']:.1f} us/tick ({r['drilling_model_in_loop_us']:.2f} in the loop)"
             split = ""
             if r["compiled_ticks_us"] is not None:
                 alone, per_step = r["compiled_ticks_over_raw"], r["step_python_us_per_tick"]
@@ -269,6 +297,9 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, float]]
                 f"{r['real_time_factor']:.0f}x real time; {split}controller "
                 f"{r['controller_per_arm_tick_us']:.1f} us/arm/tick (kernel alone {r['kernel_per_arm_tick_us']:.1f}){drilling}"
             )
+            kernels = r["tick_kernels_us"]
+            if isinstance(kernels, dict):
+                print("    in the loop, us per tick: " + ", ".join(f"{name} {us:.2f}" for name, us in kernels.items()))
     print(f"wrote {path}")
     return results
 

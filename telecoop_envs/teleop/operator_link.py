@@ -379,7 +379,7 @@ class OperatorLink:
             self._select_source(bool(via[-1] > 0.0), time)
             via = via[:-1]
         position, rotation, tool = self.action_map.decode(via, t.goal_position[arms], t.goal_rotation[arms])
-        commanded = range(len(arms))  # the rows of the arms the via-points command now
+        commanded = list(range(len(arms)))  # the rows of the arms the via-points command now
         if self.shared and self.master_drives:
             assert self.haptic is not None
             row = self.via_point_arms.index(self.haptic.arm_index)
