@@ -210,3 +210,21 @@ def test_reach_privileged_observation_is_the_next_targets_and_the_task_state_rou
     u.set_task_state(state)
     np.testing.assert_array_equal(u.privileged_observation()[:12], upcoming)
     env.close()
+
+
+def test_pose_errors_are_the_distance_and_angle_from_each_tcp_to_the_given_poses() -> None:
+    from controllers.so3 import orientation_error, rotvec_to_matrix
+
+    env = gym.make("TeleCoop/ViaPointReach-v0")
+    u = unwrap(env, ViaPointReachEnv)
+    env.reset(seed=2)
+    rng = np.random.default_rng(2)
+    positions = rng.uniform(-1.0, 1.0, size=(u.n_arms, 3))
+    rotations = np.stack([rotvec_to_matrix(rng.normal(size=3)) for _ in range(u.n_arms)])
+    distance, angle = u.pose_errors(positions, rotations)
+    for i in range(u.n_arms):
+        p, R = u.tool_pose(i)
+        assert distance[i] == pytest.approx(np.linalg.norm(positions[i] - p), rel=1e-14)
+        assert angle[i] == pytest.approx(np.linalg.norm(orientation_error(rotations[i], R)), rel=1e-12)
+    with pytest.raises(ValueError, match="pose_errors needs"):
+        u.pose_errors(positions[:1], rotations)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from kernels_for_tests import add_scaled, record_noise
 
-from controllers.kernel_call import KernelCall, clear, fuse
+from controllers.kernel_call import KernelCall, clear, fuse, repeated
 from telecoop_envs.core.step_noise import StepNoise, next_noise_row
 
 
@@ -20,6 +20,15 @@ def test_fused_calls_equal_the_calls_in_order_and_share_arrays() -> None:
     np.testing.assert_array_equal(out, expected)
     fused()  # each run starts from the arrays as they are: the clear runs first again
     np.testing.assert_array_equal(out, expected)
+
+
+def test_a_repeated_call_runs_the_call_that_many_times_in_place() -> None:
+    out, values = np.zeros(3), np.array([1.0, 2.0, 3.0])
+    call = KernelCall(add_scaled, (out, values, 0.5))
+    repeated(call)(4)
+    np.testing.assert_array_equal(out, 2.0 * values)
+    repeated(call)(0)
+    np.testing.assert_array_equal(out, 2.0 * values)
 
 
 def test_step_noise_gives_each_tick_its_row_and_keeps_its_array() -> None:

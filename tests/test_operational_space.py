@@ -11,7 +11,7 @@ import pytest
 import telecoop_envs  # noqa: F401  (registers the environments)
 from controllers import ControllerParams, OperationalSpaceController, TorqueLimits, make_controller
 from controllers.impedance import posture_inverse_inertia
-from controllers.linalg import thresholded_inverse
+from controllers.linalg import thresholded_inverse, tracked_thresholded_inverse
 from controllers.operational_space import (
     GAIN_KD,
     GAIN_KP,
@@ -159,3 +159,30 @@ def test_the_thresholded_inverse_is_the_pseudo_inverse_and_drops_what_is_below_r
     out, V = np.empty((6, 6)), np.empty((6, 6))
     assert thresholded_inverse(A.copy(), V, out, 6, 1e-6) == 1
     np.testing.assert_allclose(out, u @ np.diag([0.0, 10.0, 1.0, 0.5, 0.2, 0.01]) @ u.T, atol=1e-9)
+
+
+def test_the_warm_started_inverse_follows_a_changing_matrix_as_the_cold_one_does() -> None:
+    """Along a slowly turning and stretching SPD matrix (6x6 and 3x3), and through a
+    direction that drops below rcond and comes back, the inverse started from the last
+    call's eigenbasis is the cold one's to round-off, keeps its input, and its basis stays
+    orthonormal."""
+    rng = np.random.default_rng(1)
+    for n in (6, 3):
+        skew = rng.normal(size=(n, n))
+        skew = 0.01 * (skew - skew.T)
+        u = np.linalg.qr(rng.normal(size=(n, n)))[0]
+        basis, B, V, warm = np.eye(n), np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+        cold, W = np.empty((n, n)), np.empty((n, n))
+        for k in range(300):
+            u = u @ (np.eye(n) + skew)  # a small turn per call, re-orthonormalised
+            u = np.linalg.qr(u)[0]
+            values = np.linspace(1.0, 50.0, n) * (1.0 + 0.2 * np.sin(0.05 * k))
+            values[0] = 1e-9 if 100 <= k < 150 else values[0]  # a singular spell
+            A = u @ np.diag(values) @ u.T
+            A = 0.5 * (A + A.T)
+            kept = A.copy()
+            dropped = tracked_thresholded_inverse(A, basis, B, V, warm, n, 1e-6)
+            np.testing.assert_array_equal(A, kept)
+            assert dropped == thresholded_inverse(A.copy(), W, cold, n, 1e-6) == (1 if 100 <= k < 150 else 0)
+            np.testing.assert_allclose(warm, cold, rtol=0.0, atol=1e-11 * np.abs(cold).max())
+            np.testing.assert_allclose(basis.T @ basis, np.eye(n), atol=1e-14)
