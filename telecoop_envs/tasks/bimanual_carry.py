@@ -139,7 +139,9 @@ class BimanualCarryEnv(TeleCoopEnv):
         self.drop_cost = checked_positive("drop_cost", drop_cost, allow_zero=True)
         super().__init__(**kwargs)
         self.object_body = self.model.body(OBJECT_BODY).id
-        self._object_geoms = np.flatnonzero(self.model.geom_bodyid == self.object_body)
+        self._is_object_geom = self.model.geom_bodyid == self.object_body  # per geom id
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        self._corners = signs * 0.5 * np.asarray(self.carried.size)  # the object's corners, its frame, m
         self._pad_geoms = np.array([self.model.geom(f"{a.name}/tool/rubber").id for a in self.arms])
         self._grasp_points: np.ndarray | None = None  # pad TCPs in the object frame when the grasp began
         self.max_slip = 0.0
@@ -232,8 +234,7 @@ class BimanualCarryEnv(TeleCoopEnv):
     def object_clearance(self) -> float:
         """Height of the object's lowest corner above the table top, m."""
         position, R = self.object_pose()
-        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * 0.5 * np.asarray(self.carried.size)
-        return float(np.min(position[2] + corners @ R[2]) - TABLE_TOP_HEIGHT)
+        return float(np.min(position[2] + self._corners @ R[2]) - TABLE_TOP_HEIGHT)
 
     def object_tilt(self) -> float:
         """Angle between the object's z axis and the world's, rad."""
@@ -243,13 +244,12 @@ class BimanualCarryEnv(TeleCoopEnv):
         """Normal force of each arm's pad on the object, N (MuJoCo's contact forces)."""
         forces = np.zeros(self.n_arms)
         wrench = np.zeros(6)
-        for i in range(self.data.ncon):
-            contact = self.data.contact[i]
-            pair = (contact.geom1, contact.geom2)
-            for arm, pad in enumerate(self._pad_geoms):
-                if pad in pair and (pair[0] in self._object_geoms or pair[1] in self._object_geoms):
-                    mujoco.mj_contactForce(self.model, self.data, i, wrench)
-                    forces[arm] += abs(wrench[0])
+        geoms = self.data.contact.geom  # (ncon, 2)
+        on_object = self._is_object_geom[geoms].any(axis=1)
+        for arm, pad in enumerate(self._pad_geoms):
+            for i in np.flatnonzero(on_object & (geoms == pad).any(axis=1)):  # in contact order
+                mujoco.mj_contactForce(self.model, self.data, int(i), wrench)
+                forces[arm] += abs(wrench[0])
         return forces
 
     def carry_observation_fields(self) -> list[ObservationField]:

@@ -28,6 +28,26 @@ RETURN_TOLERANCE = 0.01  # m
 LOAD_BODY = "object/load"
 
 
+class StepRows:
+    """Rows of ``width`` floats, one appended per step, kept in one growing array (so
+    reading them all back each step costs no conversion of a list)."""
+
+    def __init__(self, width: int) -> None:
+        self._rows = np.empty((64, width))
+        self._count = 0
+
+    def append(self, row: np.ndarray) -> None:
+        if self._count == self._rows.shape[0]:
+            self._rows = np.concatenate([self._rows, np.empty_like(self._rows)])
+        self._rows[self._count] = row
+        self._count += 1
+
+    @property
+    def table(self) -> np.ndarray:
+        """(steps, width): the rows so far, oldest first (a view)."""
+        return self._rows[: self._count]
+
+
 class BoxLoadingEnv(BimanualCarryEnv):
     """Carry a box to the co-worker, who loads 2 kg into it, and back.
 
@@ -102,8 +122,8 @@ class BoxLoadingEnv(BimanualCarryEnv):
         )  # fmt: skip
         self.add_tick_model(self.loader)
         self._present_time = 0.0
-        self._loaded_tracking: list[np.ndarray] = []  # per carrying step, each arm's error (m)
-        self._empty_tracking: list[np.ndarray] = []
+        self._loaded_tracking = StepRows(self.n_arms)  # per carrying step, each arm's error (m)
+        self._empty_tracking = StepRows(self.n_arms)
 
     def _check_load(self) -> None:
         """Refuse a load the grip cannot hold (friction of both pads at the saturation
@@ -130,7 +150,7 @@ class BoxLoadingEnv(BimanualCarryEnv):
         super().initialize_episode()
         self.loader.reset(self.np_random)
         self._present_time = 0.0
-        self._loaded_tracking, self._empty_tracking = [], []
+        self._loaded_tracking, self._empty_tracking = StepRows(self.n_arms), StepRows(self.n_arms)
 
     def get_task_state(self) -> dict[str, Any]:
         return {**super().get_task_state(), "loader": self.loader.snapshot(), "present_time": self._present_time}
@@ -183,10 +203,10 @@ class BoxLoadingEnv(BimanualCarryEnv):
         return self.dropped or self._is_success()
 
     def task_info(self) -> dict[str, Any]:
-        def stats(errors: list[np.ndarray]) -> dict[str, Any]:
+        def stats(errors: StepRows) -> dict[str, Any]:
             """Per arm and for the worse arm of each step: mean and max (m) over the steps
             so far (0 before any), and their number."""
-            table = np.asarray(errors).reshape(-1, self.n_arms)
+            table = errors.table
             columns = {name: table[:, i] for i, name in enumerate(ARM_NAMES)} | {"worse": table.max(axis=1, initial=0.0)}
             empty = not len(table)
             return {"steps": len(table)} | {
