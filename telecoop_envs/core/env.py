@@ -35,7 +35,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, SupportsFloat, TypeVar
+from typing import Any, NamedTuple, SupportsFloat, TypeVar
 
 import gymnasium as gym
 import mujoco
@@ -45,7 +45,7 @@ from controllers.kernel_call import KernelCall, TickWork, clear
 from controllers.params import PANDA_HOME, ControllerParams
 from controllers.registry import CONTROLLERS, make_controller
 from controllers.robot_description import tool_spec
-from controllers.so3 import orientation_error
+from controllers.so3 import orientation_error_into
 from controllers.state import ARM_DOF
 from controllers.trajectory import TrajectoryLimits, ViaPointTrajectory
 from telecoop_envs.core.divergence import DivergenceDetector
@@ -65,6 +65,19 @@ from telecoop_envs.teleop.operator_view import OperatorView
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, WorkspaceBounds
 
 TICK_LOOPS = ("compiled", "python")
+
+
+class RobotFieldSlices(NamedTuple):
+    """Where one arm's fields lie in the flat replica observation."""
+
+    joint_pos: slice
+    joint_vel: slice
+    tcp_pos: slice
+    tcp_rot: slice
+    setpoint_pos: slice
+    setpoint_rot: slice
+    flange_wrench: slice
+    tool_command: slice
 
 
 @dataclass(frozen=True)
@@ -304,6 +317,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         """The operator's side: action space, channel, haptic master (haptic mode)."""
         replica_fields = self._robot_observation_fields() + self.task_observation_fields()
         self._replica_layout = ObservationLayout(replica_fields, "flat")
+        self._robot_slices = [
+            RobotFieldSlices(**{field: self._replica_layout.slices[f"{arm.name}/{field}"] for field in RobotFieldSlices._fields})
+            for arm in self.arms
+        ]
         self.link = OperatorLink(
             action_mode=action_mode,
             channel=channel,
@@ -695,27 +712,30 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         """
         return self.flange_sensors.measure()[arm].copy()
 
-    def _robot_observation(self) -> dict[str, np.ndarray]:
-        d, values = self.data, {}
-        wrench = self.flange_sensors.measure()
-        for i, arm in enumerate(self.arms):
-            position, rotation = self.tool_pose(i)
-            n = arm.name
-            values[f"{n}/joint_pos"] = d.qpos[arm.qpos_index]
-            values[f"{n}/joint_vel"] = d.qvel[arm.dof_index]
-            values[f"{n}/tcp_pos"] = position
-            values[f"{n}/tcp_rot"] = orientation_error(rotation, self.nominal_rotations[i])
+    def _write_robot_observation(self, out: np.ndarray) -> None:
+        """The robot's fields of the replica observation into their slices of ``out``; the
+        F/T reading also into ``_step_wrench`` (what info and the reward read)."""
+        d = self.data
+        self._step_wrench[:] = self.flange_sensors.measure()
+        for i, (arm, s) in enumerate(zip(self.arms, self._robot_slices, strict=True)):
+            site, nominal = arm.tcp_site, self.nominal_rotations[i]
+            out[s.joint_pos] = d.qpos[arm.qpos_index]
+            out[s.joint_vel] = d.qvel[arm.dof_index]
+            out[s.tcp_pos] = d.site_xpos[site]
+            orientation_error_into(d.site_xmat[site].reshape(3, 3), nominal, out[s.tcp_rot])
             setpoint_position, setpoint_rotation = self.link.setpoint(i)
-            values[f"{n}/setpoint_pos"] = setpoint_position
-            values[f"{n}/setpoint_rot"] = orientation_error(setpoint_rotation, self.nominal_rotations[i])
-            values[f"{n}/flange_wrench"] = self._step_wrench[i] = wrench[i]
-            values[f"{n}/tool_command"] = self.tool_command[i : i + 1]
-        return values
+            out[s.setpoint_pos] = setpoint_position
+            orientation_error_into(np.ascontiguousarray(setpoint_rotation), nominal, out[s.setpoint_rot])
+            out[s.flange_wrench] = self._step_wrench[i]
+            out[s.tool_command] = self.tool_command[i]
 
     def _replica_flat_observation(self) -> np.ndarray:
         """The replica side's observation fields, flat (what crosses the feedback channel)."""
-        observation = self._replica_layout.build({**self._robot_observation(), **self.task_observation()})
-        assert isinstance(observation, np.ndarray)  # the replica layout is flat
+        layout = self._replica_layout
+        observation = np.empty(layout.size)
+        self._write_robot_observation(observation)
+        for name, value in self.task_observation().items():
+            observation[layout.slices[name]] = value
         return observation
 
     def _observation(self) -> Observation:
@@ -725,8 +745,16 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         if self.link.feedback_due(self._tick):  # this tick's sample, built once for both uses
             self.link.send_feedback(self._tick, truth)
         replica = self.link.delivered_observation(self._tick, truth)
-        values = {**self._replica_layout.unpack(replica), **self.link.local_observation()}
-        observation = self.observation_layout.build(values)
+        layout = self.observation_layout
+        observation: Observation
+        if layout.mode == "flat":  # the replica's fields come first, in their order
+            flat = np.empty(layout.size)
+            flat[: replica.shape[0]] = replica
+            for name, value in self.link.local_observation().items():
+                flat[layout.slices[name]] = value
+            observation = flat
+        else:
+            observation = layout.build({**self._replica_layout.unpack(replica), **self.link.local_observation()})
         self._last_observation = observation
         return observation
 
@@ -745,13 +773,14 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
     def _info(self) -> dict[str, Any]:
         position_error, angle_error = self.tracking_errors()
         info: dict[str, Any] = {"time": float(self.data.time)}
+        phase = self.controller.phase  # a new array, for all arms
         for i, arm in enumerate(self.arms):
             info[arm.name] = {
                 "tracking_error_pos": float(position_error[i]),
                 "tracking_error_rot": float(angle_error[i]),
                 "flange_wrench": self._step_wrench[i].copy(),  # read once, by the observation
                 "commanded_wrench": self.controller.wrench[i].copy(),
-                "phase": self.controller.phase[i].copy(),
+                "phase": phase[i],
                 "torque": self.controller.torque[i].copy(),
                 **self.controller.arm_info(i),
             }
