@@ -98,17 +98,26 @@ def thresholded_inverse(A: np.ndarray, V: np.ndarray, out: np.ndarray, n: int, r
     """The pseudo-inverse of the symmetric positive semi-definite ``A[:n, :n]`` into
     ``out[:n, :n]``, dropping the eigen-directions whose eigenvalue is below ``rcond``
     times the largest (as ``numpy.linalg.pinv`` does with its ``rcond``). ``A`` is
-    destroyed, ``V`` is scratch (n x n). Returns how many directions were dropped."""
+    destroyed, ``V`` is scratch (n x n). Returns how many directions were dropped. The
+    cold-started form of :func:`tracked_thresholded_inverse`, which the controllers use
+    (and which is tested against this one)."""
     symmetric_eigen_in_place(A, V, n)
+    return _pseudo_inverse_from_eigen(A, V, out, n, rcond)
+
+
+@kernel
+def _pseudo_inverse_from_eigen(D: np.ndarray, V: np.ndarray, out: np.ndarray, n: int, rcond: float) -> int:
+    """``out = sum_k V[:, k] V[:, k]^T / D[k, k]`` over the eigenvalues ``D[k, k]`` above
+    ``rcond`` times the largest; the number of those dropped."""
     largest = 0.0
     for k in range(n):
-        largest = max(largest, A[k, k])
+        largest = max(largest, D[k, k])
     dropped = 0
     for r in range(n):
         for c in range(n):
             out[r, c] = 0.0
     for k in range(n):
-        value = A[k, k]
+        value = D[k, k]
         if value <= rcond * largest:
             dropped += 1
             continue
@@ -163,20 +172,4 @@ def tracked_thresholded_inverse(
         norm = np.sqrt(norm)
         for r in range(n):
             basis[r, c] = out[r, c] / norm
-    largest = 0.0
-    for k in range(n):
-        largest = max(largest, B[k, k])
-    dropped = 0
-    for r in range(n):
-        for c in range(n):
-            out[r, c] = 0.0
-    for k in range(n):
-        value = B[k, k]
-        if value <= rcond * largest:
-            dropped += 1
-            continue
-        for r in range(n):
-            vr = basis[r, k] / value
-            for c in range(n):
-                out[r, c] += vr * basis[c, k]
-    return dropped
+    return _pseudo_inverse_from_eigen(B, basis, out, n, rcond)
