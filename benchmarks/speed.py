@@ -154,7 +154,7 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
 
     # the env's runs (both loops) and the raw runs alternate, so a busy spell of the
     # machine reaches all alike; the best of each is kept
-    run_ticks = _compiled_ticks_alone(u, snapshots)
+    run_ticks = _compiled_ticks_alone(u, snapshots) if _ticks_run_alone(u) else None
     env_best, python_best, raw_best, ticks_best = np.inf, np.inf, np.inf, np.inf
     for _ in range(repeats):
         env_best = min(env_best, _best(run(env), 1))
@@ -180,7 +180,7 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
 
     controller_per_arm = _best(run_controller, repeats) / n_calls / u.n_arms
     kernel_per_arm = _best(run_kernel, repeats) / n_calls / u.n_arms
-    extra: dict[str, Any] = {"tick_kernels_us": _tick_kernels(u, n_calls, repeats) if u.action_mode.startswith("via_point") else None}
+    extra: dict[str, Any] = {"tick_kernels_us": _tick_kernels(u, n_calls, repeats) if _ticks_run_alone(u) else None}
     if isinstance(u, DrillingEnv) and u.action_mode == "via_point":
         from_python, in_loop = _drilling_model_tick(env, u, actions, n_calls, repeats)
         extra["drilling_model_tick_us"], extra["drilling_model_in_loop_us"] = 1e6 * from_python, 1e6 * in_loop
@@ -206,15 +206,18 @@ def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> d
     }
 
 
-def _compiled_ticks_alone(task: TeleCoopEnv, snapshots: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> Callable[[], None] | None:
+def _ticks_run_alone(task: TeleCoopEnv) -> bool:
+    """Whether the env's tick work can run without its steps: in the via-point modes (a
+    haptic master's coupling sends packets that must be read every step)."""
+    return task.action_mode.startswith("via_point")
+
+
+def _compiled_ticks_alone(task: TeleCoopEnv, snapshots: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> Callable[[], None]:
     """A run of the env's compiled ticks alone (physics, paths, Jacobians, both
     controllers, tick models, F/T sensors, passivity observer; no per-step Python) over the
     raw run's states: from each step's start state, one compiled call of ``frame_skip``
-    ticks, as the raw run makes one ``mj_step``. Via-point modes only (None otherwise: a
-    haptic master's channels must be read every step); the paths and the tick models run
-    on as the step before left them, so the work is alike, not the same."""
-    if not task.action_mode.startswith("via_point"):
-        return None
+    ticks, as the raw run makes one ``mj_step``. The paths and the tick models run on as
+    the step before left them, so the work is alike, not the same."""
     d, dt = task.data, task.model.opt.timestep
 
     def run_ticks() -> None:
@@ -229,8 +232,7 @@ def _compiled_ticks_alone(task: TeleCoopEnv, snapshots: list[tuple[np.ndarray, n
 
 
 def _tick_kernels(task: TeleCoopEnv, n_calls: int, repeats: int) -> dict[str, float]:
-    """Microseconds per call of each of the tick's kernels, alone in a compiled loop
-    (via-point modes: a haptic master's coupling sends packets that must be read every step)."""
+    """Microseconds per call of each of the tick's kernels, alone in a compiled loop."""
     costs = {}
     for call in task._tick_work(task.frame_skip).calls:
         run = repeated(call)

@@ -129,6 +129,18 @@ def _pseudo_inverse_from_eigen(D: np.ndarray, V: np.ndarray, out: np.ndarray, n:
 
 
 @kernel
+def _product_into(A: np.ndarray, B: np.ndarray, out: np.ndarray, n: int, transpose_a: bool) -> None:
+    """``out = A B`` (or ``A^T B``) for n x n blocks, summed in a fixed order; ``out`` may
+    not alias ``A`` or ``B``."""
+    for r in range(n):
+        for c in range(n):
+            acc = 0.0
+            for k in range(n):
+                acc += (A[k, r] if transpose_a else A[r, k]) * B[k, c]
+            out[r, c] = acc
+
+
+@kernel
 def tracked_thresholded_inverse(
     A: np.ndarray, basis: np.ndarray, B: np.ndarray, V: np.ndarray, out: np.ndarray, n: int, rcond: float
 ) -> int:
@@ -137,28 +149,13 @@ def tracked_thresholded_inverse(
     orthonormal columns; updated), where it is nearly diagonal, so the Jacobi rotations
     converge in a sweep or two instead of five to eight. The result is the same
     pseudo-inverse to round-off. ``A`` is kept; ``B`` and ``V`` are n x n scratch."""
-    for r in range(n):  # out = A basis, then B = basis^T out
-        for c in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += A[r, k] * basis[k, c]
-            out[r, c] = acc
-    for r in range(n):
-        for c in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += basis[k, r] * out[k, c]
-            B[r, c] = acc
+    _product_into(A, basis, out, n, False)  # B = basis^T A basis
+    _product_into(basis, out, B, n, True)
     for r in range(n):
         for c in range(n):
             V[r, c] = 1.0 if r == c else 0.0
     jacobi_sweeps(B, V, n)
-    for r in range(n):  # the eigenvectors of A: basis V, into out, then kept as the next call's basis
-        for c in range(n):
-            acc = 0.0
-            for k in range(n):
-                acc += basis[r, k] * V[k, c]
-            out[r, c] = acc
+    _product_into(basis, V, out, n, False)  # the eigenvectors of A, kept as the next call's basis
     for c in range(n):  # re-orthonormalised (modified Gram-Schmidt), so round-off cannot build up over the calls
         for p in range(c):
             projection = 0.0

@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 from controllers.compiled import kernel
-from controllers.so3 import matmul3_into, norm3, orientation_error, orientation_error_into, rotvec_to_matrix_into
+from controllers.so3 import clip_tilt_into, matmul3_into, orientation_error, rotvec_to_matrix_into
 from telecoop_envs.teleop.impedance_actions import IMPEDANCE_ACTION_SIZE, ImpedanceActionMap
 
 ARM_ACTION_SIZE = 7
@@ -91,28 +91,24 @@ def decode_set_points(
     """Per arm ``i``, the set-point the clipped action row ``action[i]`` asks for (module
     docstring) into ``position[i]`` (m) and ``rotation[i]`` (3, 3), world frame; ``low``,
     ``high`` (n, 3) are the workspace boxes, ``nominal`` (n, 3, 3) the nominal tool
-    orientations and ``scratch`` (3, 3, 3) holds intermediate rotations. Plain arithmetic
+    orientations and ``scratch`` (2, 3, 3) holds intermediate rotations. Plain arithmetic
     in a fixed order (no BLAS), so every CPU decodes the same set-points."""
-    turn, moved, offset_matrix = scratch[0], scratch[1], scratch[2]
-    offset = np.empty(3)
+    turn, moved = scratch[0], scratch[1]
+    rotvec = np.empty(3)
     for i in range(action.shape[0]):
-        if absolute:
+        if absolute:  # R_d = exp(r max_tilt) R_nominal
             for k in range(3):
                 position[i, k] = low[i, k] + 0.5 * (action[i, k] + 1.0) * (high[i, k] - low[i, k])
-                offset[k] = action[i, 3 + k] * max_tilt
-        else:
+                rotvec[k] = action[i, 3 + k] * max_tilt
+            rotvec_to_matrix_into(rotvec, turn)
+            matmul3_into(turn, nominal[i], rotation[i])
+        else:  # the set-point moved, then clipped to the box and to max_tilt from the nominal
             for k in range(3):
                 position[i, k] = min(max(goal_position[i, k] + action[i, k] * max_position_step, low[i, k]), high[i, k])
-                offset[k] = action[i, 3 + k] * max_rotation_step
-            rotvec_to_matrix_into(offset, turn)
+                rotvec[k] = action[i, 3 + k] * max_rotation_step
+            rotvec_to_matrix_into(rotvec, turn)
             matmul3_into(turn, goal_rotation[i], moved)
-            orientation_error_into(moved, nominal[i], offset)
-            norm = norm3(offset)
-            if norm > max_tilt:
-                for k in range(3):
-                    offset[k] *= max_tilt / norm
-        rotvec_to_matrix_into(offset, offset_matrix)
-        matmul3_into(offset_matrix, nominal[i], rotation[i])
+            clip_tilt_into(moved, nominal[i], max_tilt, rotation[i])
 
 
 class ViaPointActionMap:
@@ -131,7 +127,7 @@ class ViaPointActionMap:
         self.nominal_rotations = np.ascontiguousarray(nominal_rotations, dtype=np.float64)
         self._low = np.array([box.low for box in workspaces], dtype=np.float64)
         self._high = np.array([box.high for box in workspaces], dtype=np.float64)
-        self._scratch = np.empty((3, 3, 3))  # decode_set_points' rotation scratch
+        self._scratch = np.empty((2, 3, 3))  # decode_set_points' rotation scratch
         self.impedance = impedance
         self.arm_size = ARM_ACTION_SIZE + (IMPEDANCE_ACTION_SIZE if impedance is not None else 0)
         self.space = gym.spaces.Box(-1.0, 1.0, shape=(self.n_arms * self.arm_size,), dtype=np.float32)
