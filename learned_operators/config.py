@@ -13,6 +13,7 @@ import tomllib
 
 import telecoop_envs
 from learned_operators.demonstrations import DemonstrationConfig
+from scripted_operators.registry import OPERATORS_BY_NAME
 from telecoop_envs.core.threaded_vector_env import threads_pay_off
 
 ALGORITHMS = ("ppo", "sac")
@@ -26,6 +27,7 @@ RUN_KEYS = (
     "normalize",
     "exclude_observations",
     "residual_scale",
+    "residual_operator",
     "log_std_final",
     "privileged_critic",
     "decision_interval",
@@ -51,7 +53,10 @@ class TrainConfig:
             the policy sees and does (:mod:`learned_operators.policy_input`):
             ``exclude_observations`` (field patterns it does not see) and
             ``residual_scale`` (> 0: it corrects the scripted operator's action by up to
-            this much per component; 0 or absent: it acts alone); and, for PPO,
+            this much per component; 0 or absent: it acts alone), ``residual_operator``
+            (the scripted operator it corrects, a name of
+            :data:`scripted_operators.registry.OPERATORS_BY_NAME`; absent: the env's own
+            scripted operator); and, for PPO,
             ``log_std_final``: the exploration noise's log standard deviation is then not
             learned but annealed linearly from ``policy_kwargs.log_std_init`` (SB3's
             default 0) to this value over ``n_timesteps``, so that the noisy policy PPO
@@ -98,6 +103,12 @@ class TrainConfig:
         scale = self.hyperparams.get("residual_scale", 0.0)
         if not (isinstance(scale, int | float) and math.isfinite(scale) and scale >= 0.0):
             raise ValueError(f"residual_scale must be a finite number >= 0, got {scale!r}")
+        base = self.hyperparams.get("residual_operator")
+        if base is not None:
+            if base not in OPERATORS_BY_NAME:
+                raise ValueError(f"unknown residual_operator {base!r}; choose one of {sorted(OPERATORS_BY_NAME)}")
+            if not scale:
+                raise ValueError("residual_operator names the operator a residual corrects: it needs residual_scale > 0")
         final = self.hyperparams.get("log_std_final")
         if final is not None:
             if self.algo != "ppo" or self.hyperparams.get("use_sde", False):
@@ -164,6 +175,10 @@ class TrainConfig:
         return float(self.hyperparams.get("residual_scale", 0.0))
 
     @property
+    def residual_operator(self) -> str | None:
+        return self.hyperparams.get("residual_operator")
+
+    @property
     def privileged_critic(self) -> bool:
         return bool(self.hyperparams.get("privileged_critic", False))
 
@@ -183,6 +198,7 @@ class TrainConfig:
         return {
             "exclude": self.exclude_observations,
             "residual_scale": self.residual_scale,
+            "residual_operator": self.residual_operator,
             "privileged": self.privileged_critic,
             "decision_interval": self.decision_interval,
         }

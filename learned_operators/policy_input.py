@@ -37,9 +37,10 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 
-from scripted_operators.registry import scripted_operator
+from scripted_operators.registry import named_operator, scripted_operator
 from scripted_operators.station import operator_view
 from telecoop_envs.core.observations import Observation, ObservationLayout
+from telecoop_envs.teleop.operator_view import Operator
 
 
 def selected_indices(layout: ObservationLayout, exclude: Sequence[str]) -> np.ndarray:
@@ -64,6 +65,8 @@ class PolicyInput:
         exclude: observation field patterns the policy does not see.
         residual_scale: with a value > 0 the policy's action is a correction of this scale
             to the scripted operator's; 0 is no residual.
+        residual_operator: the scripted operator a residual corrects, a name of
+            :data:`~scripted_operators.registry.OPERATORS_BY_NAME` (None: the env's own).
         privileged: whether the observation ends with the env's privileged observation
             (ValueError for an env that has none).
         decision_interval: env steps per policy decision (>= 1).
@@ -76,6 +79,7 @@ class PolicyInput:
         *,
         exclude: Sequence[str] = (),
         residual_scale: float = 0.0,
+        residual_operator: str | None = None,
         privileged: bool = False,
         decision_interval: int = 1,
     ) -> None:
@@ -93,9 +97,15 @@ class PolicyInput:
         if privileged and self.privileged_size == 0:
             raise ValueError(f"{env_id} has no privileged observation for a privileged critic")
         self.residual_scale = float(residual_scale)
-        self._env, self._env_id = env, env_id
-        self.scripted = scripted_operator(env_id, env) if self.residual_scale > 0.0 else None
+        self._env, self._env_id, self._residual_operator = env, env_id, residual_operator
+        self.scripted = self._base_operator() if self.residual_scale > 0.0 else None
         self._base = np.zeros(env.action_space.shape or (), dtype=np.float32)
+
+    def _base_operator(self) -> Operator:
+        """A fresh scripted operator for the residual to correct."""
+        if self._residual_operator is None:
+            return scripted_operator(self._env_id, self._env)
+        return named_operator(self._residual_operator, self._env)
 
     @property
     def action_space(self) -> gym.spaces.Box:
@@ -119,7 +129,7 @@ class PolicyInput:
         """A new episode: a fresh scripted operator (as every benchmark uses one per episode)."""
         self._observed = 0
         if self.scripted is not None:
-            self.scripted = scripted_operator(self._env_id, self._env)
+            self.scripted = self._base_operator()
 
     def observe(self, observation: Observation, privileged: np.ndarray | None = None) -> np.ndarray:
         """The policy's observation of the env's ``observation``, followed by the

@@ -5,6 +5,7 @@ from scripted_operators.crossover_drilling_operator import CrossoverDrillingOper
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
+from scripted_operators.placing_carry_operator import PlacingCarryOperator
 from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
 
 __all__ = [
@@ -17,5 +18,6 @@ __all__ = [
     "DrillingOperator",
     "GuidedDrillOperator",
     "HapticDrillingOperator",
+    "PlacingCarryOperator",
     "ViaPointReachOperator",
 ]

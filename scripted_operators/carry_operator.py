@@ -105,6 +105,21 @@ class CarryOperator:
         """The set-points have reached the current via-point and been held there."""
         return self._phase_time >= self.command.dwell_time
 
+    def holding_depth(self) -> float:
+        """How far inside each face the pads' set-points sit while they hold the object in
+        the current phase, m (here ``squeeze_depth`` throughout)."""
+        return self.command.squeeze_depth
+
+    def placement_offset(self, observation: Observation) -> np.ndarray:
+        """(3,) shift of the via-points of the return (back, lower, release), world, m:
+        none here (the via-points are where the object started)."""
+        return np.zeros(3)
+
+    def placed(self, observation: Observation) -> bool:
+        """Whether the object is where the return phase wants it (back, lower end on it
+        and their dwell): always here."""
+        return True
+
     def _pads(self, centre: np.ndarray, inward: float) -> np.ndarray:
         """Both pads' set-points about an object centre, ``inward`` m inside each face
         (negative: outside)."""
@@ -118,16 +133,18 @@ class CarryOperator:
         present = np.asarray(self.facts.present_position)
         lifted = np.array([start[0], start[1], present[2]])  # over the start, at the co-worker's height
         home = start + np.array([0.0, 0.0, c.home_height])
+        held = self.holding_depth()
+        shift = self.placement_offset(observation) if self.phase in ("back", "lower", "release") else np.zeros(3)
         # per phase: the object centre the pads go about, how far inside its faces, and
         # what (besides the dwell) ends the phase
         plan = {
             "pregrasp": (start, -c.clearance, True),
-            "grasp": (start, c.squeeze_depth, bool(np.all(get(observation, "squeeze_force") >= c.grasp_force))),
-            "lift": (lifted, c.squeeze_depth, True),
-            "present": (present, c.squeeze_depth, bool(get(observation, self.facts.coworker_done_field)[0] > 0.5)),
-            "back": (lifted, c.squeeze_depth, True),
-            "lower": (start, c.squeeze_depth, True),
-            "release": (start, -c.clearance, True),
+            "grasp": (start, held, bool(np.all(get(observation, "squeeze_force") >= c.grasp_force))),
+            "lift": (lifted, held, True),
+            "present": (present, held, bool(get(observation, self.facts.coworker_done_field)[0] > 0.5)),
+            "back": (lifted + shift, held, self.placed(observation)),
+            "lower": (start + shift, held, self.placed(observation)),
+            "release": (start + shift, -c.clearance, True),
             "home": (home, -c.clearance, False),
         }
         if plan[self.phase][2] and self._dwelled():

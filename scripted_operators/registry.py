@@ -12,6 +12,7 @@ from scripted_operators.carry_operator import CarryOperator
 from scripted_operators.drilling_operator import DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
+from scripted_operators.placing_carry_operator import PlacingCarryOperator
 from scripted_operators.station import operator_view
 from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
 from telecoop_envs.teleop.operator_view import Operator
@@ -62,6 +63,7 @@ OPERATORS_BY_NAME: dict[str, Callable[..., Operator]] = {
     "drilling": DrillingOperator,
     "guided_drill": GuidedDrillOperator,
     "carry": CarryOperator,
+    "placing_carry": PlacingCarryOperator,
     "haptic_drilling": HapticDrillingOperator,
 }
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from scripted_operators import CarryOperator, GuidedDrillOperator
+from scripted_operators import CarryOperator, GuidedDrillOperator, PlacingCarryOperator
 from telecoop_envs.physics.coworkers import HandDrillParams, LoaderParams, PushParams
 from telecoop_envs.tasks.box_loading import BoxLoadingEnv
 from telecoop_envs.tasks.guided_drill import FUNNEL_ANGLE
@@ -51,6 +51,18 @@ def test_human_held_drill_is_drilled_and_returned_after_a_slip() -> None:
     assert info["is_success"] and info["hole_depth"] >= 0.010
     assert coworker["slip_time"] > 0.0 and 5.0 <= coworker["peak_thrust"] <= 15.0
     env.close()
+
+
+@pytest.mark.parametrize("delay", [0.0, 1.0])
+def test_the_placing_operator_returns_the_brick_the_carrying_operator_leaves_off_its_start(delay: float) -> None:
+    """Seed 3000: the paper's open-loop return leaves the brick more than the 1 cm
+    tolerance from its start (the saturated squeeze lets it walk along the squeeze axis);
+    the return closed on the observed brick puts it back within 7 mm, waiting out a 1 s
+    delay's round trips."""
+    _, carried, _ = _run("TeleCoop/HumanHeldDrill-v0", CarryOperator, seed=3000, delay=delay)
+    _, placed, _ = _run("TeleCoop/HumanHeldDrill-v0", PlacingCarryOperator, seed=3000, delay=delay)
+    assert not carried["is_success"] and carried["return_error"] > 0.010
+    assert placed["is_success"] and placed["return_error"] < 0.007 and not placed["dropped"]
 
 
 def test_a_sudden_loss_of_contact_makes_no_runaway_peak_speed_below_0_5_m_s() -> None:

@@ -19,7 +19,7 @@ from learned_operators.evaluate import evaluate, run_episode
 from learned_operators.policy_input import PolicyInput, selected_indices
 from learned_operators.policy_operator import MODELS_FOLDER, shipped_policies
 from learned_operators.train import train
-from scripted_operators import ViaPointReachOperator
+from scripted_operators import PlacingCarryOperator, ViaPointReachOperator
 from telecoop_envs import TeleCoopEnv, unwrap
 
 needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None, reason="the train extra is not installed")
@@ -54,6 +54,32 @@ def test_a_zero_residual_is_the_scripted_operator() -> None:
         np.testing.assert_array_equal(action, scripted.act(twin_obs))
         obs, *_ = env.step(action)
         twin_obs, *_ = twin.step(action)
+    env.close()
+    twin.close()
+
+
+def test_a_zero_residual_on_a_named_operator_is_that_operator_and_a_bad_name_is_refused() -> None:
+    """``residual_operator`` picks the scripted operator the residual corrects (here the
+    carrying operator that closes its return on the object, not the env's own)."""
+    env_id = "TeleCoop/HumanHeldDrill-v0"
+    env, twin = gym.make(env_id), gym.make(env_id)
+    policy_input, placing = PolicyInput(env, env_id, residual_scale=0.04, residual_operator="placing_carry"), PlacingCarryOperator(twin)
+    obs, _ = env.reset(seed=2)
+    twin_obs, _ = twin.reset(seed=2)
+    policy_input.reset()
+    for _ in range(20):
+        policy_input.observe(obs)
+        action = policy_input.action(np.zeros(env.action_space.shape or (), dtype=np.float32))
+        np.testing.assert_array_equal(action, placing.act(twin_obs))
+        obs, *_ = env.step(action)
+        twin_obs, *_ = twin.step(action)
+    with pytest.raises(ValueError, match="unknown scripted operator"):
+        PolicyInput(env, env_id, residual_scale=0.04, residual_operator="placing")
+    hyperparams = default_hyperparams(env_id, "ppo")
+    with pytest.raises(ValueError, match="unknown residual_operator"):
+        TrainConfig(env_id, "ppo", {}, hyperparams | {"residual_scale": 0.04, "residual_operator": "placing"})
+    with pytest.raises(ValueError, match="needs residual_scale > 0"):
+        TrainConfig(env_id, "ppo", {}, hyperparams | {"residual_operator": "placing_carry"})
     env.close()
     twin.close()
 
