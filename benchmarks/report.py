@@ -569,7 +569,7 @@ MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
         "Learned against scripted operators: GuidedDrill (a residual not shipped)", _evaluation_tables, "evaluation_guideddrill.png"
     ),
     "evaluation_humanhelddrill": _named(
-        "Learned against scripted operators: HumanHeldDrill (the residual's starting checkpoint)",
+        "Learned against scripted operators: HumanHeldDrill (the placing operator; no learned policy ships)",
         _evaluation_tables,
         "evaluation_humanhelddrill.png",
     ),

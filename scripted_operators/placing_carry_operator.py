@@ -14,7 +14,8 @@ FIC two things move the object off them, measured on HumanHeldDrill (seeds 3000-
   the arms' sag).
 
 Together they leave the brick 8-14 mm from its start, against a 10 mm success tolerance:
-3 of the 10 report seeds fail at every delay.
+3 of the 10 report seeds fail at every delay. BoxLoading's box, the same way, misses on
+5 of 10.
 
 This operator changes the return only (phases back, lower, release):
 
@@ -34,6 +35,12 @@ This operator changes the return only (phases back, lower, release):
    after the phase began), which waits out the round trip whatever the delay.
 
 The command is otherwise :class:`CarryOperator`'s, and the same for every controller.
+Measured under FIC on the report seeds 3000-3009 at 0, 0.25 and 1 s
+(``python -m learned_operators.evaluate --env <id> --operators scripted placing_carry
+--controllers fic --delays 0 0.25 1 --episodes 10``): 10/10 on both tasks at every
+delay, the return error 0.9, 3.5 and 5.8 mm on HumanHeldDrill (the paper's sequence: 9.2-9.5
+mm). The return is 3-4 points lower there (the wait costs steps), and the loaded
+tracking error up to 1.1 mm larger on BoxLoading (the lighter squeeze on the way back).
 """
 
 from __future__ import annotations

@@ -33,27 +33,11 @@ def rotate_into(R: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
 
 
 @kernel
-def rotate(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``R v`` for a 3x3 rotation, as a new array."""
-    out = np.empty(3)
-    rotate_into(R, v, out)
-    return out
-
-
-@kernel
 def rotate_back_into(R: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """``out = R^T v``; ``out`` may not alias ``v``."""
     out[0] = R[0, 0] * v[0] + R[1, 0] * v[1] + R[2, 0] * v[2]
     out[1] = R[0, 1] * v[0] + R[1, 1] * v[1] + R[2, 1] * v[2]
     out[2] = R[0, 2] * v[0] + R[1, 2] * v[1] + R[2, 2] * v[2]
-
-
-@kernel
-def rotate_back(R: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``R^T v``, as a new array."""
-    out = np.empty(3)
-    rotate_back_into(R, v, out)
-    return out
 
 
 @kernel
@@ -66,14 +50,6 @@ def point_velocity_into(cvel: np.ndarray, subtree_com: np.ndarray, body: int, ro
     out[0] = w[3] + (w[1] * rz - w[2] * ry)
     out[1] = w[4] + (w[2] * rx - w[0] * rz)
     out[2] = w[5] + (w[0] * ry - w[1] * rx)
-
-
-@kernel
-def point_velocity(cvel: np.ndarray, subtree_com: np.ndarray, body: int, root: int, point: np.ndarray) -> np.ndarray:
-    """:func:`point_velocity_into` as a new array, m/s."""
-    out = np.empty(3)
-    point_velocity_into(cvel, subtree_com, body, root, point, out)
-    return out
 
 
 @kernel

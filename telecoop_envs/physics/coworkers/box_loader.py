@@ -37,7 +37,7 @@ import numpy as np
 
 from controllers.compiled import kernel
 from controllers.kernel_call import KernelCall
-from telecoop_envs.physics.rigid_body import add_force_at_point, rotate
+from telecoop_envs.physics.rigid_body import add_force_at_point, add_scaled_force_at_point, rotate_into
 
 MAX_ITEMS = 16
 # Per item (rows of the plan, IT_*): arrival time after the start (s), landing point in
@@ -50,6 +50,7 @@ S_STARTED, S_TIME, S_PLACED, N_STATE = range(4)
 # Mass property stages (rows: 0 the empty box, k after k items): mass (kg), centre of
 # mass (3, body frame, m), principal inertia (3, kg m^2), inertia frame (quaternion, 4).
 MS_MASS, MS_IPOS, MS_INERTIA, MS_IQUAT, N_MASS_COLUMNS = 0, 1, 4, 7, 11
+DOWN = np.array([0.0, 0.0, -1.0])  # world: the direction of an item's landing impact
 
 
 @dataclass(frozen=True)
@@ -127,6 +128,7 @@ def loader_tick(
     state: np.ndarray,
     items: np.ndarray,
     stages: np.ndarray,
+    point: np.ndarray,
     body: int,
     load: int,
     xpos: np.ndarray,
@@ -140,7 +142,8 @@ def loader_tick(
     xfrc: np.ndarray,
 ) -> None:
     """One tick: place the items that arrive now (the load body's mass properties), and
-    apply the landing impulses and the bumps under way (on the box ``body``)."""
+    apply the landing impulses and the bumps under way (on the box ``body``; ``point``:
+    a scratch 3-vector for each item's landing point, world, m). Allocates nothing."""
     if state[S_STARTED] == 0.0:
         return
     state[S_TIME] += params[P_DT]
@@ -153,11 +156,13 @@ def loader_tick(
         if i >= state[S_PLACED]:
             state[S_PLACED] = i + 1
             _write_load(stages[i + 1], body, load, body_mass, subtree_mass, body_ipos, body_inertia, body_iquat)
-        point = xpos[body] + rotate(R, items[i, IT_POINT : IT_POINT + 3])
+        rotate_into(R, items[i, IT_POINT : IT_POINT + 3], point)
+        for k in range(3):
+            point[k] += xpos[body, k]
         if t < arrival + params[P_IMPACT_TIME]:
-            add_force_at_point(xfrc, xipos, body, np.array([0.0, 0.0, -items[i, IT_IMPACT]]), point)
+            add_scaled_force_at_point(xfrc, xipos, body, DOWN, point, items[i, IT_IMPACT])
         if t < arrival + params[P_BUMP_TIME]:
-            add_force_at_point(xfrc, xipos, body, items[i, IT_BUMP : IT_BUMP + 3].copy(), point)
+            add_force_at_point(xfrc, xipos, body, items[i, IT_BUMP : IT_BUMP + 3], point)
 
 
 class BoxLoader:
@@ -196,6 +201,7 @@ class BoxLoader:
         self._empty = np.zeros(N_MASS_COLUMNS)
         self._empty[MS_IQUAT] = 1.0
         self._stages = np.tile(self._empty, (MAX_ITEMS + 1, 1))
+        self._point = np.zeros(3)
 
     def reset(self, np_random: np.random.Generator) -> None:
         """A new episode: the box empty, the loading plan drawn."""
@@ -263,7 +269,7 @@ class BoxLoader:
         if not self._state[S_STARTED]:  # set between steps only: nothing to do this whole step
             return None
         m, d = self.model, self.data
-        arguments = (self._params, self._state, self._items, self._stages, self.body, self.load_body, d.xpos, d.xmat, d.xipos,
+        arguments = (self._params, self._state, self._items, self._stages, self._point, self.body, self.load_body, d.xpos, d.xmat, d.xipos,
                      m.body_mass, m.body_subtreemass, m.body_ipos, m.body_inertia, m.body_iquat, d.xfrc_applied)  # fmt: skip
         return KernelCall(loader_tick, arguments)
 

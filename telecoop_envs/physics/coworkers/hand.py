@@ -17,7 +17,6 @@ import numpy as np
 from controllers.compiled import kernel
 from controllers.so3 import orientation_error_into
 from controllers.validation import require_positive
-from telecoop_envs.physics.rigid_body import dot
 
 
 @dataclass(frozen=True)
@@ -45,7 +44,7 @@ class HandImpedance:
 
 
 @kernel
-def hand_wrench(
+def hand_wrench_into(
     impedance: np.ndarray,
     target: np.ndarray,
     target_rotation: np.ndarray,
@@ -54,8 +53,12 @@ def hand_wrench(
     velocity: np.ndarray,
     angular_velocity: np.ndarray,
     free_axis: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Force (N) and torque (N m), world frame, of the hand on the held point.
+    force: np.ndarray,
+    torque: np.ndarray,
+    angle: np.ndarray,
+) -> None:
+    """Force (N) and torque (N m), world frame, of the hand on the held point, into
+    ``force`` and ``torque`` (``angle``: a scratch 3-vector). Allocates nothing.
 
     The spring pulls ``position`` toward ``target`` and ``rotation`` toward
     ``target_rotation``; the dampers resist the point's ``velocity`` and the body's
@@ -63,21 +66,24 @@ def hand_wrench(
     left out, so a force the caller adds along it is what the hand pushes with (force
     control along the tool's axis, as a person pushing a drill does).
     """
-    error = target - position
-    along = dot(error, free_axis)
-    spring = impedance[0] * (error - along * free_axis)
-    force = spring - impedance[1] * velocity
-    angle = np.empty(3)
+    e0, e1, e2 = target[0] - position[0], target[1] - position[1], target[2] - position[2]
+    along = e0 * free_axis[0] + e1 * free_axis[1] + e2 * free_axis[2]
+    force[0] = impedance[0] * (e0 - along * free_axis[0]) - impedance[1] * velocity[0]
+    force[1] = impedance[0] * (e1 - along * free_axis[1]) - impedance[1] * velocity[1]
+    force[2] = impedance[0] * (e2 - along * free_axis[2]) - impedance[1] * velocity[2]
     orientation_error_into(target_rotation, rotation, angle)
-    torque = impedance[2] * angle - impedance[3] * angular_velocity
-    return force, torque
+    for k in range(3):
+        torque[k] = impedance[2] * angle[k] - impedance[3] * angular_velocity[k]
 
 
 @kernel
-def minimum_jerk(start: np.ndarray, goal: np.ndarray, t: float, duration: float) -> np.ndarray:
-    """Flash and Hogan's (1985) minimum-jerk point-to-point profile at time ``t`` (s)."""
+def minimum_jerk_into(start: np.ndarray, goal: np.ndarray, t: float, duration: float, out: np.ndarray) -> None:
+    """Flash and Hogan's (1985) minimum-jerk point-to-point profile at time ``t`` (s),
+    into ``out`` (which may not alias ``start`` or ``goal``)."""
     s = min(max(t / duration, 0.0), 1.0)
-    return start + (goal - start) * (10.0 * s**3 - 15.0 * s**4 + 6.0 * s**5)
+    blend = 10.0 * s**3 - 15.0 * s**4 + 6.0 * s**5
+    for k in range(3):
+        out[k] = start[k] + (goal[k] - start[k]) * blend
 
 
 @kernel

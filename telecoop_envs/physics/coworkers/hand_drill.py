@@ -35,8 +35,8 @@ import numpy as np
 
 from controllers.compiled import kernel
 from controllers.kernel_call import KernelCall
-from telecoop_envs.physics.coworkers.hand import HandImpedance, hand_wrench, minimum_jerk, push_profile
-from telecoop_envs.physics.rigid_body import add_force_at_point, dot, point_velocity, rotate, rotate_back
+from telecoop_envs.physics.coworkers.hand import HandImpedance, hand_wrench_into, minimum_jerk_into, push_profile
+from telecoop_envs.physics.rigid_body import add_force_at_point, dot, point_velocity_into, rotate_back_into, rotate_into
 
 PHASES = ("rest", "approach", "push", "withdraw", "return")
 REST, APPROACH, PUSH, WITHDRAW, RETURN = range(5)
@@ -64,6 +64,13 @@ PL_PEAK, PL_RISE, PL_HOLD, PL_FALL, PL_SLIP_AT, PL_FREQUENCY, PL_PHASE, N_PLAN =
  ST_SLIP_RISE, N_STATS) = range(9)  # fmt: skip
 # Ids (ID_*): the Dremel body, its grip site, its tip site, the workpiece body.
 ID_TOOL, ID_GRIP, ID_TIP, ID_WORKPIECE, N_IDS = range(5)
+# Scratch rows of the tick (W_*, three entries each, world frame): the hand's tip target
+# and the push's start (m), the axis the hand leaves free, a segment's goal (m), the aim
+# point's offset from the workpiece (m), the grip's target (m) and velocity (m/s), the
+# hand's force (N), torque (N m) and rotation error (rad), the workpiece's aim point now
+# and how far it moved (m).
+(W_TIP_TARGET, W_START_OF_PUSH, W_FREE_AXIS, W_GOAL, W_AIM_OFFSET, W_GRIP_TARGET, W_GRIP_VELOCITY, W_FORCE, W_TORQUE,
+ W_ANGLE, W_AIM_NOW, W_MOVED, N_WORK_ROWS) = range(13)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -129,6 +136,7 @@ def hand_drill_tick(
     plan: np.ndarray,
     state: np.ndarray,
     stats: np.ndarray,
+    work: np.ndarray,
     ids: np.ndarray,
     site_xpos: np.ndarray,
     xpos: np.ndarray,
@@ -139,7 +147,8 @@ def hand_drill_tick(
     xfrc: np.ndarray,
 ) -> None:
     """One tick of the person: the hand's wrench on the Dremel (``xfrc``), the phase, and
-    the measurements of the workpiece's response."""
+    the measurements of the workpiece's response (``work``: scratch rows ``W_*``).
+    Allocates nothing."""
     dt = params[P_DT]
     tool, grip_site, tip_site, workpiece = ids[ID_TOOL], ids[ID_GRIP], ids[ID_TIP], ids[ID_WORKPIECE]
     state[S_TIME] += dt
@@ -147,21 +156,25 @@ def hand_drill_tick(
     t, phase = state[S_PHASE_TIME], int(state[S_PHASE])
     aim, axis = state[S_AIM : S_AIM + 3], state[S_AXIS : S_AXIS + 3]
     tip = site_xpos[tip_site]
-    start_of_push = aim - params[P_STANDOFF] * axis
+    tip_target, start_of_push, free_axis, goal = work[W_TIP_TARGET], work[W_START_OF_PUSH], work[W_FREE_AXIS], work[W_GOAL]
+    for k in range(3):
+        start_of_push[k] = aim[k] - params[P_STANDOFF] * axis[k]
     thrust = 0.0
-    free_axis = np.zeros(3)
+    free_axis[:] = 0.0
     if phase == REST:
-        tip_target = state[S_REST : S_REST + 3].copy()
+        tip_target[:] = state[S_REST : S_REST + 3]
     elif phase == APPROACH:
-        tip_target = minimum_jerk(state[S_START : S_START + 3], start_of_push, t, params[P_APPROACH_TIME])
+        minimum_jerk_into(state[S_START : S_START + 3], start_of_push, t, params[P_APPROACH_TIME], tip_target)
         if t >= params[P_APPROACH_TIME]:
             _enter(state, PUSH, start_of_push)
-            R = xmat[workpiece].reshape(3, 3)
-            state[S_AIM_LOCAL : S_AIM_LOCAL + 3] = rotate_back(R, aim - xpos[workpiece])
+            offset = work[W_AIM_OFFSET]
+            for k in range(3):
+                offset[k] = aim[k] - xpos[workpiece, k]
+            rotate_back_into(xmat[workpiece].reshape(3, 3), offset, state[S_AIM_LOCAL : S_AIM_LOCAL + 3])
             state[S_PUSH_ORIGIN : S_PUSH_ORIGIN + 3] = aim
     elif phase == PUSH:
-        tip_target = start_of_push.copy()
-        free_axis = axis.copy()
+        tip_target[:] = start_of_push
+        free_axis[:] = axis
         thrust = push_profile(plan[PL_PEAK], plan[PL_RISE], plan[PL_HOLD], plan[PL_FALL], t)
         duration = plan[PL_RISE] + plan[PL_HOLD] + plan[PL_FALL]
         slip = state[S_SLIPPED] == 0.0 and t >= plan[PL_SLIP_AT] * duration
@@ -169,21 +182,24 @@ def hand_drill_tick(
             state[S_SLIPPED] = 1.0
             stats[ST_SLIP_TIME] = state[S_TIME]
         if slip or t >= duration:
-            _enter(state, WITHDRAW, tip.copy())
+            _enter(state, WITHDRAW, tip)
             thrust = 0.0
             free_axis[:] = 0.0
     elif phase == WITHDRAW:
         start = state[S_START : S_START + 3]
-        tip_target = minimum_jerk(start, start - params[P_WITHDRAW_DISTANCE] * axis, t, params[P_WITHDRAW_TIME])
+        for k in range(3):
+            goal[k] = start[k] - params[P_WITHDRAW_DISTANCE] * axis[k]
+        minimum_jerk_into(start, goal, t, params[P_WITHDRAW_TIME], tip_target)
         if t >= params[P_WITHDRAW_TIME] + params[P_PAUSE_TIME]:
             _enter(state, APPROACH, tip_target)
     else:  # RETURN: straight out along the axis, then back to rest
         start = state[S_START : S_START + 3]
-        out = start - params[P_WITHDRAW_DISTANCE] * axis
+        for k in range(3):
+            goal[k] = start[k] - params[P_WITHDRAW_DISTANCE] * axis[k]
         if t < params[P_APPROACH_TIME]:
-            tip_target = minimum_jerk(start, out, t, params[P_APPROACH_TIME])
+            minimum_jerk_into(start, goal, t, params[P_APPROACH_TIME], tip_target)
         else:
-            tip_target = minimum_jerk(out, state[S_REST : S_REST + 3], t - params[P_APPROACH_TIME], params[P_APPROACH_TIME])
+            minimum_jerk_into(goal, state[S_REST : S_REST + 3], t - params[P_APPROACH_TIME], params[P_APPROACH_TIME], tip_target)
         if t >= 2.0 * params[P_APPROACH_TIME]:
             _enter(state, REST, tip_target)
     # tremor of the hand's target
@@ -192,26 +208,31 @@ def hand_drill_tick(
         tip_target[k] += amplitude * np.sin(2.0 * np.pi * plan[PL_FREQUENCY + k] * state[S_TIME] + plan[PL_PHASE + k])
     # the hand holds the grip: its target is the tip's, moved back along the tool axis
     R_target = state[S_ROTATION : S_ROTATION + 9].reshape(3, 3)
-    grip_target = tip_target - params[P_GRIP_TO_TIP] * R_target[:, 2]
+    grip_target, v_grip, force, torque = work[W_GRIP_TARGET], work[W_GRIP_VELOCITY], work[W_FORCE], work[W_TORQUE]
+    for k in range(3):
+        grip_target[k] = tip_target[k] - params[P_GRIP_TO_TIP] * R_target[k, 2]
     grip = site_xpos[grip_site]
-    v_grip = point_velocity(cvel, subtree_com, tool, tool, grip)
-    force, torque = hand_wrench(
-        impedance, grip_target, R_target, grip, xmat[tool].reshape(3, 3), v_grip, cvel[tool, 0:3], free_axis
+    point_velocity_into(cvel, subtree_com, tool, tool, grip, v_grip)
+    hand_wrench_into(
+        impedance, grip_target, R_target, grip, xmat[tool].reshape(3, 3), v_grip, cvel[tool, 0:3], free_axis, force, torque, work[W_ANGLE]
     )  # fmt: skip
-    force += thrust * axis
+    for k in range(3):
+        force[k] += thrust * axis[k]
     add_force_at_point(xfrc, xipos, tool, force, grip)
-    xfrc[tool, 3:6] += torque
-    xfrc[tool, 0:3] -= params[P_TOOL_WEIGHT_X : P_TOOL_WEIGHT_Z + 1]  # the hand carries the tool's weight
-    state[S_HAND_FORCE : S_HAND_FORCE + 3] = force - params[P_TOOL_WEIGHT_X : P_TOOL_WEIGHT_Z + 1]
+    for k in range(3):
+        xfrc[tool, 3 + k] += torque[k]
+        xfrc[tool, k] -= params[P_TOOL_WEIGHT_X + k]  # the hand carries the tool's weight
+        state[S_HAND_FORCE + k] = force[k] - params[P_TOOL_WEIGHT_X + k]
     # measurements
     stats[ST_WORK] += dt * (dot(force, v_grip) + dot(torque, cvel[tool, 0:3]))
     if thrust > 0.0:
         stats[ST_THRUST_SUM] += thrust
         stats[ST_PUSH_TICKS] += 1.0
         stats[ST_THRUST_PEAK] = max(stats[ST_THRUST_PEAK], thrust)
-    R_wp = xmat[workpiece].reshape(3, 3)
-    aim_now = xpos[workpiece] + rotate(R_wp, state[S_AIM_LOCAL : S_AIM_LOCAL + 3])
-    moved = aim_now - state[S_PUSH_ORIGIN : S_PUSH_ORIGIN + 3]
+    aim_now, moved = work[W_AIM_NOW], work[W_MOVED]
+    rotate_into(xmat[workpiece].reshape(3, 3), state[S_AIM_LOCAL : S_AIM_LOCAL + 3], aim_now)
+    for k in range(3):
+        moved[k] = xpos[workpiece, k] + aim_now[k] - state[S_PUSH_ORIGIN + k]
     if int(state[S_PHASE]) == PUSH:
         stats[ST_PUSH_DISPLACEMENT] = max(stats[ST_PUSH_DISPLACEMENT], np.sqrt(dot(moved, moved)))
     if stats[ST_SLIP_TIME] >= 0.0 and state[S_TIME] - stats[ST_SLIP_TIME] <= params[P_OVERSHOOT_WINDOW]:
@@ -260,6 +281,7 @@ class HandHeldDrill:
         self._plan = np.zeros(N_PLAN)
         self._state = np.zeros(N_STATE)
         self._stats = np.zeros(N_STATS)
+        self._work = np.zeros((N_WORK_ROWS, 3))
         self._rest = np.asarray(rest, dtype=np.float64).copy()
         self.spindle_on = False
 
@@ -318,7 +340,7 @@ class HandHeldDrill:
 
     def tick_call(self) -> KernelCall:
         d = self.data
-        arguments = (self._params, self._impedance, self._plan, self._state, self._stats, self._ids,
+        arguments = (self._params, self._impedance, self._plan, self._state, self._stats, self._work, self._ids,
                      d.site_xpos, d.xpos, d.xmat, d.xipos, d.cvel, d.subtree_com, d.xfrc_applied)  # fmt: skip
         return KernelCall(hand_drill_tick, arguments)
 

@@ -38,7 +38,7 @@ from controllers.compiled import kernel
 from controllers.kernel_call import KernelCall
 from telecoop_envs.core.step_noise import StepNoise, next_noise_row
 from telecoop_envs.physics.coworkers.hand import push_profile
-from telecoop_envs.physics.rigid_body import add_force_at_point, cross, dot, point_velocity
+from telecoop_envs.physics.rigid_body import add_force_at_point, cross, dot, point_velocity_into
 
 # Parameters (P_*): peak push (N), rise and fall (s), direction spread (rad) and
 # correlation time (s), hand damping (N s/m), tick (s), hand stiffness (N/m), grip to tip
@@ -46,8 +46,13 @@ from telecoop_envs.physics.rigid_body import add_force_at_point, cross, dot, poi
 P_PEAK, P_RISE, P_FALL, P_SPREAD, P_CORRELATION, P_DAMPING, P_DT, P_STIFFNESS, P_GRIP_TO_TIP, P_MAX_GUIDE, N_PARAMS = range(11)
 # State (S_*): pushing (0/1), time since the start (s), time of the finish (s, -1: not
 # yet), the push's magnitude now and at the finish (N), the two wandering angles (rad),
-# the axis (3), the bias torque (3, world, N m), the aim point (3, world, m).
-S_PUSHING, S_TIME, S_FINISH, S_LEVEL, S_FINISH_LEVEL, S_ANGLE, S_AXIS, S_BIAS, S_AIM, S_FORCE, N_STATE = 0, 1, 2, 3, 4, 5, 7, 10, 13, 16, 19
+# the axis (3), the bias torque (3, world, N m), the aim point (3, world, m), the hand's
+# force in the last tick (3, world, N), and two unit vectors across the axis (3 each).
+(S_PUSHING, S_TIME, S_FINISH, S_LEVEL, S_FINISH_LEVEL, S_ANGLE, S_AXIS, S_BIAS, S_AIM, S_FORCE, S_ACROSS_1, S_ACROSS_2,
+ N_STATE) = (0, 1, 2, 3, 4, 5, 7, 10, 13, 16, 19, 22, 25)  # fmt: skip
+# Scratch rows of the tick (W_*, three entries each): the push direction, the grip's
+# velocity (m/s), its offset from the aim line (m) and the guiding force (N).
+W_DIRECTION, W_VELOCITY, W_OFF_LINE, W_GUIDE, N_WORK_ROWS = range(5)
 # Statistics (ST_*): axial push sum (N), ticks pushing, peak axial push (N), hand work (J).
 ST_PUSH_SUM, ST_TICKS, ST_PUSH_PEAK, ST_WORK, N_STATS = range(5)
 
@@ -95,10 +100,22 @@ class PushParams:
 
 
 @kernel
+def across_axis(axis: np.ndarray, first: np.ndarray, second: np.ndarray) -> None:
+    """Two unit vectors across the unit ``axis``, into ``first`` and ``second``: the push's
+    frame for its wandering direction."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = cross(axis, helper)
+    e1 /= np.sqrt(dot(e1, e1))
+    first[:] = e1
+    second[:] = cross(axis, e1)
+
+
+@kernel
 def push_tick(
     params: np.ndarray,
     state: np.ndarray,
     stats: np.ndarray,
+    work: np.ndarray,
     noise_table: np.ndarray,
     noise_tick: np.ndarray,
     body: int,
@@ -111,7 +128,8 @@ def push_tick(
     xfrc: np.ndarray,
 ) -> None:
     """One tick of the push on ``body`` at its grip site (``noise_*``: the step's
-    :class:`StepNoise`, two draws per tick for the push direction)."""
+    :class:`StepNoise`, two draws per tick for the push direction; ``work``: scratch rows
+    ``W_*``). Allocates nothing."""
     if state[S_PUSHING] == 0.0:
         return
     noise = next_noise_row(noise_table, noise_tick)
@@ -123,29 +141,36 @@ def push_tick(
     state[S_ANGLE] = decay * state[S_ANGLE] + kick * noise[0]
     state[S_ANGLE + 1] = decay * state[S_ANGLE + 1] + kick * noise[1]
     axis = state[S_AXIS : S_AXIS + 3]
-    helper = np.array([1.0, 0.0, 0.0]) if abs(axis[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = cross(axis, helper)
-    e1 /= np.sqrt(dot(e1, e1))
-    e2 = cross(axis, e1)
-    direction = axis + state[S_ANGLE] * e1 + state[S_ANGLE + 1] * e2
-    direction /= np.sqrt(dot(direction, direction))
+    direction, velocity, off_line, guide = work[W_DIRECTION], work[W_VELOCITY], work[W_OFF_LINE], work[W_GUIDE]
+    for k in range(3):
+        direction[k] = axis[k] + state[S_ANGLE] * state[S_ACROSS_1 + k] + state[S_ANGLE + 1] * state[S_ACROSS_2 + k]
+    norm = np.sqrt(dot(direction, direction))
+    for k in range(3):
+        direction[k] /= norm
     if state[S_FINISH] < 0.0:  # rise, then hold until the finish
         magnitude = push_profile(params[P_PEAK], params[P_RISE], 1.0e9, params[P_FALL], state[S_TIME])
     else:  # fall from the level it had at the finish
         magnitude = push_profile(state[S_FINISH_LEVEL], 0.0, 0.0, params[P_FALL], state[S_TIME] - state[S_FINISH])
     state[S_LEVEL] = magnitude
     grip = site_xpos[grip_site]
-    velocity = point_velocity(cvel, subtree_com, body, root, grip)
+    point_velocity_into(cvel, subtree_com, body, root, grip, velocity)
     scale = magnitude / max(params[P_PEAK], 1e-9)
-    off_line = state[S_AIM : S_AIM + 3] - params[P_GRIP_TO_TIP] * axis - grip
-    guide = params[P_STIFFNESS] * (off_line - dot(off_line, axis) * axis)
+    for k in range(3):
+        off_line[k] = state[S_AIM + k] - params[P_GRIP_TO_TIP] * axis[k] - grip[k]
+    along_line = dot(off_line, axis)
+    for k in range(3):
+        guide[k] = params[P_STIFFNESS] * (off_line[k] - along_line * axis[k])
     guide_norm = np.sqrt(dot(guide, guide))
     if guide_norm > params[P_MAX_GUIDE]:  # a hand steers with a bounded force
-        guide *= params[P_MAX_GUIDE] / guide_norm
-    force = magnitude * direction + scale * guide - params[P_DAMPING] * velocity
-    state[S_FORCE : S_FORCE + 3] = force  # for the viewer, not the physics
+        cap = params[P_MAX_GUIDE] / guide_norm
+        for k in range(3):
+            guide[k] *= cap
+    force = state[S_FORCE : S_FORCE + 3]  # kept for the viewer, not the physics
+    for k in range(3):
+        force[k] = magnitude * direction[k] + scale * guide[k] - params[P_DAMPING] * velocity[k]
     add_force_at_point(xfrc, xipos, body, force, grip)
-    xfrc[body, 3:6] += scale * state[S_BIAS : S_BIAS + 3]
+    for k in range(3):
+        xfrc[body, 3 + k] += scale * state[S_BIAS + k]
     along = dot(force, axis)
     stats[ST_PUSH_SUM] += along
     stats[ST_TICKS] += 1.0
@@ -177,6 +202,7 @@ class LinkPusher:
         self._params[P_GRIP_TO_TIP] = float(np.linalg.norm(data.site_xpos[tip_site] - data.site_xpos[grip_site]))
         self._state = np.zeros(N_STATE)
         self._stats = np.zeros(N_STATS)
+        self._work = np.zeros((N_WORK_ROWS, 3))
         self._noise = StepNoise(2)
         self._bias_draw = np.zeros(2)
 
@@ -200,6 +226,7 @@ class LinkPusher:
         e2 = np.cross(a, e1)
         magnitude, angle = self._bias_draw
         self._state[S_AXIS : S_AXIS + 3] = a
+        across_axis(self._state[S_AXIS : S_AXIS + 3], self._state[S_ACROSS_1 : S_ACROSS_1 + 3], self._state[S_ACROSS_2 : S_ACROSS_2 + 3])
         self._state[S_AIM : S_AIM + 3] = aim
         self._state[S_BIAS : S_BIAS + 3] = magnitude * (np.cos(angle) * e1 + np.sin(angle) * e2)
         self._state[S_PUSHING] = 1.0
@@ -239,7 +266,7 @@ class LinkPusher:
         if not self._state[S_PUSHING]:  # set between steps only: nothing to do this whole step
             return None
         d, noise = self.data, self._noise
-        arguments = (self._params, self._state, self._stats, noise.table, noise.tick, self._body, self._root, self._grip,
+        arguments = (self._params, self._state, self._stats, self._work, noise.table, noise.tick, self._body, self._root, self._grip,
                      d.site_xpos, d.xipos, d.cvel, d.subtree_com, d.xfrc_applied)  # fmt: skip
         return KernelCall(push_tick, arguments)
 
