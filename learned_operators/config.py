@@ -105,7 +105,7 @@ class TrainConfig:
             raise ValueError(f"residual_scale must be a finite number >= 0, got {scale!r}")
         base = self.hyperparams.get("residual_operator")
         if base is not None:
-            if base not in OPERATORS_BY_NAME:
+            if not isinstance(base, str) or base not in OPERATORS_BY_NAME:
                 raise ValueError(f"unknown residual_operator {base!r}; choose one of {sorted(OPERATORS_BY_NAME)}")
             if not scale:
                 raise ValueError("residual_operator names the operator a residual corrects: it needs residual_scale > 0")

@@ -19,7 +19,7 @@ from learned_operators.evaluate import evaluate, run_episode
 from learned_operators.policy_input import PolicyInput, selected_indices
 from learned_operators.policy_operator import MODELS_FOLDER, shipped_policies
 from learned_operators.train import train
-from scripted_operators import PlacingCarryOperator, ViaPointReachOperator
+from scripted_operators import CarryOperator, PlacingCarryOperator, ViaPointReachOperator
 from telecoop_envs import TeleCoopEnv, unwrap
 
 needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None, reason="the train extra is not installed")
@@ -64,6 +64,8 @@ def test_a_zero_residual_on_a_named_operator_is_that_operator_and_a_bad_name_is_
     env_id = "TeleCoop/HumanHeldDrill-v0"
     env, twin = gym.make(env_id), gym.make(env_id)
     policy_input, placing = PolicyInput(env, env_id, residual_scale=0.04, residual_operator="placing_carry"), PlacingCarryOperator(twin)
+    assert type(policy_input.scripted) is PlacingCarryOperator
+    assert type(PolicyInput(env, env_id, residual_scale=0.04).scripted) is CarryOperator
     obs, _ = env.reset(seed=2)
     twin_obs, _ = twin.reset(seed=2)
     policy_input.reset()
