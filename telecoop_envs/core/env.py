@@ -734,8 +734,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         layout = self._replica_layout
         observation = np.empty(layout.size)
         self._write_robot_observation(observation)
-        for name, value in self.task_observation().items():
-            observation[layout.slices[name]] = value
+        layout.write(observation, self.task_observation())
         return observation
 
     def _observation(self) -> Observation:
@@ -750,8 +749,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         if layout.mode == "flat":  # the replica's fields come first, in their order
             flat = np.empty(layout.size)
             flat[: replica.shape[0]] = replica
-            for name, value in self.link.local_observation().items():
-                flat[layout.slices[name]] = value
+            layout.write(flat, self.link.local_observation())
             observation = flat
         else:
             observation = layout.build({**self._replica_layout.unpack(replica), **self.link.local_observation()})

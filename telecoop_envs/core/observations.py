@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -55,10 +56,15 @@ class ObservationLayout:
         """Assemble an observation from per-field values (any array-likes of the right size)."""
         if self.mode == "flat":
             out = np.empty(self.size)
-            for f in self.fields:
-                out[self.slices[f.name]] = values[f.name]
+            self.write(out, {f.name: values[f.name] for f in self.fields})
             return out
         return {f.name: np.asarray(values[f.name], dtype=np.float64).reshape(f.size).copy() for f in self.fields}
+
+    def write(self, out: np.ndarray, values: dict[str, Any]) -> None:
+        """Write the given fields' values into their slices of the flat vector ``out`` (the
+        other entries are left as they are)."""
+        for name, value in values.items():
+            out[self.slices[name]] = value
 
     def describe(self) -> str:
         """One line per field: flat indices, name, size and meaning."""
