@@ -42,39 +42,37 @@ def test_field_patterns_select_the_observation_and_bad_ones_are_refused() -> Non
     env.close()
 
 
-def test_a_zero_residual_is_the_scripted_operator() -> None:
-    env, twin = gym.make(ENV), gym.make(ENV)
-    policy_input, scripted = PolicyInput(env, ENV, residual_scale=0.3), ViaPointReachOperator(twin)
-    obs, _ = env.reset(seed=4)
-    twin_obs, _ = twin.reset(seed=4)
+def _assert_zero_residual_acts_as(env_id: str, policy_input_kwargs: dict[str, Any], operator_type: type, seed: int, steps: int) -> None:
+    """A zero correction through ``PolicyInput`` gives, step by step, the actions of
+    ``operator_type`` driving a twin env from the same seed."""
+    env, twin = gym.make(env_id), gym.make(env_id)
+    policy_input, operator = PolicyInput(env, env_id, **policy_input_kwargs), operator_type(twin)
+    obs, _ = env.reset(seed=seed)
+    twin_obs, _ = twin.reset(seed=seed)
     policy_input.reset()
-    for _ in range(30):
+    for _ in range(steps):
         policy_input.observe(obs)
         action = policy_input.action(np.zeros(env.action_space.shape or (), dtype=np.float32))
-        np.testing.assert_array_equal(action, scripted.act(twin_obs))
+        np.testing.assert_array_equal(action, operator.act(twin_obs))
         obs, *_ = env.step(action)
         twin_obs, *_ = twin.step(action)
     env.close()
     twin.close()
 
 
+def test_a_zero_residual_is_the_scripted_operator() -> None:
+    _assert_zero_residual_acts_as(ENV, {"residual_scale": 0.3}, ViaPointReachOperator, seed=4, steps=30)
+
+
 def test_a_zero_residual_on_a_named_operator_is_that_operator_and_a_bad_name_is_refused() -> None:
     """``residual_operator`` picks the scripted operator the residual corrects (here the
     carrying operator that closes its return on the object, not the env's own)."""
     env_id = "TeleCoop/HumanHeldDrill-v0"
-    env, twin = gym.make(env_id), gym.make(env_id)
-    policy_input, placing = PolicyInput(env, env_id, residual_scale=0.04, residual_operator="placing_carry"), PlacingCarryOperator(twin)
-    assert type(policy_input.scripted) is PlacingCarryOperator
+    placing = {"residual_scale": 0.04, "residual_operator": "placing_carry"}
+    _assert_zero_residual_acts_as(env_id, placing, PlacingCarryOperator, seed=2, steps=20)
+    env = gym.make(env_id)
+    assert type(PolicyInput(env, env_id, **placing).scripted) is PlacingCarryOperator
     assert type(PolicyInput(env, env_id, residual_scale=0.04).scripted) is CarryOperator
-    obs, _ = env.reset(seed=2)
-    twin_obs, _ = twin.reset(seed=2)
-    policy_input.reset()
-    for _ in range(20):
-        policy_input.observe(obs)
-        action = policy_input.action(np.zeros(env.action_space.shape or (), dtype=np.float32))
-        np.testing.assert_array_equal(action, placing.act(twin_obs))
-        obs, *_ = env.step(action)
-        twin_obs, *_ = twin.step(action)
     with pytest.raises(ValueError, match="unknown scripted operator"):
         PolicyInput(env, env_id, residual_scale=0.04, residual_operator="placing")
     hyperparams = default_hyperparams(env_id, "ppo")
@@ -83,7 +81,6 @@ def test_a_zero_residual_on_a_named_operator_is_that_operator_and_a_bad_name_is_
     with pytest.raises(ValueError, match="needs residual_scale > 0"):
         TrainConfig(env_id, "ppo", {}, hyperparams | {"residual_operator": "placing_carry"})
     env.close()
-    twin.close()
 
 
 def test_a_held_decision_is_one_wrapper_step_of_several_env_steps_and_the_operator_holds_it_too() -> None:
