@@ -112,7 +112,8 @@ class CarryOperator:
 
     def placement_offset(self, observation: Observation) -> np.ndarray:
         """(3,) shift of the via-points of the return (back, lower, release), world, m:
-        none here (the via-points are where the object started)."""
+        none here (the via-points are where the object started). Called once per
+        :meth:`act` in those phases only, so an operator may update a filter here."""
         return np.zeros(3)
 
     def placed(self, observation: Observation) -> bool:

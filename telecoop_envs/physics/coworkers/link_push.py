@@ -219,17 +219,14 @@ class LinkPusher:
         point ``aim``. Once per episode."""
         if self._state[S_PUSHING]:
             return
-        a = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
-        helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-        e1 = np.cross(a, helper)
-        e1 /= np.linalg.norm(e1)
-        e2 = np.cross(a, e1)
+        state = self._state
+        state[S_AXIS : S_AXIS + 3] = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
+        e1, e2 = state[S_ACROSS_1 : S_ACROSS_1 + 3], state[S_ACROSS_2 : S_ACROSS_2 + 3]
+        across_axis(state[S_AXIS : S_AXIS + 3], e1, e2)
         magnitude, angle = self._bias_draw
-        self._state[S_AXIS : S_AXIS + 3] = a
-        across_axis(self._state[S_AXIS : S_AXIS + 3], self._state[S_ACROSS_1 : S_ACROSS_1 + 3], self._state[S_ACROSS_2 : S_ACROSS_2 + 3])
-        self._state[S_AIM : S_AIM + 3] = aim
-        self._state[S_BIAS : S_BIAS + 3] = magnitude * (np.cos(angle) * e1 + np.sin(angle) * e2)
-        self._state[S_PUSHING] = 1.0
+        state[S_AIM : S_AIM + 3] = aim
+        state[S_BIAS : S_BIAS + 3] = magnitude * (np.cos(angle) * e1 + np.sin(angle) * e2)
+        state[S_PUSHING] = 1.0
 
     def finish(self) -> None:
         """The hole is done: the push falls off."""
