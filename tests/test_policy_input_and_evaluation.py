@@ -68,7 +68,7 @@ def test_a_zero_residual_on_a_named_operator_is_that_operator_and_a_bad_name_is_
     """``residual_operator`` picks the scripted operator the residual corrects (here the
     carrying operator that closes its return on the object, not the env's own)."""
     env_id = "TeleCoop/HumanHeldDrill-v0"
-    placing = {"residual_scale": 0.04, "residual_operator": "placing_carry"}
+    placing: dict[str, Any] = {"residual_scale": 0.04, "residual_operator": "placing_carry"}
     _assert_zero_residual_acts_as(env_id, placing, PlacingCarryOperator, seed=2, steps=20)
     env = gym.make(env_id)
     assert type(PolicyInput(env, env_id, **placing).scripted) is PlacingCarryOperator
