@@ -8,7 +8,7 @@ seed, so the workloads are alike: ViaPointReach with random via-points, over an 
 and over the paper's 0.25 s delay (at the default 1 kHz packet rate); DrillWood with
 the scripted drilling operator (approach, drill one hole, retract); DrillWood in haptic
 mode with the scripted human at the master through a 0.1 s / 100 Hz channel at 100 Hz
-steps (approach, clutching, drilling the same hole); the co-worker tasks with their
+steps (approach, clutching, drilling the same hole: 55 s at least, whatever ``--seconds``); the co-worker tasks with their
 scripted operators (HumanHeldDrill and BoxLoading: grasp, lift, present, the co-worker's
 drilling or loading; GuidedDrill: the pushed drilling). Each case reports what it
 covered: its step rate and the share of ticks a bit touched a part. (BoxLoading's raw
@@ -65,12 +65,15 @@ from telecoop_envs import DrillingEnv, TeleCoopEnv, unwrap
 
 @dataclass(frozen=True)
 class SpeedCase:
-    """One workload: an env, its kwargs, and who drives it (None: random via-points)."""
+    """One workload: an env, its kwargs, who drives it (None: random via-points), and the
+    simulated time (s) it needs at least to cover its work (``--seconds`` below that is
+    raised to it)."""
 
     label: str
     env_id: str
     kwargs: dict[str, Any] = field(default_factory=dict)
     operator: Callable[[gym.Env], Any] | None = None
+    min_seconds: float = 0.0
 
 
 CASES = (
@@ -82,6 +85,7 @@ CASES = (
         "TeleCoop/DrillWood-v0",
         {"action_mode": "haptic", "delay": 0.1, "bandwidth": 100.0, "frame_skip": 10},
         HapticDrillingOperator,
+        min_seconds=55.0,  # the scripted human touches the part at 39 s and finishes the hole at 52 s (seed 0)
     ),
     SpeedCase("HumanHeldDrill", "TeleCoop/HumanHeldDrill-v0", operator=CarryOperator),
     SpeedCase("GuidedDrill", "TeleCoop/GuidedDrill-v0", operator=GuidedDrillOperator),
@@ -115,10 +119,11 @@ def _record_actions(env: gym.Env, case: SpeedCase, steps: int) -> tuple[list[np.
 
 
 def measure(case: SpeedCase, controller: str, seconds: float, repeats: int) -> dict[str, Any]:
-    env = gym.make(case.env_id, controller=controller, max_episode_steps=None, **case.kwargs)
-    reference = gym.make(case.env_id, controller=controller, max_episode_steps=None, tick_loop="python", **case.kwargs)
+    # max_episode_steps=-1: no time limit (None would keep the registered one)
+    env = gym.make(case.env_id, controller=controller, max_episode_steps=-1, **case.kwargs)
+    reference = gym.make(case.env_id, controller=controller, max_episode_steps=-1, tick_loop="python", **case.kwargs)
     u = unwrap(env, TeleCoopEnv)
-    steps = int(round(seconds / u.dt))
+    steps = int(round(max(seconds, case.min_seconds) / u.dt))
     actions, contact = _record_actions(env, case, steps)
     for e in (env, reference):  # warm-up: numba kernels are compiled or loaded from cache
         e.reset(seed=0)
@@ -268,7 +273,7 @@ def _drilling_model_tick(env: gym.Env, task: DrillingEnv, actions: list[np.ndarr
 
 def main(argv: list[str] | None = None) -> dict[str, dict[str, dict[str, Any]]]:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=45.0, help="simulated time per timing run, s (every case)")
+    parser.add_argument("--seconds", type=float, default=45.0, help="simulated time per timing run, s (raised to what a case needs)")
     parser.add_argument("--repeats", type=int, default=3, help="timing runs; the best is kept")
     parser.add_argument("--cases", nargs="+", choices=[case.label for case in CASES], metavar="LABEL",
                         help="measure only these cases (default: all): " + ", ".join(repr(case.label) for case in CASES))  # fmt: skip

@@ -11,8 +11,8 @@ from benchmarks.drilling_exp1 import summarise as summarise_exp1
 from benchmarks.drilling_runs import run_drilling_episode
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
 from telecoop_envs import DrillingEnv, unwrap
-from telecoop_envs.physics.drilling_model import Hole
-from telecoop_envs.physics.workpiece import hole_marker_sites, update_hole_markers
+from telecoop_envs.physics.drilling_model import H_AXIS, H_DEPTH, H_ENTRY, N_HOLE_COLUMNS, Hole
+from telecoop_envs.physics.workpiece import HoleMarkers
 
 
 @pytest.mark.parametrize(
@@ -71,14 +71,28 @@ def test_hole_markers_grow_with_depth_and_hide_when_unused() -> None:
     task = unwrap(env, DrillingEnv)
     axis = np.array([0.0, 0.0, -1.0])
     holes = [Hole(entry=np.array([0.0, 0.03, 0.025]), axis=axis, depth=d, through=False) for d in (0.002, 0.008)]
-    sites = hole_marker_sites(task.model, 3)
-    update_hole_markers(task.model, sites, holes, bit_radius=0.0016)
+    rows = np.zeros((2, N_HOLE_COLUMNS))
+    for row, hole in zip(rows, holes, strict=True):
+        row[H_ENTRY : H_ENTRY + 3], row[H_AXIS : H_AXIS + 3], row[H_DEPTH] = hole.entry, hole.axis, hole.depth
+    markers = HoleMarkers(task.model, 3, bit_radius=0.0016)
+    sites = markers.sites
+    markers.show(rows)
     lengths = [2.0 * task.model.site_size[s][1] for s in sites[:2]]
     assert lengths[1] - lengths[0] == pytest.approx(0.006, abs=1e-12)  # one marker per hole, as deep as it
     for site, hole in zip(sites[:2], holes, strict=True):
         bottom = task.model.site_pos[site] + task.model.site_size[site][1] * axis
         np.testing.assert_allclose(bottom, hole.entry + hole.depth * axis, atol=1e-12)
     assert task.model.site_rgba[sites[2]][3] == 0.0  # no third hole: hidden
+    # only changed markers are rewritten, and every change is: a deeper hole grows, a hole gone hides
+    rows[0, H_DEPTH] = 0.004
+    markers.show(rows)
+    assert 2.0 * task.model.site_size[sites[0]][1] - lengths[0] == pytest.approx(0.002, abs=1e-12)
+    markers.show(rows[:1])
+    assert task.model.site_rgba[sites[1]][3] == 0.0
+    markers.show(rows)
+    assert task.model.site_rgba[sites[1]][3] == 1.0
+    with pytest.raises(ValueError, match="markers"):
+        markers.show(np.zeros((4, N_HOLE_COLUMNS)))
     env.close()
 
 

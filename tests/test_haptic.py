@@ -64,7 +64,7 @@ def test_a_replica_wrench_step_reaches_the_master_exactly_delay_later(delay: flo
 
 
 def _haptic_env(**kwargs) -> gym.Env:
-    return gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", frame_skip=10, max_episode_steps=None, **kwargs)
+    return gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", frame_skip=10, max_episode_steps=-1, **kwargs)
 
 
 def test_grasp_switching_is_continuous_in_set_point_and_torque() -> None:

@@ -33,6 +33,7 @@ The hole table (entry point, axis, depth, through flag per hole) is the model's 
 
 from __future__ import annotations
 
+import math
 from collections import namedtuple
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -223,6 +224,8 @@ class DrillingModel:
             site_xmat=data.site_xmat,
         )
         self._holes = np.zeros((self.max_holes, N_HOLE_COLUMNS))
+        self._holes_read_only = self._holes.view()
+        self._holes_read_only.flags.writeable = False
         self._state = np.zeros(N_STATE)
         self._stats = np.zeros(N_STATS)
         self._work = np.zeros((N_WORK_ROWS, 3))  # the tick's scratch vectors
@@ -253,15 +256,38 @@ class DrillingModel:
     @property
     def holes(self) -> tuple[Hole, ...]:
         """Holes drilled so far, in the order they were started."""
-        return tuple(
-            Hole(
-                entry=row[H_ENTRY : H_ENTRY + 3].copy(),
-                axis=row[H_AXIS : H_AXIS + 3].copy(),
-                depth=float(row[H_DEPTH]),
-                through=bool(row[H_THROUGH]),
-            )
-            for row in self._holes[: self.hole_count]
+        return tuple(self.hole(k) for k in range(self.hole_count))
+
+    def hole(self, k: int) -> Hole:
+        """A copy of hole ``k`` (in the order the holes were started)."""
+        if not 0 <= k < self.hole_count:
+            raise IndexError(f"hole {k} does not exist; {self.hole_count} drilled")
+        row = self._holes[k]
+        return Hole(
+            entry=row[H_ENTRY : H_ENTRY + 3].copy(),
+            axis=row[H_AXIS : H_AXIS + 3].copy(),
+            depth=float(row[H_DEPTH]),
+            through=bool(row[H_THROUGH]),
         )
+
+    @property
+    def hole_rows(self) -> np.ndarray:
+        """The drilled holes' rows of the packed hole table, columns ``H_*`` (workpiece frame:
+        entry (m), unit axis, depth (m), through), read-only."""
+        return self._holes_read_only[: self.hole_count]
+
+    def nearest_hole(self, point: tuple[float, float] | np.ndarray, radius: float) -> int:
+        """Index of the hole whose entry is nearest ``point`` in the face's plane (its x and
+        y, workpiece frame, m) and within ``radius`` (m); -1 when none is. Of equally near
+        holes, the later one."""
+        best, best_distance = -1, radius
+        x, y = float(point[0]), float(point[1])
+        for k in range(self.hole_count):
+            dx, dy = self._holes[k, H_ENTRY] - x, self._holes[k, H_ENTRY + 1] - y
+            distance = math.sqrt(dx * dx + dy * dy)
+            if distance <= best_distance:
+                best, best_distance = k, distance
+        return best
 
     @property
     def hole_count(self) -> int:
@@ -295,6 +321,11 @@ class DrillingModel:
     @spindle_on.setter
     def spindle_on(self, on: bool) -> None:
         self._state[S_SPINDLE_ON] = float(bool(on))
+
+    def peak_thrust_and_contact(self) -> tuple[float, bool]:
+        """The last step's peak thrust (N) and whether the bit pushed on the face or a hole
+        bottom at any of its ticks (what the reward reads of :attr:`step_statistics`)."""
+        return float(self._stats[ST_THRUST_PEAK]), bool(self._stats[ST_CONTACT_TICKS] > 0.0)
 
     @property
     def step_statistics(self) -> dict[str, float]:

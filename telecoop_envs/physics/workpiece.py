@@ -7,18 +7,17 @@ paper's Exp. 1. Its mass and inertia follow from the material density.
 
 Sites ``workpiece/target<i>`` mark the hole pattern on the top face; sites
 ``workpiece/hole<i>`` show the drilled holes (dark cylinders, hidden until drilled),
-updated by :func:`update_hole_markers`.
+updated by :class:`HoleMarkers`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from telecoop_envs.physics.drilling_model import Hole
+from telecoop_envs.physics.drilling_model import H_AXIS, H_DEPTH, H_ENTRY, N_HOLE_COLUMNS
 from telecoop_envs.physics.materials import DrillingMaterial
 
 FIXTURES = ("pad", "clamp")
@@ -127,34 +126,57 @@ def _on_wedge(spec: mujoco.MjSpec, placement: WorkpiecePlacement, half: tuple[fl
     return spec.worldbody.add_body(name=WORKPIECE_BODY, pos=list(bottom + R[:, 2] * hz), quat=quat)
 
 
-def hole_marker_sites(model: mujoco.MjModel, max_holes: int) -> np.ndarray:
-    return np.array([model.site(f"workpiece/hole{i}").id for i in range(max_holes)], dtype=np.int64)
+class HoleMarkers:
+    """The drilled holes shown in the scene: sites ``workpiece/hole<i>`` of the model, one
+    per row of the drilling model's hole table.
 
-
-def update_hole_markers(model: mujoco.MjModel, sites: np.ndarray, holes: Sequence[Hole], bit_radius: float) -> None:
-    """Show each drilled hole as a dark cylinder from its entry along its axis; hide the rest.
-
-    The markers are visual sites (no collision); a hole of depth d shows as a cylinder of
-    the bit's radius from just above the face to max(d, 0.5 mm) below it, so a fresh hole
-    is already visible.
+    A hole of depth d shows as a dark cylinder of the bit's radius (m) from just above the
+    face (over the target disc, so the opening shows) to max(d, 0.5 mm) below it along the
+    hole's axis, so a fresh hole is already visible; markers without a hole are hidden.
+    The markers are visual sites (no collision). :meth:`show` writes only the markers whose
+    hole changed since it last wrote them (a marker is several writes into the model).
     """
-    for i, site in enumerate(sites):
-        if i >= len(holes):
-            model.site_rgba[site] = 0.0
-            continue
-        hole = holes[i]
-        # from just above the face (over the target disc, so the opening shows) to the bottom
-        half_length = 0.5 * (max(hole.depth, 5.0e-4) + 2.0 * _MARKER_LIFT)
-        model.site_pos[site] = hole.entry + hole.axis * (half_length - 2.0 * _MARKER_LIFT)
-        mujoco.mju_mat2Quat(model.site_quat[site], _frame_with_z(hole.axis).ravel())
-        model.site_size[site] = (bit_radius, half_length, 0.0)
-        model.site_rgba[site] = _HOLE_RGBA
+
+    def __init__(self, model: mujoco.MjModel, max_holes: int, bit_radius: float) -> None:
+        self.model = model
+        self.sites = np.array([model.site(f"workpiece/hole{i}").id for i in range(max_holes)], dtype=np.int64)
+        self.bit_radius = float(bit_radius)
+        self._shown = np.full((max_holes, N_HOLE_COLUMNS), np.nan)  # the rows last written; NaN: hidden
+        self._hidden = np.zeros(max_holes, dtype=bool)  # not known hidden until written so
+
+    def show(self, rows: np.ndarray) -> None:
+        """Show the holes ``rows`` (the hole table's drilled rows, columns ``H_*``,
+        workpiece frame) and hide the other markers."""
+        if rows.shape[0] > self.sites.shape[0]:
+            raise ValueError(f"{rows.shape[0]} holes, but the scene has {self.sites.shape[0]} markers")
+        model = self.model
+        for i, site in enumerate(self.sites):
+            if i >= rows.shape[0]:
+                if not self._hidden[i]:
+                    model.site_rgba[site] = 0.0
+                    self._shown[i] = np.nan
+                    self._hidden[i] = True
+                continue
+            row = rows[i]
+            if np.array_equal(row, self._shown[i]):
+                continue
+            entry, axis = row[H_ENTRY : H_ENTRY + 3], row[H_AXIS : H_AXIS + 3]
+            half_length = 0.5 * (max(float(row[H_DEPTH]), 5.0e-4) + 2.0 * _MARKER_LIFT)
+            model.site_pos[site] = entry + axis * (half_length - 2.0 * _MARKER_LIFT)
+            model.site_size[site] = (self.bit_radius, half_length, 0.0)
+            if not np.array_equal(axis, self._shown[i, H_AXIS : H_AXIS + 3]):  # a growing hole keeps its axis
+                mujoco.mju_mat2Quat(model.site_quat[site], _frame_with_z(axis).ravel())
+                model.site_rgba[site] = _HOLE_RGBA
+            self._shown[i] = row
+            self._hidden[i] = False
 
 
 def _frame_with_z(z_axis: np.ndarray) -> np.ndarray:
-    """A rotation matrix whose third column is ``z_axis``."""
+    """A rotation matrix whose third column is ``z_axis`` (the cross products written out:
+    ``np.cross`` costs tens of microseconds a call)."""
     z = z_axis / np.linalg.norm(z_axis)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
+    helper = (1.0, 0.0, 0.0) if abs(z[0]) < 0.9 else (0.0, 1.0, 0.0)
+    x = np.array([helper[1] * z[2] - helper[2] * z[1], helper[2] * z[0] - helper[0] * z[2], helper[0] * z[1] - helper[1] * z[0]])
     x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+    return np.column_stack([x, y, z])

@@ -24,6 +24,7 @@ Reward per step, the sum of four terms reported in ``info`` (weights are kwargs)
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -41,10 +42,9 @@ from telecoop_envs.physics.materials import DrillingMaterial
 from telecoop_envs.physics.materials import material as material_preset
 from telecoop_envs.physics.workpiece import (
     WORKPIECE_BODY,
+    HoleMarkers,
     WorkpiecePlacement,
     add_workpiece,
-    hole_marker_sites,
-    update_hole_markers,
 )
 from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
@@ -222,7 +222,7 @@ class DrillingEnv(TeleCoopEnv):
         if self.target_depth > limit and self.material.geometry.wall_thickness is None:
             raise ValueError(f"target_depth {self.target_depth} m exceeds what the bit can drill here ({limit} m)")
         self.workpiece_body = self.model.body(WORKPIECE_BODY).id
-        self._hole_markers = hole_marker_sites(self.model, MAX_HOLES)
+        self._hole_markers = HoleMarkers(self.model, MAX_HOLES, self.bit.radius)
         self._workpiece_start = np.zeros(7)
         self.targets: tuple[int, ...] = ()
         self.target_index = 0
@@ -282,7 +282,7 @@ class DrillingEnv(TeleCoopEnv):
         self._sync_markers()
 
     def _sync_markers(self) -> None:
-        update_hole_markers(self.model, self._hole_markers, self.drilling.holes, self.bit.radius)
+        self._hole_markers.show(self.drilling.hole_rows)
 
     def after_tool_command(self, arm: int, command: float) -> None:
         if arm == DRILL_ARM:
@@ -328,13 +328,8 @@ class DrillingEnv(TeleCoopEnv):
 
     def target_hole(self) -> Hole | None:
         """The hole nearest the current target within the capture radius, or None."""
-        target = self.target_point()
-        best, best_distance = None, CAPTURE_FACTOR * self.lateral_tolerance
-        for hole in self.drilling.holes:
-            distance = float(np.linalg.norm(hole.entry[:2] - target[:2]))
-            if distance <= best_distance:
-                best, best_distance = hole, distance
-        return best
+        k = self.drilling.nearest_hole(HOLE_PATTERN[self._current_target()], CAPTURE_FACTOR * self.lateral_tolerance)
+        return None if k < 0 else self.drilling.hole(k)
 
     def _target_hole_depth(self) -> float:
         hole = self.target_hole()
@@ -351,16 +346,19 @@ class DrillingEnv(TeleCoopEnv):
     def hole_position_error(self) -> np.ndarray:
         """(x, y) error in the workpiece plane of the target hole's entry (or, before it
         exists, of the bit tip) to the target, m."""
-        hole = self.target_hole()
+        return self._hole_error(self.target_hole())
+
+    def _hole_error(self, hole: Hole | None) -> np.ndarray:
+        """:meth:`hole_position_error` given the target hole (:meth:`target_hole`)."""
         point = self._tip_local() if hole is None else hole.entry
-        return point[:2] - self.target_point()[:2]
+        x, y = HOLE_PATTERN[self._current_target()]
+        return np.array([point[0] - x, point[1] - y])
 
     def tool_inclination(self) -> float:
         """Angle between the bit axis and the face's inward normal, rad."""
         _, R = self._workpiece_frame()
         _, tool = self.tool_pose(DRILL_ARM)
-        cosine = float(np.clip(-(R[:, 2] @ tool[:, 2]), -1.0, 1.0))
-        return float(np.arccos(cosine))
+        return _angle_between_axes(R, tool)
 
     def thrust_and_lateral_force(self) -> tuple[float, float]:
         """From the drill arm's F/T sensor (tool weight removed), N: the force along the bit
@@ -369,7 +367,8 @@ class DrillingEnv(TeleCoopEnv):
         axis = tool[:, 2]
         force = self._step_wrench[DRILL_ARM, :3]
         thrust = float(-force @ axis)
-        return thrust, float(np.linalg.norm(force + thrust * axis))
+        lateral = force + thrust * axis
+        return thrust, math.sqrt(float(lateral @ lateral))
 
     def workpiece_displacement(self) -> tuple[float, float]:
         """Distance (m) and rotation (rad) of the workpiece from where the episode started."""
@@ -417,14 +416,15 @@ class DrillingEnv(TeleCoopEnv):
 
     # ------------------------------------------------------------------ reward, end, info
     def get_reward(self) -> tuple[float, dict[str, float]]:
-        error = float(np.linalg.norm(self.hole_position_error()))
-        weight = float(np.clip((CAPTURE_FACTOR - error / self.lateral_tolerance) / (CAPTURE_FACTOR - 1.0), 0.0, 1.0))
-        stats = self.drilling.step_statistics
+        error_x, error_y = self.hole_position_error()
+        error = math.sqrt(error_x * error_x + error_y * error_y)
+        weight = min(1.0, max(0.0, (CAPTURE_FACTOR - error / self.lateral_tolerance) / (CAPTURE_FACTOR - 1.0)))
+        peak_thrust, in_contact = self.drilling.peak_thrust_and_contact()
         terms = {
             "reward_depth": self.depth_reward_weight * self._depth_gain * weight,
             "reward_lateral": -self.lateral_cost_weight * error,
-            "reward_thrust": -self.thrust_cost_weight * max(0.0, stats["peak_thrust"] - self.excessive_thrust),
-            "reward_tilt": -self.tilt_cost_weight * self.tool_inclination() if stats["contact_fraction"] > 0.0 else 0.0,
+            "reward_thrust": -self.thrust_cost_weight * max(0.0, peak_thrust - self.excessive_thrust),
+            "reward_tilt": -self.tilt_cost_weight * self.tool_inclination() if in_contact else 0.0,
         }
         reward = terms["reward_depth"] + terms["reward_lateral"] + terms["reward_thrust"] + terms["reward_tilt"]
         return reward, terms
@@ -445,10 +445,10 @@ class DrillingEnv(TeleCoopEnv):
         return tuple(self._done)
 
     def task_info(self) -> dict[str, Any]:
-        error = self.hole_position_error()
+        hole = self.target_hole()
+        error = self._hole_error(hole)
         thrust, lateral = self.thrust_and_lateral_force()
         distance, rotation = self.workpiece_displacement()
-        hole = self.target_hole()
         return {
             "hole_error_x_mm": float(1e3 * error[0]),
             "hole_error_y_mm": float(1e3 * error[1]),
@@ -463,6 +463,13 @@ class DrillingEnv(TeleCoopEnv):
             "hole_count": self.drilling.hole_count,
             "is_success": self._is_success(),
         }
+
+
+def _angle_between_axes(workpiece_rotation: np.ndarray, tool_rotation: np.ndarray) -> float:
+    """Angle (rad) between the tool's z axis (the bit) and the workpiece's -z (the face's
+    inward normal), both rotation matrices in the world frame."""
+    cosine = -float(workpiece_rotation[:, 2] @ tool_rotation[:, 2])
+    return math.acos(min(1.0, max(-1.0, cosine)))
 
 
 def _validated_targets(targets: int | Sequence[int]) -> int | tuple[int, ...]:
