@@ -1,7 +1,7 @@
 """The RL baseline card: how hard each registered env is for standard RL at a stated budget.
 
     python -m benchmarks.rl_card [--envs ID ...] [--timesteps 5000] [--seeds 0 1 2]
-        [--episodes 5] [--backend ray --workers 2] [--quick]
+        [--episodes 5] [--backend ray --workers 2] [--update] [--quick]
 
 Per env, under FIC with no channel delay: the random operator, the scripted one, PPO and
 SAC trained from scratch (the ``rl-card`` tables of ``learned_operators/hyperparams.toml``:
@@ -18,14 +18,20 @@ others over the episodes), the success rate (``info["is_success"]`` at the end) 
 over all report episodes with Wilson's interval (pooling ignores that a seed's episodes
 share a policy), and each run's training wall time. The learning curve per env plots the
 selection evaluations' mean return against env steps, mean and range over the seeds.
-Writes ``results/rl_card.json`` and ``results/rl_card_<task>.png``.
+Writes ``results/rl_card.json`` and ``results/rl_card_<task>.png``. With ``--update`` only
+the ``--envs`` given are rerun and replace their entries in the existing card, which must
+have the same budget, training seeds and report episodes (every run being a pure function
+of its config and seed, the other entries are what a full rerun gives); the card records
+each update's command and envs under ``updates``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import pathlib
 import tempfile
+import time
 from typing import Any
 
 import numpy as np
@@ -97,6 +103,18 @@ def card(env_ids: list[str], timesteps: int, seeds: list[int], episodes: int, wh
     return out
 
 
+def _card_to_update(path: pathlib.Path, payload: dict[str, Any], parser: argparse.ArgumentParser) -> dict[str, Any]:
+    """The card at ``path`` that ``--update`` replaces entries of; it must have been made
+    with the budget, seeds and setting in ``payload`` (parser error otherwise)."""
+    if not path.is_file():
+        parser.error(f"--update needs an existing card at {path}")
+    existing: dict[str, Any] = json.loads(path.read_text())
+    differing = [key for key, value in payload.items() if existing.get(key) != value]
+    if differing:
+        parser.error(f"--update: the card at {path} was made with other {', '.join(differing)}; rerun the whole card instead")
+    return existing
+
+
 def plot(env_id: str, rows: dict[str, Any], timesteps: int, path: pathlib.Path) -> None:
     import matplotlib
 
@@ -128,6 +146,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--episodes", type=int, default=5, help="report episodes per operator and training seed (seeds 3000...)")
     parser.add_argument("--runs", type=pathlib.Path, default=None, help="where the training runs go (default: a temporary folder)")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
+    parser.add_argument("--update", action="store_true", help="rerun --envs only, replacing their entries in the existing card")
     parser.add_argument("--quick", action="store_true", help=f"a smoke run: {QUICK}")
     add_parallel_arguments(parser)
     args = parser.parse_args(argv)
@@ -135,6 +154,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         args.timesteps, args.seeds, args.episodes = QUICK["timesteps"], QUICK["seeds"], QUICK["episodes"]
     if args.timesteps < 1 or args.episodes < 1:
         parser.error("--timesteps and --episodes must be >= 1")
+    report_seeds = f"{REPORT_SEED}-{REPORT_SEED + args.episodes - 1}"
+    payload = {"timesteps": args.timesteps, "training_seeds": args.seeds, "report_seeds": report_seeds, "controller": "fic",
+               "delay_s": 0.0}  # fmt: skip
+    existing = _card_to_update(args.out / "rl_card.json", payload, parser) if args.update else None
     where = parallelism(args, parser)
     with tempfile.TemporaryDirectory() as scratch:
         summary = card(args.envs, args.timesteps, args.seeds, args.episodes, where, args.runs or pathlib.Path(scratch))
@@ -142,10 +165,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         f"python -m benchmarks.rl_card --envs {' '.join(args.envs)} --timesteps {args.timesteps} --seeds "
         f"{' '.join(map(str, args.seeds))} --episodes {args.episodes} --backend {args.backend} --workers {args.workers}"
     )
-    report_seeds = f"{REPORT_SEED}-{REPORT_SEED + args.episodes - 1}"
-    payload = {"timesteps": args.timesteps, "training_seeds": args.seeds, "report_seeds": report_seeds, "controller": "fic",
-               "delay_s": 0.0, "envs": summary}  # fmt: skip
-    path = write_json(args.out, "rl_card", payload, command)
+    if existing is None:
+        path = write_json(args.out, "rl_card", {**payload, "envs": summary}, command)
+    else:
+        update = {"command": f"{command} --update", "date": time.strftime("%Y-%m-%d %H:%M:%S"), "envs": args.envs}
+        merged = {**payload, "envs": {**existing["envs"], **summary}, "updates": [*existing.get("updates", []), update]}
+        path = write_json(args.out, "rl_card", merged, existing["command"])
     for env_id, entry in summary.items():
         plot(env_id, entry["operators"], args.timesteps, args.out / f"rl_card_{env_id.split('/')[-1].split('-')[0].lower()}.png")
         for name, row in entry["operators"].items():

@@ -20,7 +20,8 @@ sees them), each episode one task of the chosen backend
 Reported per cell, with the standard deviation over episodes: the return, the success
 rate (``info["is_success"]`` at the episode's end), the episode length, divergences, and
 the task's metrics (:data:`TASK_METRICS`: ViaPointReach's mean distance to the targets;
-the drilling envs' hole error, depth and mean thrust; the carrying envs' return error and
+the drilling envs' hole error, depth and mean thrust, GuidedDrill's also the tool's largest
+inclination while pushed; the carrying envs' return error and
 drops, HumanHeldDrill's brick displacement under the push and after the slip, BoxLoading's
 loaded tracking error and largest inclination).
 Each cell keeps its per-episode returns by seed; when ``scripted`` is evaluated too, every
@@ -89,7 +90,10 @@ TASK_METRICS: dict[str, dict[str, Metric]] = {
     "TeleCoop/DrillWood-v0": _DRILLING,
     "TeleCoop/DrillPLA-v0": _DRILLING,
     "TeleCoop/DrillCarton-v0": _DRILLING,
-    "TeleCoop/GuidedDrill-v0": _DRILLING,
+    "TeleCoop/GuidedDrill-v0": {
+        **_DRILLING,
+        "max_inclination_deg": lambda infos: float(np.degrees(infos[-1]["max_inclination"])),  # the tool's, while pushed (funnel: 5 deg)
+    },
     "TeleCoop/HumanHeldDrill-v0": {
         **_CARRYING,
         "push_displacement_mm": lambda infos: 1e3 * float(infos[-1]["coworker"]["push_displacement"]),  # the brick under the push

@@ -3,7 +3,7 @@
 from scripted_operators.carry_operator import CarryCommand, CarryOperator
 from scripted_operators.crossover_drilling_operator import CrossoverDrillingOperator, CrossoverParams
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
-from scripted_operators.guided_drill_operator import GuidedDrillOperator
+from scripted_operators.guided_drill_operator import GuidedDrillOperator, SlowDescentGuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.placing_carry_operator import PlacingCarryOperator
 from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
@@ -19,5 +19,6 @@ __all__ = [
     "GuidedDrillOperator",
     "HapticDrillingOperator",
     "PlacingCarryOperator",
+    "SlowDescentGuidedDrillOperator",
     "ViaPointReachOperator",
 ]

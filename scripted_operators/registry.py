@@ -10,7 +10,7 @@ import gymnasium as gym
 
 from scripted_operators.carry_operator import CarryOperator
 from scripted_operators.drilling_operator import DrillingOperator
-from scripted_operators.guided_drill_operator import GuidedDrillOperator
+from scripted_operators.guided_drill_operator import GuidedDrillOperator, SlowDescentGuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.placing_carry_operator import PlacingCarryOperator
 from scripted_operators.station import operator_view
@@ -62,6 +62,7 @@ OPERATORS_BY_NAME: dict[str, Callable[..., Operator]] = {
     "anticipating_reach": AnticipatingReachOperator,
     "drilling": DrillingOperator,
     "guided_drill": GuidedDrillOperator,
+    "slow_descent_guided_drill": SlowDescentGuidedDrillOperator,
     "carry": CarryOperator,
     "placing_carry": PlacingCarryOperator,
     "haptic_drilling": HapticDrillingOperator,

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from scripted_operators import CarryOperator, GuidedDrillOperator, PlacingCarryOperator
+from scripted_operators import CarryOperator, GuidedDrillOperator, PlacingCarryOperator, SlowDescentGuidedDrillOperator
 from telecoop_envs.physics.coworkers import HandDrillParams, LoaderParams, PushParams
 from telecoop_envs.tasks.box_loading import BoxLoadingEnv
 from telecoop_envs.tasks.guided_drill import FUNNEL_ANGLE
@@ -74,6 +74,22 @@ def test_a_sudden_loss_of_contact_makes_no_runaway_peak_speed_below_0_5_m_s() ->
     assert coworker["slip_peak_speed"] < 0.5 and coworker["slip_rise"] < 0.01
     assert max(speeds) < 0.5
     env.close()
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.25])
+def test_the_slow_descent_holds_the_mark_where_the_aimed_fast_descent_misses(delay: float) -> None:
+    """Seed 3009 under FIC: the 2 cm/s descent with its 2/s aim leaves the hole more than
+    the 2 mm tolerance off the mark (at 0 s the fast ramp's lateral lag, behind 0.25 s the
+    aim's integral swinging round the round trip); the 5 mm/s descent without an aim puts
+    it within 1.5 mm at both delays."""
+    _, aimed, _ = _run("TeleCoop/GuidedDrill-v0", GuidedDrillOperator, seed=3009, delay=delay)
+    _, slow, _ = _run("TeleCoop/GuidedDrill-v0", SlowDescentGuidedDrillOperator, seed=3009, delay=delay)
+
+    def hole_error(info: dict) -> float:
+        return float(np.hypot(info["hole_error_x_mm"], info["hole_error_y_mm"]))
+
+    assert slow["is_success"] and hole_error(slow) < 1.5, hole_error(slow)
+    assert hole_error(aimed) > 2.0 and not aimed["is_success"], hole_error(aimed)
 
 
 @pytest.mark.parametrize(("controller", "within"), [("fic", True), ("ic", False)])

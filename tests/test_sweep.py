@@ -53,21 +53,45 @@ def test_a_sweep_plan_is_refused_without_runs_or_with_repeated_seeds() -> None:
 
 @needs
 def test_the_rl_card_reports_every_operator_on_the_report_seeds(tmp_path: pathlib.Path) -> None:
-    """The card's smoke run on ViaPointReach: random, scripted, the shipped policies and
-    PPO and SAC from scratch, each with a return and a success count on seed 3000, each
-    trained run with its learning curve, the file and the plot written."""
+    """The card's smoke run on ViaPointReach, as an update of a card that holds another
+    env: random, scripted, the shipped policies and PPO and SAC from scratch, each with a
+    return and a success count on seed 3000, each trained run with its learning curve, the
+    file and the plot written; the other env's entry kept, the update recorded."""
     import json
 
     from benchmarks import rl_card
 
-    rl_card.main(["--quick", "--envs", "TeleCoop/ViaPointReach-v0", "--out", str(tmp_path)])
+    other = {"operators": {}, "episode_steps": 1}
+    earlier = {**_quick_card_payload(), "command": "earlier", "envs": {"TeleCoop/Other-v0": other}}
+    (tmp_path / "rl_card.json").write_text(json.dumps(earlier))
+    rl_card.main(["--quick", "--update", "--envs", "TeleCoop/ViaPointReach-v0", "--out", str(tmp_path)])
     record = json.loads((tmp_path / "rl_card.json").read_text())
     assert record["report_seeds"] == "3000-3000" and (tmp_path / "rl_card_viapointreach.png").is_file()
+    assert record["envs"]["TeleCoop/Other-v0"] == other and record["command"] == "earlier"
+    assert [u["envs"] for u in record["updates"]] == [["TeleCoop/ViaPointReach-v0"]]
     rows = record["envs"]["TeleCoop/ViaPointReach-v0"]["operators"]
     assert {"random", "scripted", "reach-fic", "ppo from scratch", "sac from scratch"} <= set(rows)
     assert all(row["success"]["n"] == 1 and np.isfinite(row["return"]["mean"]) for row in rows.values())
     assert rows["scripted"]["return"]["mean"] > rows["random"]["return"]["mean"]
     assert len(rows["sac from scratch"]["curves"][0]) == 1 + rl_card.EVALUATIONS
+
+
+def _quick_card_payload() -> dict:
+    """What a ``--quick`` card records about its budget and setting."""
+    return {"timesteps": 256, "training_seeds": [0], "report_seeds": "3000-3000", "controller": "fic", "delay_s": 0.0}
+
+
+@needs
+def test_the_rl_card_refuses_to_update_a_card_of_another_budget(tmp_path: pathlib.Path) -> None:
+    import json
+
+    from benchmarks import rl_card
+
+    with pytest.raises(SystemExit):  # no card to update
+        rl_card.main(["--quick", "--update", "--envs", "TeleCoop/ViaPointReach-v0", "--out", str(tmp_path)])
+    (tmp_path / "rl_card.json").write_text(json.dumps({**_quick_card_payload(), "timesteps": 5000, "command": "x", "envs": {}}))
+    with pytest.raises(SystemExit):
+        rl_card.main(["--quick", "--update", "--envs", "TeleCoop/ViaPointReach-v0", "--out", str(tmp_path)])
 
 
 @needs
