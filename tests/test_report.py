@@ -35,6 +35,29 @@ def test_report_has_every_main_job_section_with_its_command_and_the_paper(tmp_pa
     assert text.startswith("intro\n") and text.endswith("rest\n") and "old" not in text and "| Exp. 1" in text
 
 
+def test_the_envs_doc_gets_one_rl_card_per_env_with_its_learning_curve(tmp_path: pathlib.Path) -> None:
+    """The per-env cards of docs/environments.md: a section per env of the card, its rows,
+    its learning curve linked from the doc's folder; rewritten in place between the markers."""
+    results = tmp_path / "results"
+    results.mkdir()
+    shutil.copy(ROOT / "results" / "rl_card.json", results)
+    (tmp_path / "docs").mkdir()
+    doc = tmp_path / report.ENVIRONMENTS_DOC
+    doc.write_text(f"notes\n{report.RL_CARD_BY_ENV_BEGIN}\nold\n{report.RL_CARD_BY_ENV_END}\n")
+    readme = tmp_path / "README.md"
+    readme.write_text(f"{report.HEADLINE_BEGIN}\n{report.HEADLINE_END}\n")
+    report.write_report(results, readme)
+    text = doc.read_text()
+    card = json.loads((results / "rl_card.json").read_text())
+    assert text.startswith("notes\n") and "old" not in text
+    for env_id, entry in card["envs"].items():
+        assert f"### {env_id}" in text and f"](../results/{report.rl_card_image(env_id)})" in text
+        assert all(f"| {name} |" in text for name in entry["operators"])
+    assert report.readme_is_current(results, readme)
+    doc.write_text(text.replace("| random |", "| someone |", 1))
+    assert not report.readme_is_current(results, readme)
+
+
 def test_missing_results_are_listed_and_a_readme_without_markers_is_refused(tmp_path: pathlib.Path) -> None:
     shutil.copy(ROOT / "results" / "drilling_exp1.json", tmp_path)
     markdown, _, table = report.build(tmp_path)
