@@ -1,7 +1,7 @@
 """Scripted operators: agents that drive an environment the way the paper's operators did."""
 
 from scripted_operators.carry_operator import CarryCommand, CarryOperator
-from scripted_operators.crossover_drilling_operator import CrossoverDrillingOperator, CrossoverParams
+from scripted_operators.crossover_drilling_operator import CrossoverDrillingOperator, CrossoverParams, RegressingCrossoverDrillingOperator
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator, SlowDescentGuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
@@ -19,6 +19,7 @@ __all__ = [
     "GuidedDrillOperator",
     "HapticDrillingOperator",
     "PlacingCarryOperator",
+    "RegressingCrossoverDrillingOperator",
     "SlowDescentGuidedDrillOperator",
     "ViaPointReachOperator",
 ]

@@ -31,6 +31,7 @@ clutch at the workspace's edge, tremor, and the pad arm's via-points.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -46,21 +47,35 @@ class CrossoverParams:
     """The crossover-model operator, SI units (module docstring for the sources).
 
     Attributes:
-        crossover_frequency: ``w_c``, where the open loop's gain is 1, rad/s.
+        crossover_frequency: ``w_c``, where the open loop's gain is 1, rad/s (with
+            ``phase_margin``, the most it regresses from).
         reaction_time: ``tau``, the effective time delay of perception and the
             neuromuscular system, s.
         lead_time: ``T_L`` of the lead-lag equalisation, s (0: none).
         lag_time: ``T_I`` of the lead-lag equalisation, s (0: none).
+        phase_margin: with a value > 0 (rad), crossover regression: the operator lowers
+            ``w_c`` to keep this phase margin around the whole loop's delay (``tau`` plus
+            the channel's round trip), ``w_c = min(crossover_frequency, (pi/2 -
+            phase_margin) / (tau + round trip))``; 0: a fixed ``w_c`` at any delay.
     """
 
     crossover_frequency: float = 1.5
     reaction_time: float = 0.25
     lead_time: float = 0.0
     lag_time: float = 0.0
+    phase_margin: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive(self, ("crossover_frequency", "reaction_time"))
-        require_positive(self, ("lead_time", "lag_time"), allow_zero=True)
+        require_positive(self, ("lead_time", "lag_time", "phase_margin"), allow_zero=True)
+        if self.phase_margin >= 0.5 * math.pi:
+            raise ValueError(f"CrossoverParams.phase_margin must be below pi/2 rad, got {self.phase_margin}")
+
+    def effective_crossover(self, loop_delay: float) -> float:
+        """``w_c`` (rad/s) around a loop whose delay past ``tau`` is ``loop_delay`` (s)."""
+        if self.phase_margin == 0.0:
+            return self.crossover_frequency
+        return min(self.crossover_frequency, (0.5 * math.pi - self.phase_margin) / (self.reaction_time + loop_delay))
 
 
 # The command: the drilling operator's, with a 20 s hold (the waiting operator's patience
@@ -86,6 +101,7 @@ class CrossoverDrillingOperator(HapticDrillingOperator):
         self.reaction_time = self.params.reaction_time
         self.waits = False
         super().__init__(env, CROSSOVER_COMMAND if command is None else command, seed)
+        self.crossover_frequency = self.params.effective_crossover(self._latency)  # rad/s
 
     def reset(self) -> None:
         super().reset()
@@ -114,7 +130,7 @@ class CrossoverDrillingOperator(HapticDrillingOperator):
             return
         drilling = self.phase in ("descend", "hold")
         limit = self._reach if drilling else CLUTCH_FRACTION * self._workspace
-        velocity = self.params.crossover_frequency * self._lead_lag(error) / self._scale
+        velocity = self.crossover_frequency * self._lead_lag(error) / self._scale
         speed = float(np.linalg.norm(velocity))
         slowest = self.command.descent_speed / self._scale  # toward the part, the hand slows to the descent speed
         if drilling and speed > slowest:
@@ -125,3 +141,16 @@ class CrossoverDrillingOperator(HapticDrillingOperator):
             self._clutch(t)  # the hand reached the device's edge: re-centre
             return
         self._hand = goal
+
+
+REGRESSING_CROSSOVER = CrossoverParams(phase_margin=math.radians(30.0))
+
+
+class RegressingCrossoverDrillingOperator(CrossoverDrillingOperator):
+    """The crossover-model human who lowers ``w_c`` as the loop's delay grows (crossover
+    regression, McRuer and Jex 1967), keeping a 30 deg phase margin
+    (:data:`REGRESSING_CROSSOVER`): ``w_c`` = 1.5 rad/s up to about 0.5 s of round trip, 0.46
+    rad/s at a 1 s one-way delay. Arguments as :class:`CrossoverDrillingOperator`."""
+
+    def __init__(self, env: gym.Env, command: DrillingCommand | None = None, seed: int = 0, params: CrossoverParams | None = None) -> None:
+        super().__init__(env, command, seed, REGRESSING_CROSSOVER if params is None else params)

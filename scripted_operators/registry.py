@@ -9,6 +9,7 @@ from collections.abc import Callable
 import gymnasium as gym
 
 from scripted_operators.carry_operator import CarryOperator
+from scripted_operators.crossover_drilling_operator import CrossoverDrillingOperator, RegressingCrossoverDrillingOperator
 from scripted_operators.drilling_operator import DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator, SlowDescentGuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
@@ -66,6 +67,8 @@ OPERATORS_BY_NAME: dict[str, Callable[..., Operator]] = {
     "carry": CarryOperator,
     "placing_carry": PlacingCarryOperator,
     "haptic_drilling": HapticDrillingOperator,
+    "crossover_drilling": CrossoverDrillingOperator,
+    "regressing_crossover_drilling": RegressingCrossoverDrillingOperator,
 }
 
 

@@ -7,7 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from scripted_operators import CrossoverDrillingOperator, CrossoverParams, HapticDrillingOperator
+from scripted_operators import CrossoverDrillingOperator, CrossoverParams, HapticDrillingOperator, RegressingCrossoverDrillingOperator
 from telecoop_envs import TeleCoopEnv, unwrap
 
 
@@ -88,10 +88,31 @@ def test_a_one_second_delay_makes_its_loop_oscillate_without_settling() -> None:
     assert np.linalg.norm(np.diff(late, axis=0), axis=1).sum() > 0.05  # m travelled: still oscillating
 
 
+def test_crossover_regression_drills_behind_a_one_second_delay() -> None:
+    """Lowering ``w_c`` to keep a 30 deg phase margin around the loop's delay (0.46 rad/s
+    at 1 s one way, 1.5 rad/s without a delay) settles the loop that the fixed gain lets
+    oscillate: the hole is drilled within a 60 s episode (seed 3001), where the waiting
+    operator is still approaching."""
+    env = gym.make("TeleCoop/DrillWood-v0", action_mode="haptic", frame_skip=10, delay=1.0, max_episode_steps=6000)
+    operator = RegressingCrossoverDrillingOperator(env, seed=3001)
+    assert operator.crossover_frequency == pytest.approx((0.5 * np.pi - np.radians(30.0)) / (0.25 + operator._latency))
+    assert 0.4 < operator.crossover_frequency < 0.5
+    obs, info = env.reset(seed=3001)
+    while True:
+        obs, _, terminated, truncated, info = env.step(operator.act(obs))
+        if terminated or truncated:
+            break
+    env.close()
+    assert terminated and info["is_success"], info["hole_error_x_mm"]
+    assert RegressingCrossoverDrillingOperator(_env(0.0), seed=0).crossover_frequency == 1.5
+
+
 def test_bad_parameters_are_refused() -> None:
     with pytest.raises(ValueError, match="crossover_frequency"):
         CrossoverParams(crossover_frequency=0.0)
     with pytest.raises(ValueError, match="lag_time"):
         CrossoverParams(lag_time=-0.1)
+    with pytest.raises(ValueError, match="phase_margin"):
+        CrossoverParams(phase_margin=2.0)
     with pytest.raises(TypeError, match="CrossoverParams"):
         CrossoverDrillingOperator(_env(0.0), params={"crossover_frequency": 2.0})  # type: ignore[arg-type]
