@@ -6,7 +6,7 @@
 Per env, under FIC with no channel delay: the random operator, the scripted one, PPO and
 SAC trained from scratch (the ``rl-card`` tables of ``learned_operators/hyperparams.toml``:
 no residual, no demonstrations, every field seen, one env) for ``--timesteps`` env steps
-at each training seed, and the policies shipped for the env. Training runs are a sweep
+at each training seed, and the policies shipped for the env in its via-point action mode. Training runs are a sweep
 (:mod:`learned_operators.sweep`), each run a task of the chosen backend. Each run keeps
 the checkpoint best on the selection seeds 1000... (evaluated at the start and four times
 more); the card reports every operator on the report seeds 3000... that neither training
@@ -53,8 +53,14 @@ QUICK = {"timesteps": 256, "seeds": [0], "episodes": 1}
 
 
 def shipped_for(env_id: str) -> list[str]:
-    """The shipped policies trained on ``env_id``."""
-    return [name for name in shipped_policies() if TrainConfig.load(MODELS_FOLDER / name / "config.json").env_id == env_id]
+    """The shipped policies trained on ``env_id`` in the card's setting, its default action
+    mode (a haptic-mode policy acts on other spaces)."""
+    names = []
+    for name in shipped_policies():
+        config = TrainConfig.load(MODELS_FOLDER / name / "config.json")
+        if config.env_id == env_id and config.env_kwargs.get("action_mode", "via_point") == "via_point":
+            names.append(name)
+    return names
 
 
 def training_configs(env_id: str, timesteps: int) -> dict[str, TrainConfig]:

@@ -82,6 +82,14 @@ def _quick_card_payload() -> dict:
 
 
 @needs
+def test_the_rl_card_runs_only_the_policies_of_its_via_point_setting() -> None:
+    """A haptic-mode policy acts on other spaces: the card (via-point mode) leaves it out."""
+    from benchmarks import rl_card
+
+    assert rl_card.shipped_for("TeleCoop/DrillWood-v0") == ["drill-wood-fic"]
+
+
+@needs
 def test_the_rl_card_refuses_to_update_a_card_of_another_budget(tmp_path: pathlib.Path) -> None:
     import json
 
