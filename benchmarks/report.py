@@ -593,7 +593,14 @@ MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
     "evaluation_drillwood": _named("Learned against scripted operators: DrillWood", _evaluation_tables, "evaluation_drillwood.png"),
     "evaluation_boxloading": _named("Learned against scripted operators: BoxLoading", _evaluation_tables, "evaluation_boxloading.png"),
     "evaluation_guideddrill": _named(
-        "Learned against scripted operators: GuidedDrill (a residual not shipped)", _evaluation_tables, "evaluation_guideddrill.png"
+        "Learned against scripted operators: GuidedDrill (the slow-descent operator and its residual)",
+        _evaluation_tables,
+        "evaluation_guideddrill.png",
+    ),
+    "evaluation_drillwood_haptic": _named(
+        "Learned against scripted operators: DrillWood at the haptic master (the waiting human, the regressing crossover and its residual)",
+        _evaluation_tables,
+        "evaluation_drillwood_haptic.png",
     ),
     "evaluation_humanhelddrill": _named(
         "Learned against scripted operators: HumanHeldDrill (the placing operator; no learned policy ships)",
