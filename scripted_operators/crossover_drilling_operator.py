@@ -149,7 +149,7 @@ REGRESSING_CROSSOVER = CrossoverParams(phase_margin=math.radians(30.0))
 class RegressingCrossoverDrillingOperator(CrossoverDrillingOperator):
     """The crossover-model human who lowers ``w_c`` as the loop's delay grows (crossover
     regression, McRuer and Jex 1967), keeping a 30 deg phase margin
-    (:data:`REGRESSING_CROSSOVER`): ``w_c`` = 1.5 rad/s up to about 0.5 s of round trip, 0.46
+    (:data:`REGRESSING_CROSSOVER`): ``w_c`` = 1.5 rad/s up to about 0.45 s of round trip, 0.46
     rad/s at a 1 s one-way delay. Arguments as :class:`CrossoverDrillingOperator`."""
 
     def __init__(self, env: gym.Env, command: DrillingCommand | None = None, seed: int = 0, params: CrossoverParams | None = None) -> None:
