@@ -106,6 +106,11 @@ def parse_benchmark_args(parser: argparse.ArgumentParser, argv: list[str] | None
     return args
 
 
+def rl_card_image(env_id: str) -> str:
+    """The file name of ``env_id``'s learning curve on the RL card (``benchmarks.rl_card``)."""
+    return f"rl_card_{env_id.split('/')[-1].split('-')[0].lower()}.png"
+
+
 def save_figure(fig: Any, path: pathlib.Path) -> None:
     """Lay out, write and close a matplotlib figure."""
     import matplotlib.pyplot as plt

@@ -39,7 +39,7 @@ import numpy as np
 import telecoop_envs
 from benchmarks.intervals import mean_interval, proportion_interval
 from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import save_figure, write_json
+from benchmarks.results_io import rl_card_image, save_figure, write_json
 from learned_operators.config import TrainConfig, default_hyperparams
 from learned_operators.evaluate import run_episode
 from learned_operators.policy_operator import MODELS_FOLDER, shipped_policies
@@ -178,7 +178,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         merged = {**payload, "envs": {**existing["envs"], **summary}, "updates": [*existing.get("updates", []), update]}
         path = write_json(args.out, "rl_card", merged, existing["command"])
     for env_id, entry in summary.items():
-        plot(env_id, entry["operators"], args.timesteps, args.out / f"rl_card_{env_id.split('/')[-1].split('-')[0].lower()}.png")
+        plot(env_id, entry["operators"], args.timesteps, args.out / rl_card_image(env_id))
         for name, row in entry["operators"].items():
             r, s = row["return"], row["success"]
             print(f"{env_id:28s} {name:18s} return {r['mean']:9.2f} [{r['low']:.2f}, {r['high']:.2f}]  success {s['count']}/{s['n']}")

@@ -91,11 +91,13 @@ class CrossoverDrillingOperator(HapticDrillingOperator):
         env: a drilling env made with ``action_mode="haptic"`` (``haptic_arm="left"``).
         command: depths and times (default :data:`CROSSOVER_COMMAND`).
         seed: seeds the operator's own randomness (tremor frequency and phase).
-        params: the crossover model's parameters.
+        params: the crossover model's parameters (default :attr:`default_params`).
     """
 
+    default_params = CrossoverParams()
+
     def __init__(self, env: gym.Env, command: DrillingCommand | None = None, seed: int = 0, params: CrossoverParams | None = None) -> None:
-        self.params = CrossoverParams() if params is None else params
+        self.params = self.default_params if params is None else params
         if not isinstance(self.params, CrossoverParams):
             raise TypeError(f"params must be a CrossoverParams, got {type(self.params).__name__}")
         self.reaction_time = self.params.reaction_time
@@ -152,5 +154,4 @@ class RegressingCrossoverDrillingOperator(CrossoverDrillingOperator):
     (:data:`REGRESSING_CROSSOVER`): ``w_c`` = 1.5 rad/s up to about 0.45 s of round trip, 0.46
     rad/s at a 1 s one-way delay. Arguments as :class:`CrossoverDrillingOperator`."""
 
-    def __init__(self, env: gym.Env, command: DrillingCommand | None = None, seed: int = 0, params: CrossoverParams | None = None) -> None:
-        super().__init__(env, command, seed, REGRESSING_CROSSOVER if params is None else params)
+    default_params = REGRESSING_CROSSOVER

@@ -9,6 +9,7 @@ import shutil
 import pytest
 
 from benchmarks import report
+from benchmarks.results_io import rl_card_image
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -51,7 +52,7 @@ def test_the_envs_doc_gets_one_rl_card_per_env_with_its_learning_curve(tmp_path:
     card = json.loads((results / "rl_card.json").read_text())
     assert text.startswith("notes\n") and "old" not in text
     for env_id, entry in card["envs"].items():
-        assert f"### {env_id}" in text and f"](../results/{report.rl_card_image(env_id)})" in text
+        assert f"### {env_id}" in text and f"](../results/{rl_card_image(env_id)})" in text
         assert all(f"| {name} |" in text for name in entry["operators"])
     assert report.readme_is_current(results, readme)
     doc.write_text(text.replace("| random |", "| someone |", 1))

@@ -173,7 +173,7 @@ class HoleMarkers:
 
 def _frame_with_z(z_axis: np.ndarray) -> np.ndarray:
     """A rotation matrix whose third column is ``z_axis`` (the cross products written out:
-    ``np.cross`` costs tens of microseconds a call)."""
+    ``np.cross`` costs about 10 us a call)."""
     z = z_axis / np.linalg.norm(z_axis)
     helper = (1.0, 0.0, 0.0) if abs(z[0]) < 0.9 else (0.0, 1.0, 0.0)
     x = np.array([helper[1] * z[2] - helper[2] * z[1], helper[2] * z[0] - helper[0] * z[2], helper[0] * z[1] - helper[1] * z[0]])

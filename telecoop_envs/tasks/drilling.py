@@ -321,14 +321,18 @@ class DrillingEnv(TeleCoopEnv):
         """Pattern index of the current target (the last one once all are done)."""
         return self.targets[min(self.target_index, len(self.targets) - 1)]
 
+    def _target_xy(self) -> tuple[float, float]:
+        """Current target's (x, y) on the top face, workpiece frame (m)."""
+        return HOLE_PATTERN[self._current_target()]
+
     def target_point(self) -> np.ndarray:
         """Current target on the top face, workpiece frame (m)."""
-        x, y = HOLE_PATTERN[self._current_target()]
+        x, y = self._target_xy()
         return np.array([x, y, self.drilling.top_height])
 
     def target_hole(self) -> Hole | None:
         """The hole nearest the current target within the capture radius, or None."""
-        k = self.drilling.nearest_hole(HOLE_PATTERN[self._current_target()], CAPTURE_FACTOR * self.lateral_tolerance)
+        k = self.drilling.nearest_hole(self._target_xy(), CAPTURE_FACTOR * self.lateral_tolerance)
         return None if k < 0 else self.drilling.hole(k)
 
     def _target_hole_depth(self) -> float:
@@ -351,7 +355,7 @@ class DrillingEnv(TeleCoopEnv):
     def _hole_error(self, hole: Hole | None) -> np.ndarray:
         """:meth:`hole_position_error` given the target hole (:meth:`target_hole`)."""
         point = self._tip_local() if hole is None else hole.entry
-        x, y = HOLE_PATTERN[self._current_target()]
+        x, y = self._target_xy()
         return np.array([point[0] - x, point[1] - y])
 
     def tool_inclination(self) -> float:
