@@ -15,13 +15,17 @@ exp(-tau s) / s``. The hand's position maps to the replica's set-point through t
     Y_p(s) = (w_c / scale) exp(-tau s) (T_L s + 1) / (T_I s + 1) / s,
 
 a hand velocity proportional to the seen error, filtered by an optional lead-lag, on the
-view the channel delivers seen ``tau`` later. Parameters (:class:`CrossoverParams`), within
-the ranges McRuer and Krendel report for compensatory tracking (effective delay 0.15-0.35 s,
-crossover 2-5 rad/s): ``w_c`` = 3 rad/s, ``tau`` = 0.25 s, no lead-lag. With no channel
-delay the loop has ``90 - w_c tau`` = 47 deg of phase margin; a round trip of ``2 d`` takes
-``w_c 2 d`` more, so this fixed-gain operator alone loses the margin near ``d`` = 0.14 s
-one way. (People lower ``w_c`` as the delay grows, crossover regression; a fixed ``w_c``
-is the worst case, which is the point of the comparison.)
+view the channel delivers seen ``tau`` later. Parameters (:class:`CrossoverParams`):
+``tau`` = 0.25 s, within the effective delays McRuer and Krendel report for compensatory
+tracking (0.15-0.35 s); ``w_c`` = 1.5 rad/s, at the low end of their crossover
+frequencies; no lead-lag. (At the 3 rad/s typical of a pure-gain element, the loop through
+the replica's impedance, a lightly damped mode at 5-7 rad/s, oscillated with no delay.)
+With no channel delay the pure-delay loop has ``90 deg - w_c tau`` = 69 deg of phase
+margin; a round trip of ``2 d`` takes ``w_c 2 d`` more, so in that picture the margin is
+gone near ``d`` = 0.4 s one way (with the replica's dynamics in the loop it oscillates from
+about 0.3 s, docs/teleoperation.md). People lower ``w_c`` as the delay grows (crossover
+regression, :class:`RegressingCrossoverDrillingOperator`); a fixed ``w_c`` is the worst
+case, which is the point of the comparison.
 
 The rest is the waiting operator's: the same phases and goals per target (approach,
 descend, hold with pushes while the hole does not deepen, retract), the hand no faster
