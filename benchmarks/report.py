@@ -477,8 +477,11 @@ def _evaluation_tables(record: dict[str, Any]) -> Sequence[Table]:
     }  # fmt: skip
     columns += [(m, m, 2) for m in metrics] + [(f"{m} paired", f"{m} minus scripted", 0) for m in paired_metrics]
     seeds = record.get("seeds")
+    unseen = (
+        " (unseen: no operator's design, training or checkpoint choice looked at them)" if seeds and seeds.get("set") == "unseen" else ""
+    )
     said = (
-        f"seeds {seeds['report']}; checkpoints chosen on {seeds['checkpoint_selection']}"
+        f"seeds {seeds['report']}{unseen}; checkpoints chosen on {seeds['checkpoint_selection']}"
         if seeds
         else "seeds 1000..., the checkpoints' selection seeds too"  # files before 0.14.0
     )
@@ -616,6 +619,20 @@ MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
         "haptic_delay_tdpa_crossover.png",
     ),
 }
+# The learned-operator evaluations rerun on the unseen seeds (learned_operators.evaluate --seed-set unseen).
+MORE_SECTIONS.update(
+    {
+        f"{name}_unseen": _named(f"{title}, on the unseen seeds", _evaluation_tables, f"{name}_unseen.png")
+        for name, title in (
+            ("evaluation_viapointreach", "Learned against scripted operators: ViaPointReach"),
+            ("evaluation_drillwood", "Learned against scripted operators: DrillWood"),
+            ("evaluation_boxloading", "Learned against scripted operators: BoxLoading"),
+            ("evaluation_guideddrill", "Learned against scripted operators: GuidedDrill"),
+            ("evaluation_drillwood_haptic", "Learned against scripted operators: DrillWood at the haptic master"),
+            ("evaluation_humanhelddrill", "Learned against scripted operators: HumanHeldDrill"),
+        )
+    }
+)
 
 
 def tank_tables(record: dict[str, Any]) -> list[Table]:

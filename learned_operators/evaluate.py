@@ -3,7 +3,7 @@ with and without channel delay.
 
     python -m learned_operators.evaluate --env TeleCoop/ViaPointReach-v0 \
         --operators scripted random reach-fic [runs/my_run ...] \
-        [--controllers fic ic] [--delays 0 0.25 1] [--episodes 5] \
+        [--controllers fic ic] [--delays 0 0.25 1] [--episodes 5] [--seed-set report|unseen] \
         [--env-kwargs '{"action_mode": "haptic", "frame_skip": 10}'] \
         [--backend serial|process|ray --workers 2 --ray-address auto] [--out results] [--name NAME]
 
@@ -14,7 +14,8 @@ a generator seeded by the episode's seed), a scripted operator's name
 (:func:`learned_operators.policy_operator.shipped_policies`) or a training run folder.
 Every (operator, controller, delay) cell runs episodes with seeds 3000, 3001... (the report
 seeds, :mod:`learned_operators.seeds`: neither training nor the choice of its checkpoint
-sees them), each episode one task of the chosen backend
+sees them; ``--seed-set unseen``: 4000, 4001..., which no operator's design looked at
+either), each episode one task of the chosen backend
 (:mod:`benchmarks.parallel`): the results are the same on every backend.
 
 Reported per cell, with the standard deviation over episodes: the return, the success
@@ -29,7 +30,8 @@ other cell gets ``return_minus_scripted``: its return minus the scripted operato
 same seed, same controller and delay (mean, standard deviation, standard error). Seeds
 set most of a return's spread (the targets drawn), so this paired difference is what
 says whether an operator beats the scripted one.
-Writes ``<out>/<name>.json`` (the command that made it inside) and ``<out>/<name>.png``.
+Writes ``<out>/<name>.json`` (the command that made it inside) and ``<out>/<name>.png``
+(the default name: ``evaluation_<task>``, with ``_unseen`` for the unseen set).
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, 
 from benchmarks.results_io import save_figure, write_json
 from controllers.registry import CONTROLLERS
 from learned_operators.policy_operator import PolicyOperator, shipped_policies
-from learned_operators.seeds import REPORT_SEED, SELECTION_SEED
+from learned_operators.seeds import REPORT_SEED, SELECTION_SEED, UNSEEN_SEED
 from scripted_operators.registry import OPERATORS_BY_NAME, named_operator, scripted_operator
 
 
@@ -269,19 +271,24 @@ def _operator_name(value: str) -> str:
     )
 
 
+# The seed sets a table can be reported on, by name: their first seed.
+SEED_SETS = {"report": REPORT_SEED, "unseen": UNSEEN_SEED}
+
+
 def evaluate(
     env_id: str, operators: list[str], *, controllers: list[str], delays: list[float], episodes: int,
-    where: Parallelism | int = 1, env_kwargs: dict[str, Any] | None = None,
+    where: Parallelism | int = 1, env_kwargs: dict[str, Any] | None = None, seed_set: str = "report",
 ) -> dict[str, Any]:  # fmt: skip
-    """Every (operator, controller, delay) cell over ``episodes`` seeds; the summary."""
+    """Every (operator, controller, delay) cell over ``episodes`` seeds of ``seed_set``
+    (:data:`SEED_SETS`); the summary."""
     if env_id not in telecoop_envs.ENVIRONMENTS:
         raise ValueError(f"unknown env id {env_id!r}; choose one of {sorted(telecoop_envs.ENVIRONMENTS)}")
     if episodes < 1 or any(not (np.isfinite(d) and d >= 0.0) for d in delays):
         raise ValueError("episodes must be >= 1 and every delay finite and >= 0 s")
-    kwargs = env_kwargs or {}
-    cells = [
-        (env_id, kwargs, o, c, float(d), REPORT_SEED + s) for o in operators for c in controllers for d in delays for s in range(episodes)
-    ]
+    if seed_set not in SEED_SETS:
+        raise ValueError(f"unknown seed set {seed_set!r}; choose one of {sorted(SEED_SETS)}")
+    kwargs, first = env_kwargs or {}, SEED_SETS[seed_set]
+    cells = [(env_id, kwargs, o, c, float(d), first + s) for o in operators for c in controllers for d in delays for s in range(episodes)]
     return summarise(map_cells(run_episode, cells, where))
 
 
@@ -291,7 +298,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--operators", nargs="+", type=_operator_name, default=["scripted", "random"])
     parser.add_argument("--controllers", nargs="+", default=["fic", "ic"], choices=CONTROLLERS)
     parser.add_argument("--delays", nargs="+", type=float, default=[0.0, 0.25, 1.0], help="one-way channel delays, s")
-    parser.add_argument("--episodes", type=int, default=5, help=f"episodes per cell (seeds {REPORT_SEED}...)")
+    parser.add_argument("--episodes", type=int, default=5, help="episodes per cell")
+    parser.add_argument(
+        "--seed-set", choices=sorted(SEED_SETS), default="report", help=f"seeds {REPORT_SEED}... (report) or {UNSEEN_SEED}... (unseen)"
+    )
     example = '{"action_mode": "haptic", "frame_skip": 10}'
     parser.add_argument("--env-kwargs", type=json.loads, default={}, help=f"more gym.make arguments as JSON, e.g. '{example}'")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
@@ -304,19 +314,23 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             raise ValueError(f"--env-kwargs must be a JSON object, got {args.env_kwargs!r}")
         summary = evaluate(
             args.env, args.operators, controllers=args.controllers, delays=args.delays, episodes=args.episodes, where=where,
-            env_kwargs=args.env_kwargs,
+            env_kwargs=args.env_kwargs, seed_set=args.seed_set,
         )  # fmt: skip
     except ValueError as exc:
         parser.error(str(exc))
-    name = args.name or "evaluation_" + args.env.split("/")[-1].split("-")[0].lower()
+    unseen = args.seed_set == "unseen"
+    name = args.name or "evaluation_" + args.env.split("/")[-1].split("-")[0].lower() + ("_unseen" if unseen else "")
     command = (
         f"python -m learned_operators.evaluate --env {args.env} --operators {' '.join(args.operators)} --controllers "
         f"{' '.join(args.controllers)} --delays {' '.join(f'{d:g}' for d in args.delays)} --episodes {args.episodes}"
+        + (" --seed-set unseen" if unseen else "")
+        + (f" --name {args.name}" if args.name else "")
         + (f" --env-kwargs '{json.dumps(args.env_kwargs)}'" if args.env_kwargs else "")
     )
-    seeds = {"report": f"{REPORT_SEED}-{REPORT_SEED + args.episodes - 1}", "checkpoint_selection": f"{SELECTION_SEED}..."}
+    first = SEED_SETS[args.seed_set]
+    seeds = {"report": f"{first}-{first + args.episodes - 1}", "set": args.seed_set, "checkpoint_selection": f"{SELECTION_SEED}..."}
     path = write_json(args.out, name, {"env_id": args.env, "seeds": seeds, "cells": summary}, command)
-    plot(summary, f"{args.env}: {args.episodes} episodes per bar (seeds {REPORT_SEED}...)", args.out / f"{name}.png")
+    plot(summary, f"{args.env}: {args.episodes} episodes per bar (seeds {first}...)", args.out / f"{name}.png")
     for key, cell in summary.items():
         metrics = ", ".join(f"{m} {v['mean']:.2f}" for m, v in cell["metrics"].items())
         paired = cell.get("return_minus_scripted")

@@ -7,6 +7,10 @@ checkpoint saw:
   best checkpoint (``best_model.zip``);
 - :data:`REPORT_SEED`, 3000...: every reported table (``learned_operators.evaluate``, the
   RL baseline card), which neither training nor selection sees;
+- :data:`UNSEEN_SEED`, 4000...: a second report set (``learned_operators.evaluate
+  --seed-set unseen``). The scripted bases of the residuals were designed by people who
+  had read the report seeds' tables; these seeds no design, training or selection looked
+  at, so an operator that holds only on the report seeds shows it here;
 - :data:`DEMONSTRATION_SEED`, 5000...: the demonstrations recorded for behaviour cloning.
 
 Before 0.14.0 the tables were reported on the selection seeds.
@@ -14,4 +18,5 @@ Before 0.14.0 the tables were reported on the selection seeds.
 
 SELECTION_SEED = 1000
 REPORT_SEED = 3000
+UNSEEN_SEED = 4000
 DEMONSTRATION_SEED = 5000

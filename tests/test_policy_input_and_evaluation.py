@@ -5,6 +5,7 @@ need the train extra)."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import pathlib
 from typing import Any
 
@@ -15,7 +16,7 @@ import pytest
 import telecoop_envs  # noqa: F401  (registers the environments)
 from learned_operators import PolicyOperator, TrainConfig
 from learned_operators.config import default_hyperparams
-from learned_operators.evaluate import evaluate, run_episode
+from learned_operators.evaluate import evaluate, main, run_episode
 from learned_operators.policy_input import PolicyInput, selected_indices
 from learned_operators.policy_operator import MODELS_FOLDER, shipped_policies
 from learned_operators.train import train
@@ -149,6 +150,53 @@ def test_the_evaluation_pairs_every_operator_with_the_scripted_one_seed_by_seed(
     paired = random["return_minus_scripted"]
     assert paired["n"] == 2 and paired["mean"] == pytest.approx(np.mean(differences)) and paired["mean"] < -10.0
     assert paired["standard_error"] == pytest.approx(np.std(differences, ddof=1) / np.sqrt(2))
+
+
+def test_the_unseen_seed_set_reports_on_seeds_apart_from_the_report_ones(tmp_path: pathlib.Path) -> None:
+    summary = evaluate(ENV, ["scripted"], controllers=["fic"], delays=[0.0], episodes=2, seed_set="unseen")
+    assert list(summary["scripted/fic/0"]["returns_by_seed"]) == ["4000", "4001"]
+    with pytest.raises(ValueError, match="unknown seed set"):
+        evaluate(ENV, ["scripted"], controllers=["fic"], delays=[0.0], episodes=1, seed_set="mine")
+    main(
+        [
+            "--env",
+            ENV,
+            "--operators",
+            "scripted",
+            "--controllers",
+            "fic",
+            "--delays",
+            "0",
+            "--episodes",
+            "1",
+            "--seed-set",
+            "unseen",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    record = json.loads((tmp_path / "evaluation_viapointreach_unseen.json").read_text())
+    assert record["seeds"]["report"] == "4000-4000" and record["seeds"]["set"] == "unseen"
+    assert "--seed-set unseen" in record["command"]
+    main(
+        [
+            "--env",
+            ENV,
+            "--operators",
+            "scripted",
+            "--controllers",
+            "fic",
+            "--delays",
+            "0",
+            "--episodes",
+            "1",
+            "--name",
+            "mine",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert "--name mine" in json.loads((tmp_path / "mine.json").read_text())["command"]  # the command rewrites the same file
 
 
 def test_an_unknown_operator_or_a_policy_of_another_env_is_refused() -> None:
