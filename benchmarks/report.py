@@ -622,14 +622,16 @@ MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
 # The learned-operator evaluations rerun on the unseen seeds (learned_operators.evaluate --seed-set unseen).
 MORE_SECTIONS.update(
     {
-        f"{name}_unseen": _named(f"{title}, on the unseen seeds", _evaluation_tables, f"{name}_unseen.png")
-        for name, title in (
-            ("evaluation_viapointreach", "Learned against scripted operators: ViaPointReach"),
-            ("evaluation_drillwood", "Learned against scripted operators: DrillWood"),
-            ("evaluation_boxloading", "Learned against scripted operators: BoxLoading"),
-            ("evaluation_guideddrill", "Learned against scripted operators: GuidedDrill"),
-            ("evaluation_drillwood_haptic", "Learned against scripted operators: DrillWood at the haptic master"),
-            ("evaluation_humanhelddrill", "Learned against scripted operators: HumanHeldDrill"),
+        f"evaluation_{name}_unseen": _named(
+            f"Learned against scripted operators: {task}, on the unseen seeds", _evaluation_tables, f"evaluation_{name}_unseen.png"
+        )
+        for name, task in (
+            ("viapointreach", "ViaPointReach"),
+            ("drillwood", "DrillWood"),
+            ("boxloading", "BoxLoading"),
+            ("guideddrill", "GuidedDrill"),
+            ("drillwood_haptic", "DrillWood at the haptic master"),
+            ("humanhelddrill", "HumanHeldDrill"),
         )
     }
 )

@@ -157,45 +157,12 @@ def test_the_unseen_seed_set_reports_on_seeds_apart_from_the_report_ones(tmp_pat
     assert list(summary["scripted/fic/0"]["returns_by_seed"]) == ["4000", "4001"]
     with pytest.raises(ValueError, match="unknown seed set"):
         evaluate(ENV, ["scripted"], controllers=["fic"], delays=[0.0], episodes=1, seed_set="mine")
-    main(
-        [
-            "--env",
-            ENV,
-            "--operators",
-            "scripted",
-            "--controllers",
-            "fic",
-            "--delays",
-            "0",
-            "--episodes",
-            "1",
-            "--seed-set",
-            "unseen",
-            "--out",
-            str(tmp_path),
-        ]
-    )
+    one_episode = f"--env {ENV} --operators scripted --controllers fic --delays 0 --episodes 1 --out {tmp_path}".split()
+    main([*one_episode, "--seed-set", "unseen"])
     record = json.loads((tmp_path / "evaluation_viapointreach_unseen.json").read_text())
     assert record["seeds"]["report"] == "4000-4000" and record["seeds"]["set"] == "unseen"
     assert "--seed-set unseen" in record["command"]
-    main(
-        [
-            "--env",
-            ENV,
-            "--operators",
-            "scripted",
-            "--controllers",
-            "fic",
-            "--delays",
-            "0",
-            "--episodes",
-            "1",
-            "--name",
-            "mine",
-            "--out",
-            str(tmp_path),
-        ]
-    )
+    main([*one_episode, "--name", "mine"])
     assert "--name mine" in json.loads((tmp_path / "mine.json").read_text())["command"]  # the command rewrites the same file
 
 

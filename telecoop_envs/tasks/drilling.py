@@ -290,12 +290,13 @@ class DrillingEnv(TeleCoopEnv):
 
     def after_step(self) -> None:
         self._sync_markers()
-        if self.target_index < len(self.targets) and self._target_hole_depth() >= self.target_depth and self._bit_out():
-            error_x, error_y = (float(e) for e in self.hole_position_error())
-            self._done.append((self._target_hole_depth(), error_x, error_y))
-            self.target_index += 1
-            self._last_target_depth = self._target_hole_depth()
         depth = self._target_hole_depth()
+        if self.target_index < len(self.targets) and depth >= self.target_depth and self._bit_out():
+            error_x, error_y = (float(e) for e in self.hole_position_error())
+            self._done.append((depth, error_x, error_y))
+            self.target_index += 1
+            depth = self._target_hole_depth()  # the next target's
+            self._last_target_depth = depth
         self._depth_gain = max(0.0, depth - self._last_target_depth)
         self._last_target_depth = depth
 
