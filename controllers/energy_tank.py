@@ -97,7 +97,7 @@ def tank_step(
     ``-de/dt`` (m/s, rad/s: ``xdot - xdot_d`` on translation, the rotation vector's rate
     on rotation, :mod:`controllers.impedance`), so that their product is the power the
     variable part delivers. ``damped_velocity`` (6,) is the velocity the damping
-    ``damping`` (6,) acts on (the tool twist, or its error to the set-point's)."""
+    matrix ``damping`` (6, 6) acts on (the tool twist, or its error to the set-point's)."""
     dt = params[TANK_DT]
     floor = params[TANK_FLOOR]
     energy = tank[a, TANK_ENERGY]
@@ -105,7 +105,8 @@ def tank_step(
     dissipated = 0.0
     for i in range(6):
         demand += variable[i] * port_velocity[i]
-        dissipated += damping[i] * damped_velocity[i] * damped_velocity[i]
+        for j in range(6):
+            dissipated += damped_velocity[i] * damping[i, j] * damped_velocity[j]
     scale = 1.0
     if energy <= floor:
         scale = 0.0

@@ -10,11 +10,14 @@ with ``e = (x_d - x, log(R_d R^T))`` in the world frame, ``F_ND`` the nonlinear 
 (gravity + Coriolis), then a torque-rate clamp (N m/s, applied per tick) and a joint
 torque clamp. ``F_ff`` is the reference's feed-forward wrench (zero unless a task sets
 it, e.g. the paper's eq. 7 virtual force from the haptic master). The damping acts on
-``u = xdot`` (the paper's eq. 4, the default) or on the velocity error ``u = xdot -
-xdot_d`` (``TaskSpaceGains(damping_on="velocity_error")``). The controllers differ only
-in the per-axis law ``F(e)``: constant stiffness ``K_zeta e`` for IC, the stateful fractal
-law of :mod:`controllers.fic` for FIC, and for the VIC ``K_zeta e`` plus a variable part
-that the arm's energy tank pays for.
+``u = xdot`` (the paper's eq. 4, the default) or on the twist relative to the set-point's,
+``u = (xdot - xdot_d, omega - E^T omega_d)`` with ``E = R_d R^T``
+(``TaskSpaceGains(damping_on="velocity_error")``): the rotational part is the rate the law
+itself reads (below), so a tool that turns with its set-point at a constant offset is not
+damped, as a tool that moves with it at a constant offset is not. The controllers differ
+only in the per-axis law ``F(e)``: constant stiffness ``K_zeta e`` for IC, the stateful
+fractal law of :mod:`controllers.fic` for FIC, and for the VIC ``K_zeta e`` plus a
+variable part that the arm's energy tank pays for.
 
 Rotation on SO(3). The per-axis law acts on the components of the rotation vector ``e_r
 = log(R_d R^T)``, which are coordinates on SO(3), not independent joints: a torque equal
@@ -22,14 +25,25 @@ to the per-axis force ``F_r(e_r)`` is not a gradient on SO(3) unless the law is 
 and slow closed rotation loops then do net work on the robot. ``G`` maps the rotational
 part through the inverse right Jacobian of SO(3), ``tau_r = J_r(e_r)^-T F_r``, the torque
 whose power equals ``-F_r . de_r/dt`` (Bullo and Murray 1999; Stramigioli 2001, on
-geometric springs). With the target still and ``E = R_d R^T``, ``J_r(e_r) de_r/dt = E^T
-omega_d - omega``, so the work the per-axis law does along any error path in rotation-vector
-coordinates is exactly the work the torque does on the robot: every passivity property
-of the scalar law (:mod:`controllers.fic`) holds on SO(3). The law also reads that true
-rate ``de_r/dt`` for its phases. ``J_r^-T = I - [e_r]/2 + O(|e_r|^2)`` keeps each axis's
-stiffness at small angles; the mapped torque exceeds ``F_max`` by at most 3 % inside
-``x_b`` = 0.785 rad (the factor ``(theta/2)/sin(theta/2)`` across the error axis). For an
-isotropic law (the IC with the authors' gains) ``J_r^-T e_r = e_r``: nothing changes.
+geometric springs). With ``E = R_d R^T``, ``J_r(e_r) de_r/dt = E^T omega_d - omega``, so
+the work the per-axis law does along any error path in rotation-vector coordinates is
+exactly the work the torque does on the robot: every passivity property of the scalar
+law (:mod:`controllers.fic`) holds on SO(3). The law also reads that true rate
+``de_r/dt`` for its phases. For an isotropic law (the IC with the authors' gains)
+``J_r^-T e_r = e_r``: nothing changes.
+
+The effort bound on SO(3). ``J_r^-T`` keeps a component along the error axis and
+stretches the part across it by ``(theta/2)/sin(theta/2)`` (``theta = |e_r|``): 1.03x at
+``x_b`` = 0.785 rad, 1.37x at 1.5 rad, 2.4x near pi. The FIC's promise is an effort of at
+most ``F_max`` per axis, so its mapped torque is scaled back to that bound when it passes
+it, by one factor ``s <= 1`` (the direction is kept). A scaled torque no longer does the
+work the law's energy account books, ``s F_r . de_r/dt`` instead of ``F_r . de_r/dt``:
+while it takes in less than the account books (the error growing), the difference is a
+deficit, and the torque gives back nothing until the law's own returns have paid it
+(:func:`bound_rotational_torque`). The bounded torque's net work on the robot is then at
+most the law's along any path, so the law's passivity holds with the bound, and ``|tau_i|
+<= F_max,i`` at every error up to pi. Translation needs none of this: each axis is its
+own coordinate, and its force is bounded by the law.
 
 The kernel loops over arms; each arm has its own state and reads only its own rows, so
 two arms are two independent controllers that happen to run in one call.
@@ -89,12 +103,16 @@ def _solve_spd_6(A: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
 
 
 # Rows of the per-axis state (n_arms, N_STATE_ROWS, 6).
-STATE_E_MAX, STATE_PHASE, STATE_ERROR, STATE_WRENCH, N_STATE_ROWS = range(5)
+STATE_E_MAX, STATE_PHASE, STATE_ERROR, STATE_WRENCH, STATE_COUPLING, N_STATE_ROWS = range(6)
 # Entries of the packed scalar array.
 (
     SCALAR_LAW, SCALAR_CONTINUOUS, SCALAR_NULL_KP, SCALAR_NULL_KD, SCALAR_MAX_TORQUE_STEP, SCALAR_PASSIVE,
-    SCALAR_DAMP_VELOCITY_ERROR, N_SCALARS,
-) = range(8)  # fmt: skip
+    SCALAR_DAMP_VELOCITY_ERROR, SCALAR_DT, N_SCALARS,
+) = range(9)  # fmt: skip
+# Columns of the FIC's rotational bound account (n_arms, N_BOUND_ROWS)
+# (:func:`bound_rotational_torque`): the energy the law's account credits that the bounded
+# torque has not exchanged with the robot (J), and the last tick's scale of the torque.
+BOUND_DEFICIT, BOUND_SCALE, N_BOUND_ROWS = range(3)
 # Rows of the per-arm joint array (n_arms, N_JOINT_ROWS, 7).
 JOINT_POSTURE, JOINT_TORQUE_LIMIT, N_JOINT_ROWS = range(3)
 # Rows of the tick's scratch (N_WORK_ROWS, 7): blocks for the arm's Jacobian J (6 rows), J J^T
@@ -179,11 +197,78 @@ def map_rotational_law(a: int, axis_state: np.ndarray, spring: np.ndarray, scrat
 
 
 @kernel
-def damped_velocity(a: int, reference: np.ndarray, v: np.ndarray, velocity_error: bool, u: np.ndarray) -> None:
+def damped_velocity(
+    a: int, reference: np.ndarray, v: np.ndarray, R: np.ndarray, R_d: np.ndarray, velocity_error: bool, u: np.ndarray
+) -> None:  # fmt: skip
     """The velocity arm ``a``'s damping acts on, into ``u`` (6,): the tool twist ``v``, or
-    with ``velocity_error`` its difference to the set-point's twist (m/s, rad/s)."""
-    for i in range(6):
-        u[i] = v[i] - reference[a, REF_TWIST + i] if velocity_error else v[i]
+    with ``velocity_error`` the twist relative to the set-point's, ``(xdot - xdot_d, omega
+    - E^T omega_d)`` with ``E = R_d R^T`` (m/s, rad/s; ``R``, ``R_d`` (3, 3)). Its
+    rotational part is ``-J_r(e_r) de_r/dt``, the law's own error rate as a twist
+    (module docstring): zero for a tool that turns with its set-point at a constant offset,
+    as the translational part is for a tool that moves with it."""
+    if not velocity_error:
+        for i in range(6):
+            u[i] = v[i]
+        return
+    for i in range(3):
+        u[i] = v[i] - reference[a, REF_TWIST + i]
+    for i in range(3):  # omega - R R_d^T omega_d
+        acc = 0.0
+        for k in range(3):
+            local = R_d[0, k] * reference[a, REF_TWIST + 3] + R_d[1, k] * reference[a, REF_TWIST + 4]
+            local += R_d[2, k] * reference[a, REF_TWIST + 5]
+            acc += R[i, k] * local
+        u[3 + i] = v[3 + i] - acc
+
+
+@kernel
+def reference_side_effort(a: int, coupling: np.ndarray, R: np.ndarray, R_d: np.ndarray, axis_state: np.ndarray) -> None:
+    """Arm ``a``'s effort on its set-point into ``axis_state[a, STATE_COUPLING]`` (N, N m;
+    world frame): from ``coupling`` (6,), the part of the commanded wrench that couples the
+    tool to the set-point (the stiffness, and the damping when it acts on the velocity
+    error; not the feed-forward, not a damping on the tool's own velocity). The power the
+    controller takes in from the set-point is this effort times the set-point's twist
+    ``(xdot_d, omega_d)``: the translational part is ``coupling`` itself, the rotational
+    part ``E coupling_r`` (``E = R_d R^T``), since the law sees the set-point's turn as
+    ``E^T omega_d`` (module docstring)."""
+    for i in range(3):
+        axis_state[a, STATE_COUPLING, i] = coupling[i]
+    for i in range(3):  # R_d R^T coupling_r
+        acc = 0.0
+        for k in range(3):
+            acc += R_d[i, k] * (R[0, k] * coupling[3] + R[1, k] * coupling[4] + R[2, k] * coupling[5])
+        axis_state[a, STATE_COUPLING, 3 + i] = acc
+
+
+@kernel
+def bound_rotational_torque(
+    a: int, law_power: float, torque: np.ndarray, axis: np.ndarray, bound: np.ndarray, dt: float
+) -> None:  # fmt: skip
+    """Bound arm ``a``'s mapped rotational torque ``torque`` (3,), N m, in place to
+    ``F_max`` per axis, keeping the controller passive (module docstring, "The effort
+    bound on SO(3)").
+
+    ``law_power`` (W) is the power the per-axis law's field takes in from the robot over
+    this tick, ``F_r . de_r/dt`` (what its energy account books). The torque is scaled by
+    ``s = min(1, min_i F_max,i / |tau_i|)``, which keeps its direction; the field then
+    exchanges ``s law_power``, and ``bound[a, BOUND_DEFICIT]`` counts what the law's
+    account has booked beyond that (J; negative: the torque has given the robot less than
+    the account). While the deficit is positive, the torque gives back no energy until
+    the law's returns have paid it: over any path from rest the bounded torque's net work
+    on the robot is at most the law's."""
+    scale = 1.0
+    for i in range(3):
+        limit = axis[AXIS_F_MAX, 3 + i]
+        if abs(torque[i]) * scale > limit:
+            scale = limit / abs(torque[i])
+    deficit = bound[a, BOUND_DEFICIT]
+    returned = -scale * law_power * dt  # energy the bounded torque would hand back this tick
+    if returned > 0.0 and deficit > 0.0:
+        scale *= max(0.0, 1.0 - deficit / returned)
+    for i in range(3):
+        torque[i] *= scale
+    bound[a, BOUND_DEFICIT] = deficit + (1.0 - scale) * law_power * dt
+    bound[a, BOUND_SCALE] = scale
 
 
 @kernel
@@ -250,6 +335,7 @@ def task_space_torque_kernel(
     axis_state: np.ndarray,
     tank: np.ndarray,
     tank_params: np.ndarray,
+    bound: np.ndarray,
     tau: np.ndarray,
     ctrl: np.ndarray,
     ctrl_index: np.ndarray,
@@ -268,14 +354,17 @@ def task_space_torque_kernel(
             (:meth:`controllers.params.TaskSpaceGains.packed_axes`).
         scalars: (N_SCALARS,) entries ``SCALAR_*``: law, continuous (0/1), null-space kp,
             kd, torque step per tick, passive FIC law (0/1), damping on the velocity error
-            (0/1).
+            (0/1), the tick (s).
         joint: (n, N_JOINT_ROWS, 7) rows ``JOINT_*``: posture q0 and torque limit per arm.
-        damping: (n, 6) task-space damping D per arm and axis (N s/m, N m s/rad).
+        damping: (n, 6, 6) task-space damping matrix D per arm (N s/m, N m s/rad; diagonal
+            but for the critically damped IC's).
         constant: (n, 6) the VIC's constant stiffness K_min per arm and axis (N/m, N m/rad).
-        axis_state: (n, N_STATE_ROWS, 6) rows ``STATE_*``: e_max, phase, error, wrench per
-            arm; updated.
+        axis_state: (n, N_STATE_ROWS, 6) rows ``STATE_*``: e_max, phase, error, wrench and
+            the effort on the set-point (:func:`reference_side_effort`) per arm; updated.
         tank, tank_params: the VIC's energy tanks (n, N_TANK_ROWS) and their parameters
             (:mod:`controllers.energy_tank`); read and updated by the VIC law only.
+        bound: (n, N_BOUND_ROWS) the FIC's rotational bound account, columns ``BOUND_*``
+            (:func:`bound_rotational_torque`); read and updated by the FIC law only.
         tau: (n, 7) previous torque on entry (for the rate clamp), new torque on exit.
         ctrl, ctrl_index: the torques are also written to ``ctrl[ctrl_index[a]]``
             (``ctrl_index`` with 0 columns skips this).
@@ -288,6 +377,7 @@ def task_space_torque_kernel(
     null_kp = scalars[SCALAR_NULL_KP]
     null_kd = scalars[SCALAR_NULL_KD]
     max_step = scalars[SCALAR_MAX_TORQUE_STEP]
+    dt = scalars[SCALAR_DT]
     n_arms = index.shape[0]
     J = work[WORK_J : WORK_J + 6]
     JJt = work[WORK_JJT : WORK_JJT + 6, :6]
@@ -319,18 +409,28 @@ def task_space_torque_kernel(
                 axis_state[a, STATE_E_MAX, i] = e_max
                 axis_state[a, STATE_PHASE, i] = phase
             spring[i] = f
-        damped_velocity(a, reference, v, velocity_error, u)
+        damped_velocity(a, reference, v, R, R_d, velocity_error, u)
         if law == LAW_VIC_TANK:
             for i in range(6):
                 port[i] = -rate[i]
             tank_step(a, variable, port, u, damping[a], tank, tank_params)
             for i in range(6):
                 spring[i] += variable[i]
+        law_power = 0.0  # the rotational field's power taken in from the robot, W
+        for i in range(3):
+            law_power += spring[3 + i] * rate[3 + i]
         map_rotational_law(a, axis_state, spring, so3_scratch)
+        if law == LAW_FIC:
+            bound_rotational_torque(a, law_power, spring[3:], axis[a], bound, dt)
         # The wrench: the law, damping (paper eq. 4: -D xdot; or on the velocity error), feed-forward.
         for i in range(6):
-            w[i] = spring[i] - damping[a, i] * u[i] + reference[a, REF_WRENCH + i]
+            damping_force = 0.0
+            for j in range(6):
+                damping_force += damping[a, i, j] * u[j]
+            w[i] = spring[i] - damping_force + reference[a, REF_WRENCH + i]
             axis_state[a, STATE_WRENCH, i] = w[i]
+            port[i] = spring[i] - damping_force if velocity_error else spring[i]
+        reference_side_effort(a, port, R, R_d, axis_state)
         # Null-space posture torque, projected with I - J^T (J J^T)^-1 J.
         posture_torque(a, qpos, qvel, index, joint, null_kp, null_kd, tn)
         jacobian_product(J, tn, Jtn)
@@ -379,7 +479,7 @@ class TaskSpaceImpedanceController:
         self.tools = None if tools is None else tuple(tools)
         if self.tools is not None and len(self.tools) != n_arms:
             raise ValueError(f"tools needs one tool per arm ({n_arms}), got {self.tools}")
-        self._posture_inertia: np.ndarray | None = None  # (n_arms, 6), computed when first needed
+        self._posture_apparent_mass: np.ndarray | None = None  # (n_arms, 6), computed when first needed
         self._default_axis = np.ascontiguousarray(np.broadcast_to(params.gains.packed_axes(), (n_arms, N_AXIS_ROWS, 6)))
         self._axis = self._default_axis.copy()
         self._scalars = np.zeros(N_SCALARS)
@@ -390,6 +490,7 @@ class TaskSpaceImpedanceController:
         self._scalars[SCALAR_MAX_TORQUE_STEP] = params.limits.rate * dt
         self._scalars[SCALAR_PASSIVE] = 1.0 if params.gains.passive else 0.0
         self._scalars[SCALAR_DAMP_VELOCITY_ERROR] = 1.0 if params.gains.damps_velocity_error else 0.0
+        self._scalars[SCALAR_DT] = dt
         self._joint = np.empty((n_arms, N_JOINT_ROWS, ARM_DOF))
         self._joint[:, JOINT_POSTURE] = params.null_space.posture
         self._joint[:, JOINT_TORQUE_LIMIT] = params.limits.torque
@@ -402,6 +503,7 @@ class TaskSpaceImpedanceController:
         self._tank_params[TANK_BOUND] = params.tank.bound
         self._tank_params[TANK_FLOOR] = params.tank.floor
         self._tank_params[TANK_DT] = dt
+        self._bound = np.zeros((n_arms, N_BOUND_ROWS))
         self.torque = np.zeros((n_arms, ARM_DOF))
         self._no_ctrl = np.zeros(1)
         self._no_ctrl_index = np.zeros((n_arms, 0), dtype=np.int64)
@@ -412,12 +514,15 @@ class TaskSpaceImpedanceController:
 
     @staticmethod
     def _arm_damping(params: ControllerParams, n_arms: int, damping: np.ndarray | None) -> np.ndarray:
-        """(n_arms, 6) task-space damping: ``damping`` when given, else the gains' D."""
+        """(n_arms, 6, 6) task-space damping: ``damping`` when given (n_arms, 6, 6), else the
+        gains' D on the diagonal."""
         if damping is None:
-            return np.tile(np.asarray(params.gains.damping, dtype=np.float64), (n_arms, 1))
+            return np.tile(np.diag(np.asarray(params.gains.damping, dtype=np.float64)), (n_arms, 1, 1))
         d = np.array(damping, dtype=np.float64)
-        if d.shape != (n_arms, 6) or not np.all(np.isfinite(d)) or np.any(d < 0.0):
-            raise ValueError(f"damping must be ({n_arms}, 6) finite values >= 0, got {d.shape}")
+        if d.shape != (n_arms, 6, 6) or not np.all(np.isfinite(d)):
+            raise ValueError(f"damping must be ({n_arms}, 6, 6) finite values, got {d.shape}")
+        if not np.allclose(d, np.swapaxes(d, 1, 2)) or np.any(np.linalg.eigvalsh(d) < 0.0):
+            raise ValueError("damping must be symmetric positive semi-definite per arm (it must dissipate)")
         return d
 
     @property
@@ -441,6 +546,14 @@ class TaskSpaceImpedanceController:
         N m; world frame, what ``J^T`` maps to joint torques)."""
         return self._axis_state[:, STATE_WRENCH]
 
+    @property
+    def reference_effort(self) -> np.ndarray:
+        """(n_arms, 6) each arm's effort on its set-point in the last tick (N, N m; world
+        frame): the power the controller takes in from a set-point moving with twist
+        ``(xdot_d, omega_d)`` is this times that twist (:func:`reference_side_effort`);
+        what the passivity observer reads."""
+        return self._axis_state[:, STATE_COUPLING]
+
     def arm_info(self, arm: int) -> dict[str, float]:
         """What the controller reports about arm ``arm`` beyond its wrench and phase (the
         env's ``info[<arm>]``); nothing for a controller without internal storage."""
@@ -454,8 +567,9 @@ class TaskSpaceImpedanceController:
     def set_impedance(self, arm: int, stiffness: np.ndarray, damping_ratio: np.ndarray) -> None:
         """Command arm ``arm``'s stiffness K_zeta (6,), N/m and N m/rad, and damping ratio
         (6,) within ``params.impedance``; it holds until the next call or :meth:`reset`.
-        The FIC's ``beta`` follows K_zeta; the damping is ``2 zeta sqrt(K_zeta
-        Lambda_ii(q0)))`` (needs the arms' tools)."""
+        The FIC's ``beta`` follows K_zeta; the damping is ``2 zeta sqrt(K_zeta m_i)``
+        with ``m_i`` the apparent mass along the axis at the posture
+        (:func:`posture_apparent_mass`; needs the arms' tools)."""
         if not 0 <= arm < self.n_arms:
             raise ValueError(f"arm must be in [0, {self.n_arms}), got {arm}")
         k = np.asarray(stiffness, dtype=np.float64)
@@ -477,16 +591,16 @@ class TaskSpaceImpedanceController:
         axis = self._axis[arm]
         axis[AXIS_K_ZETA] = stiffness
         axis[AXIS_BETA] = np.log(axis[AXIS_F_MAX] / axis[AXIS_X_B] - stiffness) / axis[AXIS_X_B] ** 2
-        self.damping[arm] = 2.0 * damping_ratio * np.sqrt(stiffness * self.posture_inertia()[arm])
+        self.damping[arm] = np.diag(2.0 * damping_ratio * np.sqrt(stiffness * self.posture_apparent_mass()[arm]))
 
-    def posture_inertia(self) -> np.ndarray:
-        """(n_arms, 6) diagonal of each arm's task-space inertia at the null-space posture
-        (kg, kg m^2), from its tool (:func:`posture_task_space_inertia`)."""
+    def posture_apparent_mass(self) -> np.ndarray:
+        """(n_arms, 6) each arm's apparent mass along each axis, the others free, at the
+        null-space posture (kg, kg m^2), from its tool (:func:`posture_apparent_mass`)."""
         if self.tools is None:
             raise ValueError(f"controller {self.name!r} was built without the arms' tools; they set its inertia-based damping")
-        if self._posture_inertia is None:
-            self._posture_inertia = posture_task_space_inertia(self.params, self.tools)
-        return self._posture_inertia
+        if self._posture_apparent_mass is None:
+            self._posture_apparent_mass = posture_apparent_mass(self.params, self.tools)
+        return self._posture_apparent_mass
 
     def restore_impedance(self) -> None:
         """Back to the configured stiffness and damping (every :meth:`reset` does this)."""
@@ -504,6 +618,8 @@ class TaskSpaceImpedanceController:
         self._tank[:] = 0.0
         self._tank[:, TANK_ENERGY] = self.params.tank.initial
         self._tank[:, TANK_SCALE] = 1.0
+        self._bound[:] = 0.0
+        self._bound[:, BOUND_SCALE] = 1.0
         self.torque[:] = initial_torque
 
     def compute(
@@ -535,7 +651,7 @@ class TaskSpaceImpedanceController:
         arguments = (
             state.qpos, state.qvel, state.bias, state.site_pos, state.site_mat, state.jacobian, state.packed_index,
             reference.packed, self._axis, self._scalars, self._joint, self.damping, self._constant_stiffness,
-            self._axis_state, self._tank, self._tank_params, self.torque, ctrl, ctrl_index, self._work,
+            self._axis_state, self._tank, self._tank_params, self._bound, self.torque, ctrl, ctrl_index, self._work,
         )  # fmt: skip
         return KernelCall(task_space_torque_kernel, arguments)
 
@@ -554,6 +670,13 @@ class FractalImpedanceController(TaskSpaceImpedanceController):
 
     name = "fic"
     _law = LAW_FIC
+
+    def arm_info(self, arm: int) -> dict[str, float]:
+        """The rotational effort bound (:func:`bound_rotational_torque`): the last tick's
+        scale of the mapped torque (1: not bound) and the energy the law's account has
+        booked beyond what the bounded torque exchanged (J)."""
+        row = self._bound[arm]
+        return {"rotation_bound_scale": float(row[BOUND_SCALE]), "rotation_bound_deficit": float(row[BOUND_DEFICIT])}
 
 
 class ImpedanceController(TaskSpaceImpedanceController):
@@ -607,11 +730,11 @@ class VariableImpedanceTankController(TaskSpaceImpedanceController):
 
 
 class CriticallyDampedImpedanceController(ImpedanceController):
-    """Classic impedance control with the same stiffness ``K_zeta`` and, per arm and axis,
-    the critical damping ``D_i = 2 sqrt(K_i Lambda_ii)`` from the task-space inertia
-    ``Lambda = (J M^-1 J^T)^-1`` of the arm and its tool at the null-space posture
-    (:func:`critical_damping`): the fair IC baseline. With the authors' 2.5 N s/m on the
-    Panda's few kg of apparent mass the paper's IC has a damping ratio near 0.07."""
+    """Classic impedance control with the same stiffness ``K_zeta`` and, per arm, the
+    critical damping matrix ``D = 2 Lambda sqrt(A K)`` of the arm and its tool at the
+    null-space posture (:func:`critical_damping`), which damps every mode of the coupled
+    task-space dynamics critically: the fair IC baseline. With the authors' 2.5 N s/m
+    the paper's IC has damping ratios near 0.1."""
 
     name = "ic_critical"
 
@@ -634,14 +757,35 @@ def posture_inverse_inertia(params: ControllerParams, tools: Sequence[str]) -> n
     return np.stack(matrices)
 
 
-def posture_task_space_inertia(params: ControllerParams, tools: Sequence[str]) -> np.ndarray:
-    """(len(tools), 6) diagonal of the task-space inertia ``Lambda = (J M^-1 J^T)^-1`` of a
-    Panda carrying each tool, at the null-space posture (kg, kg m^2)."""
-    return np.stack([np.diag(np.linalg.inv(a)) for a in posture_inverse_inertia(params, tools)])
+def posture_apparent_mass(params: ControllerParams, tools: Sequence[str]) -> np.ndarray:
+    """(len(tools), 6) the apparent mass of a Panda's tool along each task axis with the
+    other five axes free, ``1 / (J M^-1 J^T)_ii``, at the null-space posture (kg, kg m^2):
+    what a push along that axis alone accelerates (0.96 kg along x with the Dremel, where
+    ``Lambda_ii``, the mass with the other axes held, is 11 kg)."""
+    return 1.0 / np.stack([np.diag(a) for a in posture_inverse_inertia(params, tools)])
+
+
+def critical_rate_matrix(inverse_inertia: np.ndarray, stiffness: np.ndarray) -> np.ndarray:
+    """(6, 6) ``sqrt(A K)`` for a task-space inverse inertia ``A`` (6, 6) and a diagonal
+    stiffness ``K`` (6,): the modes of ``e'' + 2 sqrt(A K) e' + A K e = 0`` are each
+    critically damped. ``A K`` is similar to the symmetric ``K^1/2 A K^1/2`` (positive
+    definite), whose square root is taken from its eigen-decomposition."""
+    root_k = np.sqrt(np.asarray(stiffness, dtype=np.float64))
+    values, vectors = np.linalg.eigh(root_k[:, None] * inverse_inertia * root_k[None, :])
+    symmetric_root = (vectors * np.sqrt(np.maximum(values, 0.0))) @ vectors.T
+    return symmetric_root / root_k[:, None] * root_k[None, :]
 
 
 def critical_damping(params: ControllerParams, tools: Sequence[str]) -> np.ndarray:
-    """(len(tools), 6) critical task-space damping ``2 sqrt(K_zeta Lambda_ii)`` of a Panda
-    carrying each tool, at the null-space posture (N s/m, N m s/rad)."""
+    """(len(tools), 6, 6) the critical task-space damping of a Panda carrying each tool, at
+    the null-space posture (N s/m, N m s/rad): ``D = 2 Lambda sqrt(A K)``, ``A = J M^-1
+    J^T = Lambda^-1``, so that every mode of ``Lambda e'' + D e' + K e = 0`` is critically
+    damped (the double-diagonalisation design of Albu-Schaeffer, Ott, Frese and Hirzinger,
+    ICRA 2003). A diagonal ``2 sqrt(K_i m_i)`` is critical for one axis alone and leaves the
+    coupled modes of the Panda's inertia (condition number ~2500) ringing."""
     k = np.array([a.k_zeta for a in params.gains.axes])
-    return 2.0 * np.sqrt(k * posture_task_space_inertia(params, tools))
+    matrices = []
+    for inverse_inertia in posture_inverse_inertia(params, tools):
+        d = 2.0 * np.linalg.solve(inverse_inertia, critical_rate_matrix(inverse_inertia, k))
+        matrices.append(0.5 * (d + d.T))  # symmetric in exact arithmetic
+    return np.stack(matrices)

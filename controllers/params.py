@@ -202,8 +202,8 @@ class ImpedanceRange:
             ``K_zeta < F_max/x_b - 1`` on every axis (349 N/m, 24.5 N m/rad with the
             authors' values): :meth:`ControllerParams.check_impedance_range`.
         damping_ratio_low, damping_ratio_high: zeta, mapped linearly; the damping is
-            ``2 zeta sqrt(K_zeta Lambda_ii(q0))`` from the arm's task-space inertia at the
-            posture (the OSC: ``k_d = 2 zeta sqrt(k_p)``).
+            ``2 zeta sqrt(K_zeta m_i)`` from the arm's apparent mass along the axis, the
+            other axes free, at the posture (the OSC's ``k_d`` likewise).
     """
 
     stiffness_low: tuple[float, ...] = (100.0 / 3.0,) * 3 + (5.0 / 3.0,) * 3

@@ -80,7 +80,7 @@ def test_the_tank_stays_between_floor_and_bound_and_pays_what_it_is_asked_for() 
         demand = float(variable @ (v - twist_d))
         fill = DT * float(damping @ (v * v)) if before < params[TANK_BOUND] else 0.0
         asked = variable.copy()
-        tank_step(0, variable, v - twist_d, v, damping, tank, params)
+        tank_step(0, variable, v - twist_d, v, np.diag(damping), tank, params)
         after, scale = tank[0, TANK_ENERGY], tank[0, TANK_SCALE]
         assert params[TANK_FLOOR] <= after <= params[TANK_BOUND]
         assert 0.0 <= scale <= 1.0
@@ -113,7 +113,7 @@ def _variable_work_on_partial_cycles(tank_params: EnergyTankParams, cycles: int)
     params[TANK_BOUND], params[TANK_FLOOR], params[TANK_DT] = tank_params.bound, tank_params.floor, DT
     tank = np.zeros((1, N_TANK_ROWS))
     tank[0, TANK_ENERGY] = tank_params.initial
-    no_damping = np.zeros(6)  # nothing refills the tank: all it pays comes from its start
+    no_damping = np.zeros((6, 6))  # nothing refills the tank: all it pays comes from its start
     e_max = fic_e_max = 0.0
     phase = fic_phase = DIVERGENCE
     vic_work = fic_work = 0.0

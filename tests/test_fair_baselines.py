@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+import scipy.linalg
 
 from controllers import ControllerParams, TaskReference, TaskSpaceGains, make_controller
 from controllers.params import DAMPING_ON
@@ -46,7 +47,9 @@ def test_the_env_applies_minus_the_friction_torque_on_every_arm_joint() -> None:
         JointFrictionParams(phi2=(0.0,) * 7)
 
 
-def test_critical_damping_is_two_sqrt_k_lambda_per_arm_and_tool() -> None:
+def test_critical_damping_damps_every_mode_of_the_task_space_dynamics_critically() -> None:
+    """``D = 2 Lambda sqrt(A K)`` at the posture (scipy's matrix square root here): every
+    mode of ``Lambda e'' + D e' + K e = 0`` has damping ratio 1 (a double eigenvalue)."""
     env = gym.make("TeleCoop/DrillWood-v0", controller="ic_critical")
     task = unwrap(env, TeleCoopEnv)
     params = ControllerParams()
@@ -56,7 +59,11 @@ def test_critical_damping_is_two_sqrt_k_lambda_per_arm_and_tool() -> None:
         q = np.zeros(model.nq)
         q[:7] = params.null_space.posture
         inertia = model.task_space_inertia(q)
-        np.testing.assert_allclose(task.controller.damping[i], 2.0 * np.sqrt(k * np.diag(inertia)), rtol=1e-12)
+        expected = 2.0 * inertia @ np.real(scipy.linalg.sqrtm(np.linalg.solve(inertia, np.diag(k))))
+        np.testing.assert_allclose(task.controller.damping[i], expected, rtol=1e-6, atol=1e-6)
+        # each mode: lambda^2 + 2 w lambda + w^2 = 0, so A D / 2 squared is A K
+        rate = np.linalg.solve(inertia, task.controller.damping[i]) / 2.0
+        np.testing.assert_allclose(rate @ rate, np.linalg.solve(inertia, np.diag(k)), rtol=1e-6, atol=1e-6)
     assert not np.allclose(task.controller.damping[0], task.controller.damping[1])  # Dremel and pad differ
     env.close()
     with pytest.raises(ValueError, match="needs the tool of each"):

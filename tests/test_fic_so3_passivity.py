@@ -93,7 +93,7 @@ def _drive(controller: TaskSpaceImpedanceController, rotation_vectors: np.ndarra
         dof_index=np.arange(7)[None], site_index=np.array([0]),
     )  # fmt: skip
     reference = TaskReference.zeros(1)
-    damping = controller.damping[0, 3:]
+    damping = np.diag(controller.damping[0])[3:]
     n = R.shape[0]
     torque, error = np.empty((n - 1, 3)), np.empty((n - 1, 3))
     for k in range(n - 1):

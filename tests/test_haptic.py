@@ -207,8 +207,7 @@ _NO_ARMS = ArmPortInputs(
     site_xpos=np.zeros((1, 3)),
     sites=np.zeros((0, 2), dtype=np.int64),
     torque=np.zeros((0, 7)),
-    wrench=np.zeros((0, 6)),
-    damping=np.zeros((0, 6)),
+    reference_effort=np.zeros((0, 6)),
     reference=np.zeros((0, 24)),
 )
 

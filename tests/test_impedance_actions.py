@@ -61,8 +61,9 @@ def test_commanded_impedance_reaches_the_controller_after_the_channel_delay_and_
     env.step(_action(u, numbers))  # 0.3 s: arrived
     r = u.controller.params.impedance
     np.testing.assert_allclose(u.controller.stiffness, np.tile(r.stiffness_high, (2, 1)))
-    inertia = u.controller.posture_inertia()
-    np.testing.assert_allclose(u.controller.damping, 2.0 * r.damping_ratio_high * np.sqrt(np.array(r.stiffness_high) * inertia))
+    inertia = u.controller.posture_apparent_mass()
+    expected = 2.0 * r.damping_ratio_high * np.sqrt(np.array(r.stiffness_high) * inertia)
+    np.testing.assert_allclose(u.controller.damping, np.stack([np.diag(row) for row in expected]))
     axis = u.controller._axis[0]
     p = ControllerParams().gains.axes[0]
     assert axis[AXIS_BETA, 0] == pytest.approx(np.log(p.f_max / p.x_b - axis[AXIS_K_ZETA, 0]) / p.x_b**2)  # beta follows K_zeta

@@ -74,58 +74,71 @@ def test_zero_steady_state_error_on_frictionless_joints(name: str) -> None:
     env.close()
 
 
-def _push_displacement(env: TeleCoopEnv, axis: int) -> np.ndarray:
-    """The left TCP's static displacement (m) under 1 N along ``axis`` at the TCP."""
-    start = env.tool_pose(0)[0].copy()
+def _push_displacement(env: TeleCoopEnv, axis: int, force_n: float = 1.0) -> tuple[np.ndarray, float]:
+    """The left TCP's settled displacement from its set-point (m) and tilt (rad) under ``force_n`` (N) along
+    ``axis`` at the TCP (reapplied there every 0.1 s): read once the tool has come to rest (every joint under 1e-4 rad/s per N for 0.5 s,
+    within 90 s), not a snapshot of a tool still ringing."""
     body = env.model.site_bodyid[env.robot.state.site_index[0]]
     force = np.zeros(3)
-    force[axis] = 1.0
+    force[axis] = force_n
+    still_since = 0.0
+    for _ in range(900):
+        env.data.qfrc_applied[:] = 0.0  # the force follows the TCP, as a weight hung on it would
+        mujoco.mj_applyFT(env.model, env.data, force, np.zeros(3), env.tool_pose(0)[0], body, env.data.qfrc_applied)
+        env._simulate(100)
+        speed = float(np.abs(env.data.qvel[env.arms[0].dof_index]).max())
+        still_since = still_since + 0.1 if speed < 1e-4 * force_n else 0.0
+        if still_since >= 0.5:
+            break
+    assert still_since >= 0.5, "the tool did not come to rest under the push"
+    displacement = -env.controller.error[0, :3].copy()  # from the set-point: x - x_d
+    tilt = float(np.linalg.norm(env.controller.error[0, 3:]))
     env.data.qfrc_applied[:] = 0.0
-    mujoco.mj_applyFT(env.model, env.data, force, np.zeros(3), start, body, env.data.qfrc_applied)
     env._simulate(8000)
-    displacement = env.tool_pose(0)[0] - start
-    env.data.qfrc_applied[:] = 0.0
-    env._simulate(8000)
-    return displacement
+    return displacement, tilt
 
 
-def test_compliance_matched_osc_is_as_stiff_as_the_ic_along_each_pushed_axis() -> None:
-    """Under the same 1 N push at the posture, the same static displacement along the push
-    as the IC's within 10 % (about 1 cm: 100 N/m), along x and z."""
-    displacement = {}
+@pytest.mark.parametrize("force_n", [1.0, 10.0])
+def test_compliance_matched_osc_has_the_ics_static_compliance_on_every_axis(force_n: float) -> None:
+    """Under the same push at the posture, along x and along z, the settled displacement
+    along the push is the IC's ``f / K_zeta`` (1 cm per N at 100 N/m) within 1 %, and
+    neither controller moves the tool across the push or tilts it (a stiffness weighted by
+    ``Lambda`` moved it 8.7 mm in z and tilted it 2.3 deg under 1 N along x)."""
     for name in ("ic", "osc"):
         env = _settled_env(name)
-        displacement[name] = [_push_displacement(env, axis)[axis] for axis in (0, 2)]
+        for axis in (0, 2):
+            displacement, tilt = _push_displacement(env, axis, force_n)
+            assert displacement[axis] == pytest.approx(force_n / 100.0, rel=0.01), name
+            across = np.delete(displacement, axis)
+            assert np.abs(across).max() < 1e-3 * force_n / 10.0 + 2e-4, name
+            assert tilt < np.radians(0.2), name
         env.close()
-    np.testing.assert_allclose(displacement["osc"], displacement["ic"], rtol=0.1)
-    np.testing.assert_allclose(displacement["ic"], 0.01, rtol=0.1)
 
 
-def test_a_step_is_answered_as_a_critically_damped_unit_mass_with_the_matched_stiffness() -> None:
+def test_a_step_is_answered_critically_damped_with_the_ics_stiffness() -> None:
     """Frictionless joints, no contact: a 1 cm step of the left arm's set-point along x is
-    followed as ``e(t) = e0 (1 + w t) exp(-w t)``, ``w = sqrt(k_p)``, ``k_p = K_zeta
-    (J M^-1 J^T)_xx(q0)``, to 0.1 mm; y and z hardly move (inertia shaping decouples them)."""
+    followed without overshoot and settled within 3 s (the stiffness is the IC's, outside
+    ``Lambda``; the damping ``Lambda k_d``, ``k_d = 2 sqrt(A K)``, is critical for every
+    mode of ``e'' + k_d e' + A K e = 0`` at the posture, ``A = J M^-1 J^T``)."""
     env = _settled_env("osc")
     position, rotation = env.trajectory.goal_position.copy(), env.trajectory.goal_rotation.copy()
     position[0, 0] += 0.01
     env.trajectory.reset(env.data.time, position, rotation)  # a step: the reference holds the new pose
     samples = []
-    for _ in range(150):
+    for _ in range(300):
         env._simulate(10)
         samples.append(env.controller.error[0].copy())
     errors = np.array(samples)
     assert isinstance(env.controller, OperationalSpaceController)
     gains = env.controller.gains[0]
     k_zeta = ControllerParams().gains.axes[0].k_zeta
-    mobility = posture_inverse_inertia(ControllerParams(), ["hand"])[0, 0, 0]
-    assert gains[GAIN_KP, 0] == pytest.approx(k_zeta * mobility)
-    assert gains[GAIN_KD, 0] == pytest.approx(2.0 * OSC_DAMPING_RATIO * np.sqrt(gains[GAIN_KP, 0]))
-    omega = np.sqrt(gains[GAIN_KP, 0])
-    t = 0.01 * np.arange(1, 151)
-    ideal = 0.01 * (1.0 + omega * t) * np.exp(-omega * t)
-    np.testing.assert_allclose(errors[:, 0], ideal, atol=1e-4)
-    assert np.all(errors[:, 0] > 0.0)  # no overshoot: critically damped
-    assert np.abs(errors[:, 1:3]).max() < 1e-4  # 1 % of the step
+    mobility = posture_inverse_inertia(ControllerParams(), ["hand"])[0]
+    assert gains[GAIN_KP, 0] == pytest.approx(k_zeta)
+    kd = gains[GAIN_KD : GAIN_KD + 6]
+    stiffness = np.diag([a.k_zeta for a in ControllerParams().gains.axes])
+    np.testing.assert_allclose(kd @ kd, 4.0 * OSC_DAMPING_RATIO**2 * mobility @ stiffness, rtol=1e-9, atol=1e-9)
+    assert errors[:, 0].min() > -0.02 * 0.01  # no overshoot beyond 2 % of the step
+    assert np.linalg.norm(errors[-1, :3]) < 0.02 * 0.01  # within 2 % at 3 s (measured: 2.3 s)
     env.close()
 
 
@@ -133,7 +146,8 @@ def test_the_robosuite_setting_is_osc_pose_defaults() -> None:
     controller = make_controller("osc_robosuite", n_arms=2, tools=["dremel", "pad"])
     assert isinstance(controller, RobosuiteOperationalSpaceController)
     np.testing.assert_array_equal(controller.gains[:, GAIN_KP], ROBOSUITE_KP)
-    np.testing.assert_allclose(controller.gains[:, GAIN_KD], 2.0 * np.sqrt(ROBOSUITE_KP))
+    for arm_gains in controller.gains:
+        np.testing.assert_allclose(arm_gains[GAIN_KD : GAIN_KD + 6], np.diag(np.full(6, 2.0 * np.sqrt(ROBOSUITE_KP))))
     assert controller.uncouple_position_orientation and controller.null_space_mass_weighted
 
 

@@ -364,8 +364,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             site_xpos=self.data.site_xpos,
             sites=np.array([[a.tcp_site, a.ft_site] for a in self.arms], dtype=np.int64),
             torque=self.controller.torque,
-            wrench=self.controller.wrench,
-            damping=self.controller.damping,
+            reference_effort=self.controller.reference_effort,
             reference=self.trajectory.reference.packed,
         )
         self.passivity = PassivityObserver([a.name for a in self.arms], arm_inputs, self.link.energy_ports(), self.model.opt.timestep)

@@ -15,12 +15,16 @@ Ports, each as "energy into ...":
 - ``controller_<arm>``: the arm's impedance controller as a two-port between the robot
   and its reference. Robot side: ``-(tau - tau_bias - J^T F_ff) . qdot``, the applied
   joint torque less the gravity and Coriolis compensation (whose work only cancels
-  gravity's) and less the feed-forward wrench. Reference side: ``F_spring . xdot_d``, the
-  stiffness force (``commanded wrench + D J qdot - F_ff``) on the moving set-point, with
-  ``xdot_d`` the set-point's actual motion over the tick (its change since the last tick,
-  so a set-point that jumps, as a sampled channel delivers it, is counted too);
+  gravity's) and less the feed-forward wrench. Reference side: ``F_ref . xdot_d``, the
+  controller's effort on its set-point as the controller itself reports it
+  (``TaskSpaceImpedanceController.reference_effort``: the stiffness, and the damping where
+  it acts on the velocity error; the OSC's own ``Lambda`` terms), on the moving set-point,
+  with ``xdot_d`` the set-point's actual motion over the tick (its change since the last
+  tick, so a set-point that jumps, as a sampled channel delivers it, is counted too). At
+  perfect tracking both sides are zero but for the dissipation of a damping on the tool's
+  own velocity;
 - ``reference_<arm>``: whatever drives that set-point (the via-point path, or the
-  channel's replica port in haptic mode): ``-(F_spring . xdot_d + F_ff . J qdot)``. An
+  channel's replica port in haptic mode): ``-(F_ref . xdot_d + F_ff . J qdot)``. An
   operator who moves the set-point is an energy source: this port goes negative;
 - ``environment_<arm>``: the world the tool touches, ``-F_env . v`` at the F/T site
   (``F_env``: the environment's wrench on the tool);
@@ -68,8 +72,8 @@ class ArmPortInputs(NamedTuple):
         site_xpos: (nsite, 3) site positions, world frame, m.
         sites: (n_arms, 2) rows of each arm's TCP site and F/T site (``SITE_*``).
         torque: (n_arms, 7) the torques applied, after the controller's clamps, N m.
-        wrench: (n_arms, 6) each controller's commanded task wrench ``F - D xdot + F_ff``.
-        damping: (n_arms, 6) the task-space damping D per arm and axis.
+        reference_effort: (n_arms, 6) each controller's effort on its set-point, N and N m
+            (``TaskSpaceImpedanceController.reference_effort``).
         reference: (n_arms, REFERENCE_SIZE) the references the controllers follow.
     """
 
@@ -80,8 +84,7 @@ class ArmPortInputs(NamedTuple):
     site_xpos: np.ndarray
     sites: np.ndarray
     torque: np.ndarray
-    wrench: np.ndarray
-    damping: np.ndarray
+    reference_effort: np.ndarray
     reference: np.ndarray
 
 
@@ -148,13 +151,13 @@ def integrate_ports(power: np.ndarray, energy: np.ndarray, minimum: np.ndarray, 
 @kernel
 def observe_ports(
     jacobian: np.ndarray, qvel: np.ndarray, bias: np.ndarray, dof_index: np.ndarray, site_xpos: np.ndarray,
-    sites: np.ndarray, torque: np.ndarray, wrench: np.ndarray, damping: np.ndarray, reference: np.ndarray,
+    sites: np.ndarray, torque: np.ndarray, reference_effort: np.ndarray, reference: np.ndarray,
     environment: np.ndarray, previous: np.ndarray, power: np.ndarray, energy: np.ndarray, minimum: np.ndarray, dt: float,
 ) -> None:  # fmt: skip
     """:func:`arm_port_powers` into the arm entries of ``power``, then one tick of every
     port (one compiled call per tick); ``previous`` (the last tick's references) is
     updated to this tick's."""
-    arm_port_powers(jacobian, qvel, bias, dof_index, site_xpos, sites, torque, wrench, damping, reference, environment, previous, dt, power)
+    arm_port_powers(jacobian, qvel, bias, dof_index, site_xpos, sites, torque, reference_effort, reference, environment, previous, dt, power)
     integrate_ports(power, energy, minimum, dt)
     previous[:] = reference
 
@@ -162,7 +165,7 @@ def observe_ports(
 @kernel
 def arm_port_powers(
     jacobian: np.ndarray, qvel: np.ndarray, bias: np.ndarray, dof_index: np.ndarray, site_xpos: np.ndarray,
-    sites: np.ndarray, torque: np.ndarray, wrench: np.ndarray, damping: np.ndarray, reference: np.ndarray,
+    sites: np.ndarray, torque: np.ndarray, reference_effort: np.ndarray, reference: np.ndarray,
     environment: np.ndarray, previous: np.ndarray, dt: float, out: np.ndarray,
 ) -> None:  # fmt: skip
     """Per arm (W, into each element): controller (robot side and reference side),
@@ -195,9 +198,8 @@ def arm_port_powers(
         feed_forward, setpoint = 0.0, 0.0
         for r in range(6):
             f_ff = reference[a, REF_WRENCH + r]
-            spring = wrench[a, r] + damping[a, r] * twist[r] - f_ff
             feed_forward += f_ff * twist[r]
-            setpoint += spring * setpoint_rate[r]
+            setpoint += reference_effort[a, r] * setpoint_rate[r]
         # F/T site velocity: v_ft = v_tcp + w x (p_ft - p_tcp)
         tcp, ft = sites[a, SITE_TCP], sites[a, SITE_FT]
         dx = site_xpos[ft, 0] - site_xpos[tcp, 0]
