@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from telecoop_envs.physics.drilling_model import DrillBit, DrillingModel
+from telecoop_envs.physics.drilling_model import H_AXIS, H_DEPTH, H_ENTRY, S_HOLE_COUNT, DrillBit, DrillingModel
 from telecoop_envs.physics.materials import CARTON, PLA, WOOD, DrillingMaterial, WorkpieceGeometry, material
 from telecoop_envs.physics.workpiece import WORKPIECE_BODY, WorkpiecePlacement, add_workpiece
 
@@ -181,3 +181,30 @@ def test_reaction_torque_is_the_cutting_torque_ratio_times_thrust_and_diameter()
     # the tool takes the opposite torque (equal and opposite wrenches; the lever arms of the
     # tiny lateral guide forces about each body's centre of mass differ)
     assert rig.data.xfrc_applied[rig.tool, 5] == pytest.approx(-rig.data.xfrc_applied[rig.workpiece, 5], rel=1e-3)
+
+
+def test_the_target_hole_is_the_deepest_within_the_capture_radius() -> None:
+    """A bounce at touch-down leaves a 0.04 mm dimple 1 mm from where the bit then drills
+    its 9 mm hole: the hole nearest the mark is the dimple, the hole at the mark is the
+    deep one. Holes beyond the radius never count, however deep; equally deep holes go to
+    the nearer."""
+    rig = Rig(WOOD)
+    snapshot = rig.drilling.snapshot()
+    holes = [  # entry x, y (m), depth (m)
+        (0.0002, 0.0, 0.00004),  # the dimple, nearest the mark at the origin
+        (0.0012, 0.0, 0.009),  # the hole drilled 1 mm away, after the bounce
+        (0.0060, 0.0, 0.020),  # a deeper hole, outside a 4.5 mm capture radius
+    ]
+    for k, (x, y, depth) in enumerate(holes):
+        snapshot.holes[k, H_ENTRY : H_ENTRY + 3] = (x, y, rig.top)
+        snapshot.holes[k, H_AXIS : H_AXIS + 3] = (0.0, 0.0, -1.0)
+        snapshot.holes[k, H_DEPTH] = depth
+    snapshot.state[S_HOLE_COUNT] = len(holes)
+    rig.drilling.restore(snapshot)
+    assert rig.drilling.deepest_hole((0.0, 0.0), 0.0045) == 1
+    assert rig.drilling.deepest_hole((0.0, 0.0), 0.0007) == 0  # the deep hole is beyond this radius
+    assert rig.drilling.deepest_hole((0.0, 0.0), 0.0001) == -1
+    assert rig.drilling.deepest_hole((0.006, 0.0), 0.0045) == 2
+    snapshot.holes[0, H_DEPTH] = 0.009  # as deep as the hole beside it: the nearer one wins
+    rig.drilling.restore(snapshot)
+    assert rig.drilling.deepest_hole((0.0, 0.0), 0.0045) == 0

@@ -276,17 +276,21 @@ class DrillingModel:
         entry (m), unit axis, depth (m), through), read-only."""
         return self._holes_read_only[: self.hole_count]
 
-    def nearest_hole(self, point: tuple[float, float] | np.ndarray, radius: float) -> int:
-        """Index of the hole whose entry is nearest ``point`` in the face's plane (its x and
-        y, workpiece frame, m) and within ``radius`` (m); -1 when none is. Of equally near
-        holes, the later one."""
-        best, best_distance = -1, radius
+    def deepest_hole(self, point: tuple[float, float] | np.ndarray, radius: float) -> int:
+        """Index of the deepest hole whose entry lies within ``radius`` (m) of ``point`` in
+        the face's plane (its x and y, workpiece frame, m); -1 when none does. Of equally
+        deep holes, the nearer one (then the later one). A dimple left where the bit
+        skated or bounced off is not the hole that was drilled next to it."""
+        best, best_depth, best_distance = -1, -1.0, radius
         x, y = float(point[0]), float(point[1])
         for k in range(self.hole_count):
             dx, dy = self._holes[k, H_ENTRY] - x, self._holes[k, H_ENTRY + 1] - y
             distance = math.sqrt(dx * dx + dy * dy)
-            if distance <= best_distance:
-                best, best_distance = k, distance
+            if distance > radius:
+                continue
+            depth = self._holes[k, H_DEPTH]
+            if depth > best_depth or (depth == best_depth and distance <= best_distance):
+                best, best_depth, best_distance = k, depth, distance
         return best
 
     @property

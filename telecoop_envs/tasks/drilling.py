@@ -332,8 +332,9 @@ class DrillingEnv(TeleCoopEnv):
         return np.array([x, y, self.drilling.top_height])
 
     def target_hole(self) -> Hole | None:
-        """The hole nearest the current target within the capture radius, or None."""
-        k = self.drilling.nearest_hole(self._target_xy(), CAPTURE_FACTOR * self.lateral_tolerance)
+        """The deepest hole within the capture radius of the current target, or None (a
+        dimple where the bit bounced is not the hole it then drilled beside it)."""
+        k = self.drilling.deepest_hole(self._target_xy(), CAPTURE_FACTOR * self.lateral_tolerance)
         return None if k < 0 else self.drilling.hole(k)
 
     def _target_hole_depth(self) -> float:
