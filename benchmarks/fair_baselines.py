@@ -4,8 +4,9 @@ Panda's joint friction.
 
 The paper's IC has the authors' 2.5 N s/m of damping; on the Panda's 4-11 kg of apparent
 mass that is a damping ratio of about 0.05, and on frictionless joints it rings. Two
-options take that artefact out: ``controller="ic_critical"`` (the same stiffness,
-damping ``2 sqrt(K Lambda_ii)`` from each arm's task-space inertia) and
+options take that artefact out: ``controller="ic_critical"`` (the same stiffness, the
+damping matrix ``2 Lambda sqrt(A K)`` that damps every mode of each arm's task-space
+dynamics critically) and
 ``joint_friction=True`` (Gaz et al. 2019's identified friction on every joint). Damping
 the tool's velocity, ``-D xdot`` (the paper's eq. 4), also brakes a moving set-point: a
 path at speed ``v`` lags by ``D v / K``, ``2 zeta v / omega`` (17 cm at 0.25 m/s for

@@ -4,10 +4,12 @@ The scripted carrying operator (:class:`scripted_operators.CarryOperator`, the s
 command for every controller) drives ``TeleCoop/HumanHeldDrill-v0`` for every controller
 of the main job, seeds 0..N-1 (the seed draws the person's thrust profile, slip time and
 tremor). Reported per controller (mean, standard deviation and 95 % interval; counts
-with Wilson's 95 % interval, :mod:`benchmarks.intervals`): success, drops, how far the brick moved at the hole while pushed (the hole
-accuracy the person gets; the paper reports sub-millimetre), the brick's peak speed and
-rise after the person's slip (overshoot at the loss of contact), the person's thrust,
-the hole depth and the return error.
+with Wilson's 95 % interval, :mod:`benchmarks.intervals`): success, drops, where the hole
+is on the brick against the mark the person aims at (the paper's "sub-millimetre drilling
+accuracy"; the person follows the mark with a visuomotor delay), how far the brick moved
+at the hole while pushed, the brick's peak speed and rise after the person's slip
+(overshoot at the loss of contact), the person's thrust, the hole depth and the return
+error.
 
     python -m benchmarks.human_held_drill [--seeds 20] [--quick] [--workers 2 --backend process] [--out results]
 
@@ -42,6 +44,7 @@ def summarise(records: list[CoworkerRecord]) -> dict[str, Any]:
         "dropped": sum(bool(i.get("dropped")) for i in infos),
         "success_rate": counted([bool(i.get("is_success")) for i in infos]),
         "drop_rate": counted([bool(i.get("dropped")) for i in infos]),
+        "hole_position_error_mm": spread([1e3 * i["hole_position_error"] for i in infos if i["hole_position_error"] >= 0.0]),
         "push_displacement_mm": spread([1e3 * i["coworker"]["push_displacement"] for i in infos if not i["dropped"]]),
         "slip_peak_speed_m_s": spread([i["coworker"]["slip_peak_speed"] for i in slipped]),
         "slip_rise_mm": spread([1e3 * i["coworker"]["slip_rise"] for i in slipped]),
@@ -77,8 +80,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         sample=sample, summarise=summarise, plot=plot, paper=paper,
     )  # fmt: skip
     for c, r in results.items():
-        push, speed, rise, back = (r[k]["mean"] for k in ("push_displacement_mm", "slip_peak_speed_m_s", "slip_rise_mm", "return_error_mm"))
-        print(f"{c:12s} success {r['success']}/{r['episodes']} dropped {r['dropped']} displacement {push:.1f} mm,"
+        keys = ("hole_position_error_mm", "push_displacement_mm", "slip_peak_speed_m_s", "slip_rise_mm", "return_error_mm")
+        hole, push, speed, rise, back = (r[k]["mean"] for k in keys)
+        print(f"{c:12s} success {r['success']}/{r['episodes']} dropped {r['dropped']} hole {hole:.3f} mm off the mark,"
+              f" displacement {push:.1f} mm,"
               f" after the slip {speed:.3f} m/s and {rise:.2f} mm up, return {back:.1f} mm")  # fmt: skip
     return results
 

@@ -173,7 +173,8 @@ def human_held_drill_section(record: dict[str, Any]) -> Section:
     r = record["results"]
     rows = [
         [CONTROLLER_LABELS[c], _count(r[c], "success_rate", "success"), _count(r[c], "drop_rate", "dropped"), _ms(r[c]["hole_depth_mm"]),
-         _ms(r[c]["push_displacement_mm"]), _ms(r[c]["slip_rise_mm"]), _ms(r[c]["return_error_mm"])]
+         _ms(r[c]["hole_position_error_mm"], 3), _ms(r[c]["push_displacement_mm"]), _ms(r[c]["slip_rise_mm"]),
+         _ms(r[c]["return_error_mm"])]
         for c in _controllers(r)
     ]  # fmt: skip
     header = [
@@ -181,6 +182,7 @@ def human_held_drill_section(record: dict[str, Any]) -> Section:
         "success",
         "dropped",
         "hole depth (mm)",
+        "hole off the mark (mm)",
         "displacement under the push (mm)",
         "rise at the slip (mm)",
         "return error (mm)",

@@ -239,11 +239,8 @@ def critically_damped_gains(kp: np.ndarray, damping_ratio: np.ndarray | float, m
     gains = np.zeros((kp.shape[0], N_GAIN_ROWS, 6))
     gains[:, GAIN_KP] = kp
     for arm, k in enumerate(kp):
-        if mobility is None:
-            kd = np.diag(2.0 * zeta * np.sqrt(k))
-        else:
-            kd = 2.0 * zeta[:, None] * critical_rate_matrix(mobility[arm], k)
-        gains[arm, GAIN_KD : GAIN_KD + 6] = kd
+        rate = np.diag(np.sqrt(k)) if mobility is None else critical_rate_matrix(mobility[arm], k)
+        gains[arm, GAIN_KD : GAIN_KD + 6] = 2.0 * zeta[:, None] * rate
     return gains
 
 

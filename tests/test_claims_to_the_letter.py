@@ -87,8 +87,10 @@ def test_large_rotation_loops_stay_bounded_and_passive(loop: int, direction: int
     scales: list[float] = []
     original_compute = controller.compute
 
-    def compute_and_record(state: RobotState, reference: TaskReference) -> np.ndarray:
-        torque = original_compute(state, reference)
+    def compute_and_record(
+        state: RobotState, reference: TaskReference, ctrl: np.ndarray | None = None, ctrl_index: np.ndarray | None = None
+    ) -> np.ndarray:
+        torque = original_compute(state, reference, ctrl, ctrl_index)
         scales.append(controller.arm_info(0)["rotation_bound_scale"])
         return torque
 

@@ -3,12 +3,11 @@ the response it shapes, and its two gain settings."""
 
 from __future__ import annotations
 
-import gymnasium as gym
-import mujoco
 import numpy as np
 import pytest
 
 import telecoop_envs  # noqa: F401  (registers the environments)
+from benchmarks.compliance import settled_env, settled_push
 from controllers import ControllerParams, OperationalSpaceController, TorqueLimits, make_controller
 from controllers.impedance import posture_inverse_inertia
 from controllers.linalg import thresholded_inverse, tracked_thresholded_inverse
@@ -22,7 +21,6 @@ from controllers.operational_space import (
 )
 from controllers.robot_model import PandaModel
 from controllers.state import TaskReference
-from telecoop_envs import TeleCoopEnv, unwrap
 
 UNCLAMPED = ControllerParams(limits=TorqueLimits(torque=(1e6,) * 7, rate=1e12))
 POSTURES = {
@@ -58,44 +56,13 @@ def test_the_posture_torque_never_accelerates_the_tool(name: str, posture: str) 
     assert np.abs(leak).max() < 1e-9 * np.linalg.cond(A) * np.abs(np.linalg.solve(M, null_part)).max()
 
 
-def _settled_env(controller: str) -> TeleCoopEnv:
-    env = unwrap(gym.make("TeleCoop/ViaPointReach-v0", controller=controller, joint_friction=False, reset_noise_scale=0.0), TeleCoopEnv)
-    env.reset(seed=0)
-    env._simulate(4000)
-    return env
-
-
 @pytest.mark.parametrize("name", ["osc", "osc_robosuite"])
 def test_zero_steady_state_error_on_frictionless_joints(name: str) -> None:
     """The regularised inertia left 1.5 mm of posture torque in the task (DrillWood); the
     exact projection leaves none."""
-    env = _settled_env(name)
+    env = settled_env(name)
     assert np.abs(env.controller.error).max() < 1e-6
     env.close()
-
-
-def _push_displacement(env: TeleCoopEnv, axis: int, force_n: float = 1.0) -> tuple[np.ndarray, float]:
-    """The left TCP's settled displacement from its set-point (m) and tilt (rad) under ``force_n`` (N) along
-    ``axis`` at the TCP (reapplied there every 0.1 s): read once the tool has come to rest (every joint under 1e-4 rad/s per N for 0.5 s,
-    within 90 s), not a snapshot of a tool still ringing."""
-    body = env.model.site_bodyid[env.robot.state.site_index[0]]
-    force = np.zeros(3)
-    force[axis] = force_n
-    still_since = 0.0
-    for _ in range(900):
-        env.data.qfrc_applied[:] = 0.0  # the force follows the TCP, as a weight hung on it would
-        mujoco.mj_applyFT(env.model, env.data, force, np.zeros(3), env.tool_pose(0)[0], body, env.data.qfrc_applied)
-        env._simulate(100)
-        speed = float(np.abs(env.data.qvel[env.arms[0].dof_index]).max())
-        still_since = still_since + 0.1 if speed < 1e-4 * force_n else 0.0
-        if still_since >= 0.5:
-            break
-    assert still_since >= 0.5, "the tool did not come to rest under the push"
-    displacement = -env.controller.error[0, :3].copy()  # from the set-point: x - x_d
-    tilt = float(np.linalg.norm(env.controller.error[0, 3:]))
-    env.data.qfrc_applied[:] = 0.0
-    env._simulate(8000)
-    return displacement, tilt
 
 
 @pytest.mark.parametrize("force_n", [1.0, 10.0])
@@ -105,9 +72,11 @@ def test_compliance_matched_osc_has_the_ics_static_compliance_on_every_axis(forc
     neither controller moves the tool across the push or tilts it (a stiffness weighted by
     ``Lambda`` moved it 8.7 mm in z and tilted it 2.3 deg under 1 N along x)."""
     for name in ("ic", "osc"):
-        env = _settled_env(name)
+        env = settled_env(name)
         for axis in (0, 2):
-            displacement, tilt = _push_displacement(env, axis, force_n)
+            pushed = settled_push(env, axis, force_n)
+            assert pushed is not None, f"{name} did not come to rest under the push"
+            displacement, tilt = pushed
             assert displacement[axis] == pytest.approx(force_n / 100.0, rel=0.01), name
             across = np.delete(displacement, axis)
             assert np.abs(across).max() < 1e-3 * force_n / 10.0 + 2e-4, name
@@ -120,7 +89,7 @@ def test_a_step_is_answered_critically_damped_with_the_ics_stiffness() -> None:
     followed without overshoot and settled within 3 s (the stiffness is the IC's, outside
     ``Lambda``; the damping ``Lambda k_d``, ``k_d = 2 sqrt(A K)``, is critical for every
     mode of ``e'' + k_d e' + A K e = 0`` at the posture, ``A = J M^-1 J^T``)."""
-    env = _settled_env("osc")
+    env = settled_env("osc")
     position, rotation = env.trajectory.goal_position.copy(), env.trajectory.goal_rotation.copy()
     position[0, 0] += 0.01
     env.trajectory.reset(env.data.time, position, rotation)  # a step: the reference holds the new pose

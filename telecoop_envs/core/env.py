@@ -128,11 +128,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     Args:
         controller: "fic" (Fractal Impedance Control), "ic" (classic impedance control with
-            the authors' gains), "ic_critical" (the same stiffness, critically damped
-            from each arm's task-space inertia), "osc" (operational-space control,
-            critically damped, its gains matched to the IC's static stiffness along each
-            axis at the posture), "osc_robosuite" (the same law with robosuite's
-            ``OSC_POSE`` defaults: k_p = 150 1/s^2; both
+            the authors' gains), "ic_critical" (the same stiffness, with the damping
+            matrix that damps every mode of each arm's task-space dynamics at the posture
+            critically), "osc" (operational-space control with the IC's stiffness outside
+            ``Lambda``, so the IC's static compliance on every axis, and an inertia-shaped
+            damping critical in every mode), "osc_robosuite" (robosuite's ``OSC_POSE``
+            defaults: k_p = 150 1/s^2 inside ``Lambda``; both
             :mod:`controllers.operational_space`) or "vic_tank" (the IC's stiffness plus
             the FIC's extra stiffness, paid for by an energy tank per arm whose level is
             ``info[<arm>]["tank_energy"]``; :mod:`controllers.energy_tank`).

@@ -157,7 +157,9 @@ def observe_ports(
     """:func:`arm_port_powers` into the arm entries of ``power``, then one tick of every
     port (one compiled call per tick); ``previous`` (the last tick's references) is
     updated to this tick's."""
-    arm_port_powers(jacobian, qvel, bias, dof_index, site_xpos, sites, torque, reference_effort, reference, environment, previous, dt, power)
+    arm_port_powers(
+        jacobian, qvel, bias, dof_index, site_xpos, sites, torque, reference_effort, reference, environment, previous, dt, power
+    )
     integrate_ports(power, energy, minimum, dt)
     previous[:] = reference
 

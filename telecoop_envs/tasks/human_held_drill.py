@@ -6,6 +6,7 @@ The env's spec (Description ... Version history) is its class docstring.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import mujoco
@@ -18,7 +19,7 @@ from telecoop_envs.core.rendering import CoworkerVisual
 from telecoop_envs.core.scene import TABLE_TOP_HEIGHT
 from telecoop_envs.physics.coworkers import HandDrillParams, HandHeldDrill
 from telecoop_envs.physics.coworkers.hand_drill import PHASES as COWORKER_PHASES
-from telecoop_envs.physics.drilling_model import DrillBit, DrillingModel
+from telecoop_envs.physics.drilling_model import H_ENTRY, DrillBit, DrillingModel
 from telecoop_envs.physics.materials import WOOD, WorkpieceGeometry
 from telecoop_envs.tasks.bimanual_carry import BimanualCarryEnv, CarriedObject
 
@@ -53,10 +54,12 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
         the hole is ``target_depth`` deep the co-worker withdraws and ``drilling_done``
         turns 1; the operator carries the brick back where it stood, releases it and goes
         home. The co-worker starts once the brick has been within 8 cm of ``present_pos``
-        and slower than 2 cm/s for 0.5 s. Measured: how far the brick moves at the hole
-        under the thrust (the hole accuracy the co-worker gets; the paper reports
-        sub-millimetre), its peak speed and rise after the slip (overshoot), the return
-        accuracy, and drops.
+        and slower than 2 cm/s for 0.5 s. The person watches the mark and follows it as
+        the brick moves, with a visuomotor delay of 0.12-0.20 s. Measured: where the hole
+        is on the brick against the mark (``info["hole_position_error"]``, the paper's
+        "sub-millimetre drilling accuracy"), how far the brick moves at the hole under the
+        thrust, its peak speed and rise after the slip (overshoot), the return accuracy, and
+        drops.
 
     Action space
         The base env's: via-points for both arms (orientation offsets from the sideways pad,
@@ -89,7 +92,8 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
         (100), and the base env's kwargs.
 
     Version history
-        v0: first version.
+        v0: first version. 0.21.0: the person follows the mark with a visuomotor delay
+        (before, at once); ``info["hole_position_error"]``.
 
     Args:
         coworker: the drilling person (None: ``HandDrillParams()``, a 400 N/m, 10 N s/m and
@@ -198,6 +202,17 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
         """Depth of the deepest hole in the brick, m."""
         return max((h.depth for h in self.drilling.holes), default=0.0)
 
+    def hole_position_error(self) -> float:
+        """Where the hole is on the brick against the mark the person aims at (the top
+        face's centre): the distance of the deepest hole's entry from the mark in the face's
+        plane, brick frame (m); -1 before the bit has made a hole (a number, so that info
+        compares equal between equal rollouts). Exp. 5.1's "drilling accuracy"."""
+        k = self.drilling.deepest_hole((0.0, 0.0), math.inf)
+        if k < 0:
+            return -1.0
+        entry = self.drilling.hole_rows[k, H_ENTRY : H_ENTRY + 2]
+        return float(math.hypot(entry[0], entry[1]))
+
     def drilling_done(self) -> bool:
         """The hole is done and the co-worker's bit is out and back at rest."""
         return self._finished and self.coworker.phase == "rest"
@@ -244,6 +259,7 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
             "coworker": self.coworker.info(),
             "drilling": self.drilling.step_statistics,
             "hole_depth": self.hole_depth(),
+            "hole_position_error": self.hole_position_error(),
             "drilling_done": self.drilling_done(),
             "return_error": self.return_error(),
             "is_success": self._is_success(),

@@ -12,7 +12,12 @@ the person does, once the task says the workpiece is presented (:meth:`engage`):
    seconds (raised-cosine ramps; peak, ramp and hold times drawn per episode from
    ``np_random``, in :class:`HandDrillParams`' ranges), while laterally and in
    orientation it holds the drill on the aim line; physiological tremor (8-12 Hz,
-   ~0.15 mm, Elble 1990) moves the hand's target, its amplitude drawn per step;
+   ~0.15 mm, Elble 1990) moves the hand's target, its amplitude drawn per step. The
+   person watches the mark and follows it as the brick moves, with a visuomotor delay
+   drawn per episode (0.12-0.20 s: on-line corrections of a hand movement start about
+   0.15 s after a visual change, Saunders and Knill 2003; manual tracking loops run with
+   delays of that order, Miall, Weir, Wolpert and Stein 1993): the aim point the hand
+   holds is where the mark was that long ago;
 3. *slip*: once per episode, at a time drawn inside the push, the person loses contact:
    the thrust drops to zero at once and the hand snaps back ``withdraw_distance`` along
    the axis in ``withdraw_time`` (a startle withdrawal), then pauses and pushes again;
@@ -89,6 +94,8 @@ class HandDrillParams:
         slip_fraction: when the slip happens, as a fraction of the first push (uniform in
             the range).
         tremor_amplitude: tremor of the hand's target per axis, m (0.1-0.2 mm, Elble 1990).
+        visual_delay: how long after the mark moves the hand follows it, s (the module
+            docstring's sources).
         overshoot_window: time after the slip over which the workpiece's response is
             measured, s.
     """
@@ -106,9 +113,10 @@ class HandDrillParams:
     slip_fraction: tuple[float, float] = (0.2, 0.7)
     tremor_amplitude: float = 1.5e-4
     overshoot_window: float = 1.5
+    visual_delay: tuple[float, float] = (0.12, 0.20)
 
     def __post_init__(self) -> None:
-        for name in ("peak_thrust", "rise_time", "hold_time", "fall_time", "slip_fraction"):
+        for name in ("peak_thrust", "rise_time", "hold_time", "fall_time", "slip_fraction", "visual_delay"):
             low, high = getattr(self, name)
             if not (np.isfinite(low) and np.isfinite(high) and 0.0 < low <= high):
                 raise ValueError(f"HandDrillParams.{name} must be a range 0 < low <= high, got {(low, high)}")
@@ -284,6 +292,8 @@ class HandHeldDrill:
         self._work = np.zeros((N_WORK_ROWS, 3))
         self._rest = np.asarray(rest, dtype=np.float64).copy()
         self.spindle_on = False
+        self._visual_delay = 0.0  # s, drawn per episode
+        self._seen: list[tuple[float, np.ndarray]] = []  # (time (s), the mark then (world, m)), oldest first
 
     def reset(self, np_random: np.random.Generator, down: np.ndarray) -> None:
         """A new episode: the person at rest holding the tool with rotation ``down`` (its z
@@ -301,6 +311,8 @@ class HandHeldDrill:
         self._stats[:] = 0.0
         self._stats[ST_SLIP_TIME] = -1.0
         self.spindle_on = False
+        self._visual_delay = float(np_random.uniform(*p.visual_delay))
+        self._seen = []
 
     @property
     def phase(self) -> str:
@@ -321,11 +333,22 @@ class HandHeldDrill:
         self._state[S_PHASE], self._state[S_PHASE_TIME] = APPROACH, 0.0
         self._state[S_START : S_START + 3] = self.data.site_xpos[self._ids[ID_TIP]]
         self.spindle_on = True
+        self._seen = [(float(self.data.time), np.array(aim, dtype=np.float64))]
 
     def aim(self, aim: np.ndarray) -> None:
-        """Follow the aim point as it moves (the person watches the workpiece)."""
-        if self.phase in ("approach", "push"):
-            self._state[S_AIM : S_AIM + 3] = aim
+        """The mark is at ``aim`` now (world, m): the hand follows where it was
+        ``visual_delay`` ago (linear between the moments it was seen), while approaching
+        and pushing (the person watches the workpiece)."""
+        if self.phase not in ("approach", "push"):
+            return
+        now = float(self.data.time)
+        self._seen.append((now, np.array(aim, dtype=np.float64)))
+        seen_at = now - self._visual_delay
+        while len(self._seen) > 2 and self._seen[1][0] <= seen_at:
+            self._seen.pop(0)
+        (t0, a0), (t1, a1) = self._seen[0], self._seen[1]
+        weight = min(1.0, max(0.0, (seen_at - t0) / (t1 - t0))) if t1 > t0 else 1.0
+        self._state[S_AIM : S_AIM + 3] = a0 + weight * (a1 - a0)
 
     def finish(self) -> None:
         """The hole is done: withdraw to the rest pose, spindle off."""
@@ -344,13 +367,16 @@ class HandHeldDrill:
                      d.site_xpos, d.xpos, d.xmat, d.xipos, d.cvel, d.subtree_com, d.xfrc_applied)  # fmt: skip
         return KernelCall(hand_drill_tick, arguments)
 
-    def snapshot(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-        return self._plan.copy(), self._state.copy(), self._stats.copy(), self.spindle_on
+    def snapshot(self) -> tuple[Any, ...]:
+        seen = [(t, a.copy()) for t, a in self._seen]
+        return self._plan.copy(), self._state.copy(), self._stats.copy(), self.spindle_on, self._visual_delay, seen
 
-    def restore(self, snapshot: tuple[np.ndarray, np.ndarray, np.ndarray, bool]) -> None:
-        plan, state, stats, spindle = snapshot
+    def restore(self, snapshot: tuple[Any, ...]) -> None:
+        plan, state, stats, spindle, visual_delay, seen = snapshot
         self._plan[:], self._state[:], self._stats[:] = plan, state, stats
         self.spindle_on = bool(spindle)
+        self._visual_delay = float(visual_delay)
+        self._seen = [(t, a.copy()) for t, a in seen]
 
     def hand(self) -> tuple[np.ndarray, np.ndarray]:
         """Where the person's hand is (the Dremel's grip, world, m) and the force it applied
