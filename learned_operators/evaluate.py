@@ -86,22 +86,22 @@ _CARRYING: dict[str, Metric] = {
     "return_error_mm": lambda infos: 1e3 * float(infos[-1]["return_error"]),
     "dropped": lambda infos: float(infos[-1]["dropped"]),
 }
-# Per env: metric name -> its value from the episode's infos (one per step).
+# Per env family (every version): metric name -> its value from the episode's infos (one per step).
 TASK_METRICS: dict[str, dict[str, Metric]] = {
-    "TeleCoop/ViaPointReach-v0": {"target_error_mm": _mean_target_error_mm},
-    "TeleCoop/DrillWood-v0": _DRILLING,
-    "TeleCoop/DrillPLA-v0": _DRILLING,
-    "TeleCoop/DrillCarton-v0": _DRILLING,
-    "TeleCoop/GuidedDrill-v0": {
+    "TeleCoop/ViaPointReach": {"target_error_mm": _mean_target_error_mm},
+    "TeleCoop/DrillWood": _DRILLING,
+    "TeleCoop/DrillPLA": _DRILLING,
+    "TeleCoop/DrillCarton": _DRILLING,
+    "TeleCoop/GuidedDrill": {
         **_DRILLING,
         "max_inclination_deg": lambda infos: float(np.degrees(infos[-1]["max_inclination"])),  # the tool's, while pushed (funnel: 5 deg)
     },
-    "TeleCoop/HumanHeldDrill-v0": {
+    "TeleCoop/HumanHeldDrill": {
         **_CARRYING,
         "push_displacement_mm": lambda infos: 1e3 * float(infos[-1]["coworker"]["push_displacement"]),  # the brick under the push
         "slip_rise_mm": lambda infos: 1e3 * float(infos[-1]["coworker"]["slip_rise"]),  # and after the slip
     },
-    "TeleCoop/BoxLoading-v0": {
+    "TeleCoop/BoxLoading": {
         **_CARRYING,
         "loaded_tracking_error_mm": _loaded_tracking_error_mm,  # the worse arm's, mean while loaded
         "max_tilt_deg": lambda infos: float(np.degrees(max(i["object_tilt"] for i in infos))),  # the box's inclination
@@ -173,7 +173,7 @@ def run_episode(env_id: str, env_kwargs: dict[str, Any], operator_name: str, con
     env.close()
     info = infos[-1]
     diverged = bool(info.get("diverged", False))
-    metrics = {} if diverged else {name: f(infos) for name, f in TASK_METRICS.get(env_id, {}).items()}
+    metrics = {} if diverged else {name: f(infos) for name, f in TASK_METRICS.get(telecoop_envs.env_family(env_id), {}).items()}
     return EpisodeResult(
         operator_name, controller, float(delay), seed, total, len(infos), bool(info.get("is_success", False)), diverged, metrics
     )

@@ -19,6 +19,13 @@ from scripted_operators.via_point_reach_operator import AnticipatingReachOperato
 from telecoop_envs.teleop.operator_view import Operator
 
 SCRIPTED_OPERATORS: dict[str, Callable[[gym.Env], Operator]] = {
+    "TeleCoop/ViaPointReach-v1": ViaPointReachOperator,
+    "TeleCoop/DrillWood-v1": DrillingOperator,
+    "TeleCoop/DrillPLA-v1": DrillingOperator,
+    "TeleCoop/DrillCarton-v1": DrillingOperator,
+    "TeleCoop/GuidedDrill-v1": GuidedDrillOperator,
+    "TeleCoop/HumanHeldDrill-v1": PlacingCarryOperator,  # v1 asks the brick back within 1 cm: the placing carry does it
+    "TeleCoop/BoxLoading-v1": PlacingCarryOperator,
     "TeleCoop/ViaPointReach-v0": ViaPointReachOperator,
     "TeleCoop/DrillWood-v0": DrillingOperator,
     "TeleCoop/DrillPLA-v0": DrillingOperator,
@@ -31,6 +38,9 @@ SCRIPTED_OPERATORS: dict[str, Callable[[gym.Env], Operator]] = {
 
 # The scripted human at the master (action_mode="haptic"), per env.
 HAPTIC_SCRIPTED_OPERATORS: dict[str, Callable[[gym.Env], Operator]] = {
+    "TeleCoop/DrillWood-v1": HapticDrillingOperator,
+    "TeleCoop/DrillPLA-v1": HapticDrillingOperator,
+    "TeleCoop/DrillCarton-v1": HapticDrillingOperator,
     "TeleCoop/DrillWood-v0": HapticDrillingOperator,
     "TeleCoop/DrillPLA-v0": HapticDrillingOperator,
     "TeleCoop/DrillCarton-v0": HapticDrillingOperator,

@@ -21,16 +21,39 @@ from telecoop_envs.core import TeleCoopEnv, unwrap
 from telecoop_envs.core.threaded_vector_env import ThreadedVectorEnv, vector_entry_point
 from telecoop_envs.tasks import DrillingEnv, ViaPointReachEnv
 
+# The versioning rule (Gymnasium's): an id's -vN goes up whenever its reward, success or
+# defaults change what a result means; every env's Version History says what changed. The
+# v0 ids keep the first version's reward and success through kwargs, so that the results
+# made with them (the paper's benchmarks, the shipped policies' evaluations) stay
+# reproducible; what a new user or a learner should meet is v1.
+V0: dict[str, object] = {"reward_type": "v0"}
 # id -> (entry point, episode length in steps, default kwargs)
-ENVIRONMENTS = {
-    "TeleCoop/ViaPointReach-v0": ("telecoop_envs.tasks.via_point_reach:ViaPointReachEnv", 200, {}),
-    "TeleCoop/DrillWood-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "wood"}),
-    "TeleCoop/DrillPLA-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "pla"}),
-    "TeleCoop/DrillCarton-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "carton"}),
-    "TeleCoop/GuidedDrill-v0": ("telecoop_envs.tasks.guided_drill:GuidedDrillEnv", 400, {}),
-    "TeleCoop/HumanHeldDrill-v0": ("telecoop_envs.tasks.human_held_drill:HumanHeldDrillEnv", 800, {}),
-    "TeleCoop/BoxLoading-v0": ("telecoop_envs.tasks.box_loading:BoxLoadingEnv", 600, {}),
-}
+ENVIRONMENTS: dict[str, tuple[str, int, dict[str, object]]] = {
+    "TeleCoop/ViaPointReach-v1": ("telecoop_envs.tasks.via_point_reach:ViaPointReachEnv", 200, {}),
+    "TeleCoop/DrillWood-v1": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "wood"}),
+    "TeleCoop/DrillPLA-v1": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "pla"}),
+    "TeleCoop/DrillCarton-v1": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {"material": "carton", "target_depth": 0.003}),
+    "TeleCoop/GuidedDrill-v1": ("telecoop_envs.tasks.guided_drill:GuidedDrillEnv", 400, {}),
+    "TeleCoop/HumanHeldDrill-v1": ("telecoop_envs.tasks.human_held_drill:HumanHeldDrillEnv", 800, {}),
+    "TeleCoop/BoxLoading-v1": ("telecoop_envs.tasks.box_loading:BoxLoadingEnv", 600, {}),
+    "TeleCoop/ViaPointReach-v0": (
+        "telecoop_envs.tasks.via_point_reach:ViaPointReachEnv", 200,
+        {**V0, "success_rule": "at_step", "success_rotation_tolerance": 0.05},
+    ),
+    "TeleCoop/DrillWood-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {**V0, "material": "wood"}),
+    "TeleCoop/DrillPLA-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {**V0, "material": "pla"}),
+    "TeleCoop/DrillCarton-v0": ("telecoop_envs.tasks.drilling:DrillingEnv", 250, {**V0, "material": "carton"}),
+    "TeleCoop/GuidedDrill-v0": ("telecoop_envs.tasks.guided_drill:GuidedDrillEnv", 400, dict(V0)),
+    "TeleCoop/HumanHeldDrill-v0": ("telecoop_envs.tasks.human_held_drill:HumanHeldDrillEnv", 800, dict(V0)),
+    "TeleCoop/BoxLoading-v0": ("telecoop_envs.tasks.box_loading:BoxLoadingEnv", 600, dict(V0)),
+}  # fmt: skip
+
+
+def env_family(env_id: str) -> str:
+    """An env id without its version (``"TeleCoop/DrillWood-v1"`` -> ``"TeleCoop/DrillWood"``)."""
+    name, _, version = env_id.rpartition("-v")
+    return name if name and version.isdigit() else env_id
+
 
 for _env_id, (_entry_point, _steps, _kwargs) in ENVIRONMENTS.items():
     if _env_id not in gym.registry:
@@ -39,4 +62,4 @@ for _env_id, (_entry_point, _steps, _kwargs) in ENVIRONMENTS.items():
             kwargs=_kwargs,
         )  # fmt: skip
 
-__all__ = ["ENVIRONMENTS", "DrillingEnv", "TeleCoopEnv", "ThreadedVectorEnv", "ViaPointReachEnv", "unwrap"]
+__all__ = ["ENVIRONMENTS", "DrillingEnv", "TeleCoopEnv", "ThreadedVectorEnv", "ViaPointReachEnv", "env_family", "unwrap"]

@@ -65,6 +65,7 @@ from telecoop_envs.teleop.operator_view import OperatorView
 from telecoop_envs.teleop.via_point_actions import ViaPointActionConfig, WorkspaceBounds
 
 TICK_LOOPS = ("compiled", "python")
+REWARD_TYPES = ("dense", "sparse", "v0")
 
 
 class RobotFieldSlices(NamedTuple):
@@ -187,6 +188,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             reference loop, which returns to Python every tick; a person's device or a
             remote master, read in Python every tick, always run in it). Both give
             bit-equal rollouts.
+        reward_type: "dense" (the task's staged reward: each stage's progress and the
+            success events, every term in ``info``), "sparse" (only the success events,
+            ``info["reward_success"]``) or "v0" (the first version's reward, which the
+            ``-v0`` ids keep so that results made with them stay reproducible).
     """
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
@@ -216,10 +221,16 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         haptic_config: HapticConfig | None = None,
         joint_friction: bool | JointFrictionParams = True,
         tick_loop: str = "compiled",
+        reward_type: str = "dense",
     ) -> None:
         self._check_options(controller=controller, frame_skip=frame_skip, reset_noise_scale=reset_noise_scale, render_mode=render_mode)
         if tick_loop not in TICK_LOOPS:
             raise ValueError(f"unknown tick_loop {tick_loop!r}; choose one of {TICK_LOOPS}")
+        if reward_type not in REWARD_TYPES:
+            raise ValueError(f"unknown reward_type {reward_type!r}; choose one of {REWARD_TYPES}")
+        self.reward_type = reward_type
+        self._potentials: dict[str, float] = {}  # the stage potentials after the last step
+        self._progress: dict[str, float] = {}  # their change over the last step
         self.tick_loop = tick_loop
         self.controller_name = controller
         self.action_mode = action_mode
@@ -422,6 +433,34 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         """The step's reward and its terms (``reward_<name>``, summing to it)."""
         return 0.0, {}
 
+    def stage_potentials(self) -> dict[str, float]:
+        """Hook: the task's stage potentials now, by name (each a function of the state
+        only; see :meth:`progress`). Read once after every reset and step."""
+        return {}
+
+    def progress(self, stage: str) -> float:
+        """How much stage potential ``stage`` (:meth:`stage_potentials`) rose over the last
+        step. A reward made of such differences is potential-based shaping (Ng, Harada and
+        Russell, ICML 1999): its sum over an episode is the last potential less the first,
+        so it steers a learner up the stages without changing which policies are optimal,
+        and it pays nothing for holding still or for hovering at a stage."""
+        return self._progress.get(stage, 0.0)
+
+    def staged_reward(self, terms: dict[str, float], success: float) -> tuple[float, dict[str, float]]:
+        """The reward of ``reward_type`` from the dense stage ``terms`` (``reward_<name>``)
+        and this step's success reward ``success``: their sum (dense), or ``success``
+        alone (sparse); the terms in ``info`` sum to it either way."""
+        if self.reward_type == "sparse":
+            return success, {"reward_success": success}
+        terms = {**terms, "reward_success": success}
+        return sum(terms.values()), terms
+
+    def _update_progress(self) -> None:
+        """The stage potentials now, and their change since the last reset or step."""
+        potentials = self.stage_potentials()
+        self._progress = {k: v - self._potentials.get(k, v) for k, v in potentials.items()}
+        self._potentials = potentials
+
     def should_terminate(self) -> bool:
         """Whether the task is over (success or failure)."""
         return False
@@ -506,7 +545,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._reset_link()
         self.passivity.reset()
         self._failed = False
-        return self._observation(), self._info()
+        observation = self._observation()
+        self._potentials = {}
+        self._update_progress()
+        return observation, self._info()
 
     def get_state(self) -> EnvState:
         """A copy of the joint state and the task state (holes, targets...)."""
@@ -529,6 +571,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         if task_state is not None:
             self.set_task_state(task_state)
         self._reset_link()
+        self._potentials = {}  # the next step's progress counts from this state
+        self._update_progress()
 
     def operator_view(self) -> OperatorView:
         """What an operator may know about this env besides its observations."""
@@ -570,6 +614,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             return _copy_observation(self._last_observation), 0.0, False, True, {"failure": failure, "diverged": True}
         self.after_step()
         observation = self._observation()
+        self._update_progress()
         reward, reward_terms = self.get_reward()
         terminated = bool(self.should_terminate())
         info = self._info()

@@ -39,6 +39,7 @@ GRASP_FORCE = 1.0  # N of normal force per pad that counts as holding
 LIFT_CLEARANCE = 0.01  # m of the object's bottom above the table: lifted
 DROP_SPEED = 0.2  # m/s downward with no pad touching: falling
 DROP_CLEARANCE = 0.005  # m above the table: not resting on it
+REACH_CAP = 0.3  # m: v1's reach potential counts each pad's distance to its face up to this
 
 # World position of the ``object`` camera, m: in front of the table, to the right, looking at the object.
 OBJECT_CAMERA_POSITION = (1.5, -0.6, TABLE_TOP_HEIGHT + 0.7)
@@ -120,11 +121,24 @@ class BimanualCarryEnv(TeleCoopEnv):
     A task subclass sets the class attributes ``carried`` (a :class:`CarriedObject`),
     ``present_position`` (world, m) and ``coworker_done_field`` (a field of its
     observation that turns 1 when the co-worker is done), adds its co-worker, and builds
-    its reward from :meth:`position_reward` and :meth:`grip_info`.
+    its reward from :meth:`carry_stage_potentials` (v1) or :meth:`position_reward` (v0)
+    and :meth:`grip_info`.
+
+    The v1 stages (potentials, :meth:`TeleCoopEnv.progress`): *reach*, ``-reach_reward_weight``
+    times the pads' summed distance to the faces they squeeze (each capped at 0.3 m; done
+    once the object is held or has been lifted); *squeeze*, ``squeeze_reward_weight``
+    times each pad's normal force over what holds the object with a 50 % margin (``1.5 m
+    g / (2 mu)`` per pad), averaged and capped at 1 (done once the co-worker is); *carry*,
+    ``-carry_reward_weight`` times the object's distance to its goal, the co-worker's
+    point and then its start, the second leg counted after the first.
 
     Args:
-        position_cost_weight: reward per m of the object's distance to its goal, per step.
+        position_cost_weight: v0's reward per m of the object's distance to its goal, per step.
         drop_cost: reward lost on the step the object drops.
+        reach_reward_weight: v1's reward per m the pads come closer to the object's faces.
+        squeeze_reward_weight: v1's reward for squeezing the object fully.
+        carry_reward_weight: v1's reward per m the object comes closer to its goal.
+        success_bonus: v1's reward on the step the task succeeds.
         **kwargs: :class:`TeleCoopEnv` arguments.
     """
 
@@ -134,9 +148,22 @@ class BimanualCarryEnv(TeleCoopEnv):
 
     default_camera = "object"
 
-    def __init__(self, position_cost_weight: float = 1.0, drop_cost: float = 100.0, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        position_cost_weight: float = 1.0,
+        drop_cost: float = 100.0,
+        reach_reward_weight: float = 10.0,
+        squeeze_reward_weight: float = 1.0,
+        carry_reward_weight: float = 10.0,
+        success_bonus: float = 10.0,
+        **kwargs: Any,
+    ) -> None:
         self.position_cost_weight = checked_positive("position_cost_weight", position_cost_weight, allow_zero=True)
         self.drop_cost = checked_positive("drop_cost", drop_cost, allow_zero=True)
+        self.reach_reward_weight = checked_positive("reach_reward_weight", reach_reward_weight, allow_zero=True)
+        self.squeeze_reward_weight = checked_positive("squeeze_reward_weight", squeeze_reward_weight, allow_zero=True)
+        self.carry_reward_weight = checked_positive("carry_reward_weight", carry_reward_weight, allow_zero=True)
+        self.success_bonus = checked_positive("success_bonus", success_bonus, allow_zero=True)
         super().__init__(**kwargs)
         self.object_body = self.model.body(OBJECT_BODY).id
         self._is_object_geom = self.model.geom_bodyid == self.object_body  # per geom id
@@ -303,6 +330,39 @@ class BimanualCarryEnv(TeleCoopEnv):
         the co-worker is done, then the start."""
         goal = self.start_position if coworker_done else np.asarray(self.present_position)
         return -self.position_cost_weight * float(np.linalg.norm(self.object_pose()[0] - goal))
+
+    def carry_stage_potentials(self, coworker_done: bool) -> dict[str, float]:
+        """v1's reach, squeeze and carry potentials (the class docstring), given whether the
+        co-worker is done."""
+        position, R = self.object_pose()
+        held = bool(np.all(self._squeeze > GRASP_FORCE))
+        reach = 0.0
+        if not (held or self.lifted):
+            half_width = 0.5 * self.carried.size[1]
+            for i, arm in enumerate(self.arms):  # the left arm's pad squeezes the +y face
+                face = position + (half_width if arm.base_position[1] > 0.0 else -half_width) * R[:, 1]
+                reach += min(REACH_CAP, float(np.linalg.norm(self.tool_pose(i)[0] - face)))
+        needed = 1.5 * self.carried.mass * float(np.linalg.norm(self.model.opt.gravity)) / (2.0 * PAD_FRICTION)
+        squeeze = 1.0 if coworker_done else float(np.mean(np.minimum(1.0, self._squeeze / needed)))
+        present = np.asarray(self.present_position)
+        if coworker_done:
+            carry = -float(np.linalg.norm(position - self.start_position))
+        else:
+            carry = -float(np.linalg.norm(position - present)) - float(np.linalg.norm(present - self.start_position))
+        return {
+            "reach": -self.reach_reward_weight * reach,
+            "squeeze": self.squeeze_reward_weight * squeeze,
+            "carry": self.carry_reward_weight * carry,
+        }
+
+    def carry_stage_rewards(self) -> dict[str, float]:
+        """v1's stage terms of this step: the rise of each carry potential, and the drop."""
+        return {
+            "reward_reach": self.progress("reach"),
+            "reward_squeeze": self.progress("squeeze"),
+            "reward_carry": self.progress("carry"),
+            "reward_drop": -self.drop_cost if self.dropped else 0.0,
+        }
 
     def present_dwell(self, dwell: float, tolerance: float, speed: float) -> float:
         """Time the lifted object has now been within ``tolerance`` (m) of the co-worker's

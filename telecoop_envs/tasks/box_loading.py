@@ -73,10 +73,16 @@ class BoxLoadingEnv(BimanualCarryEnv):
         ``loading_done`` (1 once every item is in).
 
     Rewards (terms in ``info``, weights are kwargs)
-        ``reward_position = -position_cost_weight * |box - goal|`` (m) with the goal
-        ``present_pos`` until the loading is done, then ``start_pos``;
-        ``reward_tilt = -tilt_cost_weight * tilt`` of the box (rad) while lifted;
-        ``reward_drop = -drop_cost`` on the step the box drops.
+        v1 (``reward_type="dense"``), staged (:class:`BimanualCarryEnv`'s potentials):
+        ``reward_reach`` (about +2 for pads brought 0.1 m to the faces), ``reward_squeeze``
+        (+1 for a full squeeze), ``reward_carry`` (+10 per m the box comes toward the
+        co-worker's point, then back to its start), ``reward_tilt = -tilt_cost_weight *
+        tilt`` of the box (rad) per step while lifted, ``reward_drop = -drop_cost`` on the
+        step the box drops, ``reward_success = success_bonus`` on the step the task
+        succeeds; ``reward_type="sparse"``: ``reward_success`` alone. v0
+        (``reward_type="v0"``): ``reward_position = -position_cost_weight * |box - goal|``
+        (m) per step with the goal ``present_pos`` until the loading is done, then
+        ``start_pos``, with the tilt and drop terms.
 
     Starting state
         Both arms at home with ``reset_noise_scale`` joint noise; the box at rest on the table;
@@ -93,6 +99,9 @@ class BoxLoadingEnv(BimanualCarryEnv):
         refused (ValueError).
 
     Version history
+        v1: the staged reward and ``reward_type="sparse"``; its scripted operator is the
+        placing carry (:class:`scripted_operators.PlacingCarryOperator`), which brings the
+        box back within the 1 cm the success asks.
         v0: first version.
 
     Args:
@@ -188,7 +197,13 @@ class BoxLoadingEnv(BimanualCarryEnv):
             "loading_done": np.array([float(self.loader.done)]),
         }
 
+    def stage_potentials(self) -> dict[str, float]:
+        return {} if self.reward_type == "v0" else self.carry_stage_potentials(self.loader.done)
+
     def get_reward(self) -> tuple[float, dict[str, float]]:
+        tilt = -self.tilt_cost_weight * self.object_tilt() if self.lifted else 0.0
+        if self.reward_type != "v0":
+            return self.staged_reward({**self.carry_stage_rewards(), "reward_tilt": tilt}, self.success_bonus * float(self._is_success()))
         terms = {
             "reward_position": self.position_reward(self.loader.done),
             "reward_tilt": -self.tilt_cost_weight * self.object_tilt() if self.lifted else 0.0,

@@ -60,6 +60,7 @@ MAX_HOLES = 8
 SETPOINT_BELOW_TABLE = 0.05  # m
 
 CAPTURE_FACTOR = 3.0  # a hole within this many tolerances of the target counts (fading)
+REACH_CAP = 0.3  # m: v1's reach potential counts the bit tip's distance to the target up to this
 RETRACT_CLEARANCE = 0.005  # m above the face: the bit is out
 
 # World position of the ``workpiece`` camera, m: in front of the table, to the right, looking at the workpiece.
@@ -124,13 +125,23 @@ class DrillingEnv(TeleCoopEnv):
         pose) and ``targets_left`` (1): 88 floats, SI units.
 
     Rewards
-        The sum of ``reward_depth`` (``depth_reward_weight`` per m of depth gained at the
-        target, in full within ``lateral_tolerance`` and fading to 0 at three times it),
-        ``reward_lateral`` (``-lateral_cost_weight`` per m of the hole's, or before it
-        exists the bit's, lateral error), ``reward_thrust`` (``-thrust_cost_weight`` per N
-        of peak thrust above ``excessive_thrust``) and ``reward_tilt``
-        (``-tilt_cost_weight`` per rad of tool tilt while the bit touches the part), each
-        in ``info``.
+        v1 (``reward_type="dense"``), staged, each term in ``info``: ``reward_reach``, the
+        rise of ``-reach_reward_weight`` times the bit tip's distance to the target point
+        (capped at 0.3 m; each finished target counts as reached): about +3 for a 0.3 m
+        approach; ``reward_depth``, the rise of ``depth_reward_weight`` times the target
+        hole's depth (capped at ``target_depth``; in full within ``lateral_tolerance`` of
+        the target, fading to 0 at three times it; each finished target counts in full): +10
+        for a 10 mm hole; ``reward_thrust`` (``-thrust_cost_weight`` per N of peak thrust
+        above ``excessive_thrust``, per step); ``reward_tilt`` (``-tilt_cost_weight`` per
+        rad of tool tilt while the bit touches the part, per step); ``reward_success``
+        (``success_bonus`` on the step a target is done within ``lateral_tolerance``). The
+        reach and depth terms are potential differences (Ng, Harada and Russell 1999): an
+        episode's sum of them is what it achieved, whatever its length, and holding still or
+        hovering at the mark earns nothing. ``reward_type="sparse"``: ``reward_success``
+        alone. v0 (``reward_type="v0"``): ``reward_depth`` as the depth gained at the target
+        per step, ``reward_lateral`` (``-lateral_cost_weight`` per m of the hole's, or before
+        it exists the bit's, lateral error, per step), ``reward_thrust`` and
+        ``reward_tilt``.
 
     Starting State
         The home posture plus uniform joint noise of ``reset_noise_scale``; the targets
@@ -143,11 +154,15 @@ class DrillingEnv(TeleCoopEnv):
         ``max_episode_steps`` for more targets) or a divergence (``info["diverged"]``).
 
     Arguments
-        Below; the registered ids set ``material`` (DrillWood-v0: "wood", DrillPLA-v0:
-        "pla", DrillCarton-v0: "carton"; pass ``target_depth=0.003``, its wall, to drill
-        through the carton).
+        Below; the registered ids set ``material`` (DrillWood: "wood", DrillPLA: "pla",
+        DrillCarton: "carton"; DrillCarton-v1 also ``target_depth=0.003``, through its
+        wall).
 
     Version History
+        v1: the staged reward above and ``reward_type="sparse"``; DrillCarton-v1 drills
+        through the 3 mm wall (v0's 10 mm target could never be reached: the hole stops at
+        the wall); the target hole is the deepest within the capture radius (0.21.0, v0
+        too: a dimple where the bit bounced is not the hole drilled beside it).
         v0: first version.
 
     Args:
@@ -164,6 +179,8 @@ class DrillingEnv(TeleCoopEnv):
         excessive_thrust: thrust that starts to cost, N (above the FIC's 17.5 N saturation:
             more risks the bit and the part).
         tilt_cost_weight: cost per rad of tool tilt while the bit touches the part, per step.
+        reach_reward_weight: v1's reward per m the bit tip comes closer to the target.
+        success_bonus: v1's reward for each target done within the lateral tolerance.
         slope: tilt of the workpiece about the world y axis on a wedge support, rad
             (within +-0.35); 0: flat on the table.
         **kwargs: :class:`TeleCoopEnv` arguments.
@@ -184,9 +201,13 @@ class DrillingEnv(TeleCoopEnv):
         thrust_cost_weight: float = 0.05,
         excessive_thrust: float = 20.0,
         tilt_cost_weight: float = 1.0,
+        reach_reward_weight: float = 10.0,
+        success_bonus: float = 10.0,
         slope: float = 0.0,
         **kwargs: Any,
     ) -> None:
+        self.reach_reward_weight = checked_positive("reach_reward_weight", reach_reward_weight, allow_zero=True)
+        self.success_bonus = checked_positive("success_bonus", success_bonus, allow_zero=True)
         self.material = material if isinstance(material, DrillingMaterial) else material_preset(material)
         self.placement = WorkpiecePlacement(WORKPIECE_CENTRE_XY, fixture, HOLE_PATTERN, MAX_HOLES, slope=slope)
         self._target_spec = _validated_targets(targets)
@@ -229,6 +250,7 @@ class DrillingEnv(TeleCoopEnv):
         self._done: list[tuple[float, float, float]] = []
         self._last_target_depth = 0.0
         self._depth_gain = 0.0
+        self._finished_now = False  # a target was done at this step
 
     # ------------------------------------------------------------------ scene
     def scene_config(self) -> SceneConfig:
@@ -261,6 +283,7 @@ class DrillingEnv(TeleCoopEnv):
         self._workpiece_start = self._workpiece_pose()
         self._last_target_depth = 0.0
         self._depth_gain = 0.0
+        self._finished_now = False
         self._sync_markers()
 
     def get_task_state(self) -> DrillingTaskState:
@@ -291,9 +314,11 @@ class DrillingEnv(TeleCoopEnv):
     def after_step(self) -> None:
         self._sync_markers()
         depth = self._target_hole_depth()
+        self._finished_now = False
         if self.target_index < len(self.targets) and depth >= self.target_depth and self._bit_out():
             error_x, error_y = (float(e) for e in self.hole_position_error())
             self._done.append((depth, error_x, error_y))
+            self._finished_now = math.hypot(error_x, error_y) <= self.lateral_tolerance
             self.target_index += 1
             depth = self._target_hole_depth()  # the next target's
             self._last_target_depth = depth
@@ -421,16 +446,42 @@ class DrillingEnv(TeleCoopEnv):
         }
 
     # ------------------------------------------------------------------ reward, end, info
+    def _capture_weight(self, error: float) -> float:
+        """1 for a hole within the lateral tolerance of the target, fading to 0 at
+        ``CAPTURE_FACTOR`` tolerances (``error`` in m)."""
+        return min(1.0, max(0.0, (CAPTURE_FACTOR - error / self.lateral_tolerance) / (CAPTURE_FACTOR - 1.0)))
+
+    def stage_potentials(self) -> dict[str, float]:
+        """v1's reach and depth potentials (:meth:`TeleCoopEnv.progress`): each finished
+        target counts as reached and drilled in full."""
+        done = min(self.target_index, len(self.targets))
+        if done == len(self.targets):
+            distance, depth = 0.0, 0.0
+        else:
+            target = self._workpiece_frame()[0] + self._workpiece_frame()[1] @ self.target_point()
+            distance = min(REACH_CAP, float(np.linalg.norm(self.tool_pose(DRILL_ARM)[0] - target)))
+            error = float(np.hypot(*self.hole_position_error()))
+            depth = min(self._target_hole_depth(), self.target_depth) * self._capture_weight(error)
+        return {
+            "reach": self.reach_reward_weight * (done * REACH_CAP - distance),
+            "depth": self.depth_reward_weight * (done * self.target_depth + depth),
+        }
+
     def get_reward(self) -> tuple[float, dict[str, float]]:
         error_x, error_y = self.hole_position_error()
         error = math.sqrt(error_x * error_x + error_y * error_y)
-        weight = min(1.0, max(0.0, (CAPTURE_FACTOR - error / self.lateral_tolerance) / (CAPTURE_FACTOR - 1.0)))
         peak_thrust, in_contact = self.drilling.peak_thrust_and_contact()
-        terms = {
-            "reward_depth": self.depth_reward_weight * self._depth_gain * weight,
-            "reward_lateral": -self.lateral_cost_weight * error,
+        costs = {
             "reward_thrust": -self.thrust_cost_weight * max(0.0, peak_thrust - self.excessive_thrust),
             "reward_tilt": -self.tilt_cost_weight * self.tool_inclination() if in_contact else 0.0,
+        }
+        if self.reward_type != "v0":
+            stages = {"reward_reach": self.progress("reach"), "reward_depth": self.progress("depth"), **costs}
+            return self.staged_reward(stages, self.success_bonus * float(self._finished_now))
+        terms = {
+            "reward_depth": self.depth_reward_weight * self._depth_gain * self._capture_weight(error),
+            "reward_lateral": -self.lateral_cost_weight * error,
+            **costs,
         }
         reward = terms["reward_depth"] + terms["reward_lateral"] + terms["reward_thrust"] + terms["reward_tilt"]
         return reward, terms

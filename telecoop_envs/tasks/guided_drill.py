@@ -73,7 +73,9 @@ class GuidedDrillEnv(DrillingEnv):
         ``coworker_push`` (the push along the axis now, N).
 
     Rewards
-        The drilling envs' terms (depth, lateral error, thrust, tilt) with their weights.
+        The drilling envs' terms with their weights: v1's staged reach, depth, thrust, tilt
+        and success terms (``reward_type="sparse"``: the success alone), v0's depth,
+        lateral error, thrust and tilt.
 
     Starting state
         As the drilling envs; the co-worker's peak push, wrist torque and direction noise
@@ -89,6 +91,7 @@ class GuidedDrillEnv(DrillingEnv):
         defaults to "pla", ``target_depth`` to 5 mm).
 
     Version history
+        v1: the drilling envs' staged reward and ``reward_type="sparse"``.
         v0: first version.
 
     Args:

@@ -72,10 +72,16 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
         ``drilling_done``.
 
     Rewards (terms in ``info``, weights are kwargs)
-        ``reward_position = -position_cost_weight * |brick - goal|`` (m), the goal
-        ``present_pos`` until the hole is done, then ``start_pos``;
-        ``reward_steady = -steady_cost_weight * |v_brick|`` (m/s) while the co-worker drills;
-        ``reward_drop = -drop_cost`` on the step the brick drops.
+        v1 (``reward_type="dense"``), staged (:class:`BimanualCarryEnv`'s potentials):
+        ``reward_reach`` (about +2 for pads brought 0.1 m to the faces), ``reward_squeeze``
+        (+1 for a full squeeze), ``reward_carry`` (+10 per m the brick comes toward the
+        co-worker's point, then back to its start), ``reward_steady = -steady_cost_weight
+        * |v_brick|`` (m/s) per step while the co-worker drills, ``reward_drop =
+        -drop_cost`` on the step the brick drops, ``reward_success = success_bonus`` on the
+        step the task succeeds; ``reward_type="sparse"``: ``reward_success`` alone. v0
+        (``reward_type="v0"``): ``reward_position = -position_cost_weight * |brick - goal|``
+        (m) per step, the goal ``present_pos`` until the hole is done, then ``start_pos``,
+        with the steady and drop terms.
 
     Starting state
         Both arms at home with ``reset_noise_scale`` joint noise; the brick at rest; the
@@ -92,6 +98,9 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
         (100), and the base env's kwargs.
 
     Version history
+        v1: the staged reward and ``reward_type="sparse"``; its scripted operator is the
+        placing carry (:class:`scripted_operators.PlacingCarryOperator`), which brings the
+        brick back within the 1 cm the success asks.
         v0: first version. 0.21.0: the person follows the mark with a visuomotor delay
         (before, at once); ``info["hole_position_error"]``.
 
@@ -238,11 +247,19 @@ class HumanHeldDrillEnv(BimanualCarryEnv):
             "drilling_done": np.array([float(self.drilling_done())]),
         }
 
+    def stage_potentials(self) -> dict[str, float]:
+        return {} if self.reward_type == "v0" else self.carry_stage_potentials(self._finished)
+
     def get_reward(self) -> tuple[float, dict[str, float]]:
         drilled = self.coworker.phase in ("push", "withdraw")
+        steady = -self.steady_cost_weight * float(np.linalg.norm(self.object_velocity())) if drilled else 0.0
+        if self.reward_type != "v0":
+            return self.staged_reward(
+                {**self.carry_stage_rewards(), "reward_steady": steady}, self.success_bonus * float(self._is_success())
+            )
         terms = {
             "reward_position": self.position_reward(self._finished),
-            "reward_steady": -self.steady_cost_weight * float(np.linalg.norm(self.object_velocity())) if drilled else 0.0,
+            "reward_steady": steady,
             "reward_drop": -self.drop_cost if self.dropped else 0.0,
         }
         return sum(terms.values()), terms

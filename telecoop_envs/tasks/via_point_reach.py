@@ -5,11 +5,13 @@ dexterous box inside its workspace, orientation within ``max_target_tilt`` of th
 nominal), both at the same instant. The operator sees the targets and issues
 via-points. A task for tracking comparisons (FIC vs IC) and for RL sanity checks.
 
-Reward per step, the sum of two terms reported in ``info``:
+Reward per step, the sum of the terms reported in ``info``:
 
 - ``reward_position = -position_cost_weight * sum over arms of |p_target - p_TCP|`` (m);
 - ``reward_rotation = -rotation_cost_weight * sum over arms of angle(R_target R_TCP^T)``
-  (rad); the default 0.1 per rad makes 0.1 rad (5.7 deg) cost as much as 1 cm.
+  (rad); the default 0.1 per rad makes 0.1 rad (5.7 deg) cost as much as 1 cm;
+- ``reward_success = success_bonus`` on the step both arms first reach the current target
+  (v1; the sparse reward is this term alone).
 """
 
 from __future__ import annotations
@@ -30,7 +32,12 @@ from telecoop_envs.core.observations import ObservationField
 # and the far corners a straight elbow; the box keeps every target dexterous.
 TARGET_BOX_FROM_BASE = ((0.35, -0.25, 0.20), (0.60, 0.25, 0.50))
 SUCCESS_POSITION_TOLERANCE = 0.01  # m
-SUCCESS_ROTATION_TOLERANCE = 0.05  # rad
+# rad. v0's 0.05 rad lies inside the band where the Panda's wrist friction (Gaz et al. 2019)
+# holds the tool against the authors' 5 N m/rad: the scripted operator's settled
+# orientation errors are 0.05-0.09 rad on most targets under the FIC, so v1 judges 0.1 rad
+# (5.7 deg), what the reward weighs as much as 1 cm.
+SUCCESS_ROTATION_TOLERANCE = 0.1
+SUCCESS_RULES = ("every_target", "at_step")
 
 
 @dataclass(frozen=True)
@@ -52,6 +59,9 @@ class ViaPointReachTaskState:
     upcoming_position: np.ndarray
     upcoming_rotation: np.ndarray
     next_switch: float
+    target_reached: bool = False
+    targets_ended: int = 0
+    targets_reached: int = 0
 
 
 class ViaPointReachEnv(TeleCoopEnv):
@@ -93,20 +103,30 @@ class ViaPointReachEnv(TeleCoopEnv):
 
     Episode End
         Never terminated; truncated by the time limit (200 steps, 20 s) or a divergence
-        (``info["diverged"]``). ``info["is_success"]`` while both arms are within 1 cm and
-        0.05 rad of their targets.
+        (``info["diverged"]``). A target counts as reached when both arms are within 1 cm
+        and ``success_rotation_tolerance`` of it at some step before it switches;
+        ``info["is_success"]`` (v1, ``success_rule="every_target"``) once at least one
+        target has ended and every ended target was reached, so it is judged at the last
+        step over the whole episode (``info["targets_ended"]``, ``["targets_reached"]``);
+        v0 (``"at_step"``): while both arms are within the tolerances of the target of the
+        step, which at the last step has just switched.
 
     Arguments
         Below, and the base env's (:class:`TeleCoopEnv`).
 
     Version History
-        v0: first version.
+        v1: success per target over the episode, judged at 0.1 rad; ``reward_success`` on
+        reaching each target; ``reward_type="sparse"`` for that term alone.
+        v0: first version (success at the step, 0.05 rad; no success reward).
 
     Args:
         target_period: seconds between target switches (a multiple of the step is not needed).
         max_target_tilt: largest target orientation offset from nominal, rad.
         position_cost_weight: reward per m of TCP distance to the target, per arm and step.
         rotation_cost_weight: reward per rad of TCP angle to the target, per arm and step.
+        success_rule: "every_target" (v1) or "at_step" (v0), above.
+        success_rotation_tolerance: largest angle to a reached target, rad (v0: 0.05).
+        success_bonus: ``reward_success`` on the step both arms first reach a target.
         **kwargs: :class:`TeleCoopEnv` arguments.
     """
 
@@ -116,8 +136,16 @@ class ViaPointReachEnv(TeleCoopEnv):
         max_target_tilt: float = 0.3,
         position_cost_weight: float = 1.0,
         rotation_cost_weight: float = 0.1,
+        success_rule: str = "every_target",
+        success_rotation_tolerance: float = SUCCESS_ROTATION_TOLERANCE,
+        success_bonus: float = 1.0,
         **kwargs: Any,
     ) -> None:
+        if success_rule not in SUCCESS_RULES:
+            raise ValueError(f"unknown success_rule {success_rule!r}; choose one of {SUCCESS_RULES}")
+        self.success_rule = success_rule
+        self.success_rotation_tolerance = checked_positive("success_rotation_tolerance", success_rotation_tolerance)
+        self.success_bonus = checked_positive("success_bonus", success_bonus, allow_zero=True)
         self.position_cost_weight = checked_positive("position_cost_weight", position_cost_weight, allow_zero=True)
         self.rotation_cost_weight = checked_positive("rotation_cost_weight", rotation_cost_weight, allow_zero=True)
         if not (np.isfinite(target_period) and target_period > 0.0):
@@ -136,6 +164,10 @@ class ViaPointReachEnv(TeleCoopEnv):
         self.target_rotation = np.tile(np.eye(3), (self.n_arms, 1, 1))
         self.upcoming_position, self.upcoming_rotation = self.target_position.copy(), self.target_rotation.copy()
         self._next_switch = 0.0
+        self._target_reached = False  # both arms have been within the tolerances of the current target
+        self._reached_now = False  # ... first at this step
+        self._targets_ended = 0
+        self._targets_reached = 0
 
     def _draw_target_set(self) -> tuple[np.ndarray, np.ndarray]:
         """One target pose per arm (world positions, m, and rotation matrices), from ``np_random``."""
@@ -159,9 +191,21 @@ class ViaPointReachEnv(TeleCoopEnv):
     def initialize_episode(self) -> None:
         self.upcoming_position, self.upcoming_rotation = self._draw_target_set()
         self._switch_targets()
+        self._target_reached, self._reached_now = False, False
+        self._targets_ended, self._targets_reached = 0, 0
+
+    def within_tolerance(self) -> bool:
+        """Both arms within 1 cm and ``success_rotation_tolerance`` of the current target."""
+        position, angle = self.target_errors()
+        return bool(np.all(position < SUCCESS_POSITION_TOLERANCE) and np.all(angle < self.success_rotation_tolerance))
 
     def after_step(self) -> None:
+        self._reached_now = not self._target_reached and self.within_tolerance()
+        self._target_reached = self._target_reached or self._reached_now
         if self.data.time >= self._next_switch - 1e-9:
+            self._targets_ended += 1
+            self._targets_reached += int(self._target_reached)
+            self._target_reached = False
             self._switch_targets()
 
     def task_observation_fields(self) -> list[ObservationField]:
@@ -199,12 +243,17 @@ class ViaPointReachEnv(TeleCoopEnv):
             upcoming_position=self.upcoming_position.copy(),
             upcoming_rotation=self.upcoming_rotation.copy(),
             next_switch=self._next_switch,
+            target_reached=self._target_reached,
+            targets_ended=self._targets_ended,
+            targets_reached=self._targets_reached,
         )
 
     def set_task_state(self, state: ViaPointReachTaskState) -> None:
         self.target_position, self.target_rotation = state.target_position.copy(), state.target_rotation.copy()
         self.upcoming_position, self.upcoming_rotation = state.upcoming_position.copy(), state.upcoming_rotation.copy()
         self._next_switch = state.next_switch
+        self._target_reached, self._reached_now = state.target_reached, False
+        self._targets_ended, self._targets_reached = state.targets_ended, state.targets_reached
 
     def operator_facts(self) -> ViaPointReachFacts:
         centre = np.mean(TARGET_BOX_FROM_BASE, axis=0)
@@ -223,12 +272,21 @@ class ViaPointReachEnv(TeleCoopEnv):
             "reward_position": -self.position_cost_weight * float(np.sum(position)),
             "reward_rotation": -self.rotation_cost_weight * float(np.sum(angle)),
         }
-        return terms["reward_position"] + terms["reward_rotation"], terms
+        if self.reward_type == "v0":
+            return terms["reward_position"] + terms["reward_rotation"], terms
+        return self.staged_reward(terms, self.success_bonus * float(self._reached_now))
+
+    def _is_success(self) -> bool:
+        if self.success_rule == "at_step":
+            return self.within_tolerance()
+        return self._targets_ended >= 1 and self._targets_reached == self._targets_ended
 
     def task_info(self) -> dict[str, Any]:
         position, angle = self.target_errors()
         return {
             "target_error_pos": position,
             "target_error_rot": angle,
-            "is_success": bool(np.all(position < SUCCESS_POSITION_TOLERANCE) and np.all(angle < SUCCESS_ROTATION_TOLERANCE)),
+            "targets_ended": self._targets_ended,
+            "targets_reached": self._targets_reached,
+            "is_success": self._is_success(),
         }
