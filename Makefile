@@ -4,7 +4,7 @@
 # The set-up installs the CPU build of torch first (plain "torch" would pull a multi-GB
 # CUDA build), then the suite with every extra. It reruns only when setup.cfg or
 # pyproject.toml changed (a stamp file in the venv). ARGS passes options through, e.g.
-#   make bench ARGS=--quick      make test ARGS="-k drilling"
+#   make bench ARGS=--quick      make test ARGS="-k drilling"   (--quick: into results/quick/ only)
 # VENV=.venv-ci picks another environment (CI uses one of its own).
 
 PYTHON ?= python3
@@ -29,7 +29,7 @@ $(STAMP): setup.cfg pyproject.toml
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks.fic_vs_ic $(ARGS)
-	$(BIN)/python -m benchmarks.report
+	$(if $(findstring --quick,$(ARGS)),,$(BIN)/python -m benchmarks.report)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q $(ARGS)

@@ -16,7 +16,9 @@
     python -m benchmarks.fic_vs_ic [--seeds 10] [--out results] [--tracking-only] [--quick]
         [--backend process --workers 2]
 
-``--quick`` runs every part CI-sized (2 tracking seeds, two seeds per co-worker task).
+``--quick`` runs every part CI-sized (2 tracking seeds, two seeds per co-worker task) into
+``results/quick`` (``QUICK_RESULTS``, with its own report) unless ``--out`` names another
+folder: a smoke run never overwrites the committed results or the README's headline.
 Each part's cells are independent runs of one seed, so ``--backend process --workers N``
 (or ``ray``) gives the serial results in less time (:mod:`benchmarks.parallel`). Every
 count and mean is reported with its 95 % interval over seeds (:mod:`benchmarks.intervals`).
@@ -50,6 +52,8 @@ from scripted_operators import ViaPointReachOperator
 from telecoop_envs import ViaPointReachEnv, unwrap
 
 ENV_ID = "TeleCoop/ViaPointReach-v0"
+DEFAULT_RESULTS = pathlib.Path("results")
+QUICK_RESULTS = DEFAULT_RESULTS / "quick"  # where a smoke run (--quick) writes
 # The result files (results/<name>.json) of the main job's parts.
 RESULT_FILES = ("fic_vs_ic_tracking", "drilling_exp1", "drilling_pattern", "human_held_drill", "guided_drill", "box_loading")
 CONTROLLERS = MAIN_JOB_CONTROLLERS
@@ -153,6 +157,7 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     args = parse_benchmark_args(parser, argv)
     if args.quick:
         args.seeds = min(args.seeds, 2)
+    args.out = results_folder(args.out, args.quick)
     summary = tracking(args, parallelism(args, parser))
     if not args.tracking_only:
         shared = ["--out", str(args.out), "--backend", args.backend, "--workers", str(args.workers)]
@@ -168,6 +173,12 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
             part.main(shared + (["--quick"] if args.quick else []))
         report.write_report(args.out)
     return summary
+
+
+def results_folder(out: pathlib.Path, quick: bool) -> pathlib.Path:
+    """Where a run writes: ``out``, but a smoke run (``quick``) asked for the default
+    folder writes into :data:`QUICK_RESULTS`, leaving the committed results alone."""
+    return QUICK_RESULTS if quick and out == DEFAULT_RESULTS else out
 
 
 def tracking(args: argparse.Namespace, where: Parallelism) -> dict[str, dict[str, float]]:

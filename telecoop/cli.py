@@ -171,13 +171,15 @@ def _write_video(path: pathlib.Path, frames: list[Any], fps: int) -> None:
 @click.pass_context
 def compare(context: click.Context) -> None:
     """The main job, FIC vs IC (arguments go to benchmarks.fic_vs_ic, e.g. --quick), then
-    the report; with the default output folder, the README's headline too."""
+    the report; with the default output folder and the full run, the README's headline too
+    (a --quick run writes into results/quick and its own report only)."""
     from benchmarks import fic_vs_ic, report
 
     fic_vs_ic.main(list(context.args))
     readme = pathlib.Path("README.md")
-    if "--out" not in context.args and "--tracking-only" not in context.args and readme.is_file():
-        report.write_report(pathlib.Path("results"), readme)
+    full_default = not {"--out", "--tracking-only", "--quick"} & set(context.args)
+    if full_default and readme.is_file():
+        report.write_report(fic_vs_ic.DEFAULT_RESULTS, readme)
 
 
 def _benchmarks() -> dict[str, str]:

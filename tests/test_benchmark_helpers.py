@@ -4,6 +4,7 @@ parallel cell runner, the seed summaries and the stability sweep's gains."""
 from __future__ import annotations
 
 import dataclasses
+import pathlib
 
 import numpy as np
 import pytest
@@ -123,3 +124,11 @@ def test_the_tdpa_energy_trace_has_a_row_per_stored_step() -> None:
     assert np.all(np.diff(trace[:, 0]) >= 0.0) and np.all(np.isfinite(trace))
     for column in ("replica_dissipated_J", "master_reflected_J"):
         assert np.all(np.diff(trace[:, tdpa_energy.TRACE_COLUMNS.index(column)]) >= 0.0)
+
+
+def test_a_smoke_run_never_writes_into_the_committed_results() -> None:
+    from benchmarks.fic_vs_ic import DEFAULT_RESULTS, QUICK_RESULTS, results_folder
+
+    assert results_folder(DEFAULT_RESULTS, quick=True) == QUICK_RESULTS != DEFAULT_RESULTS
+    assert results_folder(DEFAULT_RESULTS, quick=False) == DEFAULT_RESULTS
+    assert results_folder(pathlib.Path("elsewhere"), quick=True) == pathlib.Path("elsewhere")
