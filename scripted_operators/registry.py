@@ -23,7 +23,7 @@ SCRIPTED_OPERATORS: dict[str, Callable[[gym.Env], Operator]] = {
     "TeleCoop/DrillWood-v1": DrillingOperator,
     "TeleCoop/DrillPLA-v1": DrillingOperator,
     "TeleCoop/DrillCarton-v1": DrillingOperator,
-    "TeleCoop/GuidedDrill-v1": GuidedDrillOperator,
+    "TeleCoop/GuidedDrill-v1": SlowDescentGuidedDrillOperator,  # 8/10 at the report seeds against the 2 cm/s descent's 7/10
     "TeleCoop/HumanHeldDrill-v1": PlacingCarryOperator,  # v1 asks the brick back within 1 cm: the placing carry does it
     "TeleCoop/BoxLoading-v1": PlacingCarryOperator,
     "TeleCoop/ViaPointReach-v0": ViaPointReachOperator,

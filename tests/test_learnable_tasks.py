@@ -58,7 +58,8 @@ def test_every_env_has_a_v1_and_a_v0() -> None:
 @pytest.mark.parametrize("env_id", V1_ENVS)
 def test_the_scripted_operator_succeeds_on_most_seeds_at_registered_defaults(env_id: str) -> None:
     """Measured at 0.21.0: ViaPointReach 9/10, the three drilling envs 10/10, GuidedDrill
-    7/10, HumanHeldDrill and BoxLoading 10/10."""
+    8/10 (the misses draw a person too weak to drill in 40 s), HumanHeldDrill and
+    BoxLoading 10/10."""
     env = gym.make(env_id)
     operator = scripted_operator(env_id, env)
     successes = 0

@@ -34,9 +34,9 @@ import numpy as np
 
 from controllers.so3 import matrix_to_rotvec
 from controllers.validation import checked_positive
-from telecoop_envs.core.env import TeleCoopEnv
 from telecoop_envs.core.observations import ObservationField
 from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, add_tracking_camera
+from telecoop_envs.env import TeleCoopEnv
 from telecoop_envs.physics.drilling_model import DrillBit, DrillingModel, DrillingState, Hole
 from telecoop_envs.physics.materials import DrillingMaterial
 from telecoop_envs.physics.materials import material as material_preset
@@ -458,7 +458,8 @@ class DrillingEnv(TeleCoopEnv):
         if done == len(self.targets):
             distance, depth = 0.0, 0.0
         else:
-            target = self._workpiece_frame()[0] + self._workpiece_frame()[1] @ self.target_point()
+            origin, R = self._workpiece_frame()
+            target = origin + R @ self.target_point()
             distance = min(REACH_CAP, float(np.linalg.norm(self.tool_pose(DRILL_ARM)[0] - target)))
             error = float(np.hypot(*self.hole_position_error()))
             depth = min(self._target_hole_depth(), self.target_depth) * self._capture_weight(error)

@@ -91,7 +91,9 @@ class GuidedDrillEnv(DrillingEnv):
         defaults to "pla", ``target_depth`` to 5 mm).
 
     Version history
-        v1: the drilling envs' staged reward and ``reward_type="sparse"``.
+        v1: the drilling envs' staged reward and ``reward_type="sparse"``; its scripted
+        operator is the slow descent
+        (:class:`scripted_operators.SlowDescentGuidedDrillOperator`, 5 mm/s, no aim).
         v0: first version.
 
     Args:
