@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 
 from benchmarks.coworker_runs import CoworkerRecord, compare_controllers, counted, plot_band, spread
-from benchmarks.results_io import MAIN_JOB_CONTROLLERS, save_figure
+from benchmarks.names import MAIN_JOB_CONTROLLERS
+from run_tools.figures import save_figure
 from scripted_operators import CarryOperator
 from telecoop_envs.core.scene import ARM_NAMES
 

@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from benchmarks.results_io import write_json
+from run_tools.results_file import write_json
 from telecoop_envs import TeleCoopEnv, unwrap
 
 CONTROLLERS = ("ic", "ic_critical", "osc", "osc_robosuite", "fic")

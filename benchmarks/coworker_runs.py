@@ -13,9 +13,12 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.intervals import mean_interval, proportion_interval, trace_band
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import CONTROLLER_COLOURS, CONTROLLER_LABELS, TankTrace, benchmark_parser, parse_benchmark_args, write_json
+from benchmarks.names import CONTROLLER_COLOURS, CONTROLLER_LABELS
+from benchmarks.tank_trace import TankTrace
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 
 # Seeds per controller: counts (successes, drops) decide these rows, so 20 (a 95 % Wilson
 # interval of 20/20 reaches down to 84 %, of 10/10 to 72 %).

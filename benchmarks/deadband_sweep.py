@@ -23,9 +23,10 @@ from __future__ import annotations
 
 import itertools
 
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.main_job_cell import run_main_job_cell
-from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
 from controllers import ControllerParams, TaskSpaceGains
+from run_tools.results_file import write_json
 
 ERROR_DEADBANDS = (1e-3, 1e-2)  # m: the default, the authors' 0.01 read as metres
 RATE_DEADBANDS = (1e-3, 1e-2, 0.25)  # m/s: small, intermediate, the authors' 0.25 (the default)

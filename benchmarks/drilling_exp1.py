@@ -22,19 +22,13 @@ import pathlib
 
 import numpy as np
 
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args, print_failures_and_path
 from benchmarks.drilling_runs import DrillingRecord, mean_contact_thrust, run_drilling_episode
 from benchmarks.intervals import mean_interval
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import (
-    CONTROLLER_COLOURS,
-    CONTROLLER_LABELS,
-    MAIN_JOB_CONTROLLERS,
-    benchmark_parser,
-    parse_benchmark_args,
-    print_failures_and_path,
-    save_figure,
-    write_json,
-)
+from benchmarks.names import CONTROLLER_COLOURS, CONTROLLER_LABELS, MAIN_JOB_CONTROLLERS
+from run_tools.figures import save_figure
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from scripted_operators.drilling_operator import DrillingCommand
 
 ENV_ID = "TeleCoop/DrillWood-v0"

@@ -30,19 +30,14 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args, print_failures_and_path
 from benchmarks.drilling_runs import DrillingRecord, mean_contact_thrust, run_drilling_episode
 from benchmarks.haptic_delay import run_haptic_episode
 from benchmarks.intervals import mean_interval, proportion_interval
-from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import (
-    CONTROLLER_LABELS,
-    MAIN_JOB_CONTROLLERS,
-    benchmark_parser,
-    parse_benchmark_args,
-    print_failures_and_path,
-    save_figure,
-    write_json,
-)
+from benchmarks.names import CONTROLLER_LABELS, MAIN_JOB_CONTROLLERS
+from run_tools.figures import save_figure
+from run_tools.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from telecoop_envs.tasks.drilling import HOLE_PATTERN
 
 MATERIAL_ENVS = {"wood": "TeleCoop/DrillWood-v0", "pla": "TeleCoop/DrillPLA-v0", "carton": "TeleCoop/DrillCarton-v0"}
@@ -60,7 +55,7 @@ SEEDS_PER_POINT = 4
 class HoleOutcome:
     """One episode's hole, either operator: finished, its (x, y) error (m; NaN if no hole
     was started), mean thrust in contact (N), deepest hole (m), divergence, and the VIC's
-    tanks (:meth:`benchmarks.results_io.TankTrace.summary`; NaN without a tank)."""
+    tanks (:meth:`benchmarks.tank_trace.TankTrace.summary`; NaN without a tank)."""
 
     success: bool
     error_xy: tuple[float, float]

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from benchmarks.results_io import TankTrace
+from benchmarks.tank_trace import TankTrace
 from scripted_operators.drilling_operator import DrillingCommand, DrillingOperator
 from telecoop_envs import DrillingEnv, unwrap
 
@@ -52,7 +52,7 @@ def run_drilling_episode(
         axis = layout.get(obs, "target_axis").copy()
         action = operator.act(obs)
         obs, _, terminated, truncated, info = env.step(action)
-        if "failure" in info:
+        if info["failure"] is not None:
             record.failure = f"seed {seed}: {info['failure']}"
             break
         record.tank.sample(info)

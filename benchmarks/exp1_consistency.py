@@ -26,11 +26,12 @@ import itertools
 from typing import Any
 
 from benchmarks import drilling_exp1
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.drilling_runs import run_drilling_episode
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
 from controllers import ControllerParams, FICAxisParams, TaskSpaceGains
 from controllers.fic import convergence_stiffness, divergence_force
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from scripted_operators.drilling_operator import DrillingCommand
 from telecoop_envs.physics.materials import WOOD
 

@@ -29,10 +29,11 @@ from __future__ import annotations
 
 import itertools
 
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.deadband_sweep import gains
 from benchmarks.main_job_cell import run_main_job_cell
-from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
 from controllers import ControllerParams, TaskSpaceGains
+from run_tools.results_file import write_json
 
 VELOCITY_ERROR_DAMPING = ControllerParams(gains=TaskSpaceGains(damping_on="velocity_error"))
 # (label, controller, controller params): the FIC also with a 1 mm/s rate dead-band (the

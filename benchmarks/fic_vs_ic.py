@@ -20,7 +20,7 @@
 ``results/quick`` (``QUICK_RESULTS``, with its own report) unless ``--out`` names another
 folder: a smoke run never overwrites the committed results or the README's headline.
 Each part's cells are independent runs of one seed, so ``--backend process --workers N``
-(or ``ray``) gives the serial results in less time (:mod:`benchmarks.parallel`). Every
+(or ``ray``) gives the serial results in less time (:mod:`run_tools.parallel`). Every
 count and mean is reported with its 95 % interval over seeds (:mod:`benchmarks.intervals`).
 """
 
@@ -35,19 +35,14 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
 from benchmarks import box_loading, drilling_exp1, drilling_pattern, guided_drill, human_held_drill, report
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.coworker_runs import LINE_STYLES
 from benchmarks.intervals import mean_interval, trace_band
-from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import (
-    CONTROLLER_COLOURS,
-    CONTROLLER_LABELS,
-    MAIN_JOB_CONTROLLERS,
-    TankTrace,
-    benchmark_parser,
-    parse_benchmark_args,
-    save_figure,
-    write_json,
-)
+from benchmarks.names import CONTROLLER_COLOURS, CONTROLLER_LABELS, MAIN_JOB_CONTROLLERS
+from benchmarks.tank_trace import TankTrace
+from run_tools.figures import save_figure
+from run_tools.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from scripted_operators import ViaPointReachOperator
 from telecoop_envs import ViaPointReachEnv, unwrap
 
@@ -72,7 +67,7 @@ def run_episode(controller: str, seed: int, env_kwargs: dict[str, Any] | None = 
     tank = TankTrace()
     while True:
         obs, _, terminated, truncated, info = env.step(operator.act(obs))
-        if "failure" in info:
+        if info["failure"] is not None:
             failure = f"seed {seed}: {info['failure']}"
             break
         tank.sample(info)

@@ -23,16 +23,13 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.coworker_runs import DEFAULT_SEEDS, CoworkerRecord, counted, plot_band, run_coworker_episode, spread
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import (
-    MAIN_JOB_CONTROLLERS,
-    TankTrace,
-    benchmark_parser,
-    parse_benchmark_args,
-    save_figure,
-    write_json,
-)
+from benchmarks.names import MAIN_JOB_CONTROLLERS
+from benchmarks.tank_trace import TankTrace
+from run_tools.figures import save_figure
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from scripted_operators import GuidedDrillOperator
 from telecoop_envs.physics.coworkers import PushParams
 from telecoop_envs.tasks.guided_drill import FUNNEL_ANGLE

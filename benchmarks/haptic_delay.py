@@ -42,10 +42,14 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.intervals import mean_interval, proportion_interval
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import MAIN_JOB_CONTROLLERS, TankTrace, benchmark_parser, parse_benchmark_args, save_figure, write_json
+from benchmarks.names import MAIN_JOB_CONTROLLERS
+from benchmarks.tank_trace import TankTrace
 from controllers.registry import CONTROLLERS as ALL_CONTROLLERS
+from run_tools.figures import save_figure
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from scripted_operators.crossover_drilling_operator import CrossoverDrillingOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from telecoop_envs import DrillingEnv, unwrap
@@ -120,7 +124,7 @@ def run_haptic_episode(
     reflected = dict.fromkeys(CHANNEL_SIDES, 0.0)
     while True:
         obs, _, terminated, truncated, info = env.step(human.act(obs))
-        if "failure" in info:
+        if info["failure"] is not None:
             failure = info["failure"]
             break
         tank.sample(info)

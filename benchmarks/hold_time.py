@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.drilling_pattern import MATERIAL_ENVS
 from benchmarks.drilling_runs import DrillingRecord, mean_contact_thrust, run_drilling_episode
-from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
+from run_tools.results_file import write_json
 from scripted_operators.drilling_operator import DrillingCommand
 from telecoop_envs.tasks.drilling import HOLE_PATTERN
 

@@ -23,7 +23,8 @@ import pathlib
 from typing import Any
 
 from benchmarks.coworker_runs import CoworkerRecord, compare_controllers, counted, plot_band, spread
-from benchmarks.results_io import MAIN_JOB_CONTROLLERS, save_figure
+from benchmarks.names import MAIN_JOB_CONTROLLERS
+from run_tools.figures import save_figure
 from scripted_operators import CarryOperator
 
 ENV_ID = "TeleCoop/HumanHeldDrill-v0"

@@ -32,10 +32,11 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
-from learned_operators.evaluate import play
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
+from learned_operators.episodes import play
 from learned_operators.seeds import SELECTION_SEED
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from scripted_operators import AnticipatingReachOperator, ViaPointReachOperator
 from telecoop_envs import TeleCoopEnv, unwrap
 

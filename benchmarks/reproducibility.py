@@ -34,9 +34,9 @@ import sys
 from typing import Any
 
 from benchmarks.fic_vs_ic import RESULT_FILES
-from benchmarks.parallel import add_parallel_arguments, parallelism
 from benchmarks.report import headline_measures, load_results
-from benchmarks.results_io import write_json
+from run_tools.parallel import add_parallel_arguments, parallelism
+from run_tools.results_file import write_json
 
 
 def conclusions(results_dir: pathlib.Path) -> dict[str, dict[str, Any]]:

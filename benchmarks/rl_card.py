@@ -38,13 +38,15 @@ import numpy as np
 
 import telecoop_envs
 from benchmarks.intervals import mean_interval, proportion_interval
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import rl_card_image, save_figure, write_json
+from benchmarks.names import rl_card_image
 from learned_operators.config import TrainConfig, default_hyperparams
 from learned_operators.evaluate import run_episode
 from learned_operators.policy_operator import MODELS_FOLDER, shipped_policies
 from learned_operators.seeds import REPORT_SEED
 from learned_operators.sweep import plan, run_sweep
+from run_tools.figures import save_figure
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 
 CARD_TABLE = "rl-card"  # the hyperparameter tables of the card's from-scratch runs
 ALGOS = ("ppo", "sac")

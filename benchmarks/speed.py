@@ -56,9 +56,9 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from benchmarks.results_io import write_json
 from controllers.kernel_call import repeated
 from controllers.registry import CONTROLLERS
+from run_tools.results_file import write_json
 from scripted_operators import CarryOperator, DrillingOperator, GuidedDrillOperator, HapticDrillingOperator
 from telecoop_envs import DrillingEnv, TeleCoopEnv, unwrap
 

@@ -43,10 +43,12 @@ import dataclasses
 from typing import Any
 
 from benchmarks import haptic_delay
+from benchmarks.cli_args import benchmark_parser
 from benchmarks.intervals import mean_interval, proportion_interval
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import MAIN_JOB_CONTROLLERS, benchmark_parser, write_json
+from benchmarks.names import MAIN_JOB_CONTROLLERS
 from controllers import ControllerParams, FICAxisParams, TaskSpaceGains
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from telecoop_envs.teleop import HumanHandParams
 from telecoop_envs.teleop.haptic_coupling import HapticConfig
 

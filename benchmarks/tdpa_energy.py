@@ -23,8 +23,11 @@ import pathlib
 from typing import Any
 
 from benchmarks import haptic_delay
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import benchmark_parser, controller_label, save_figure, write_json
+from benchmarks.cli_args import benchmark_parser
+from benchmarks.names import controller_label
+from run_tools.figures import save_figure
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 
 CONTROLLERS = ("ic+tdpa", "ic+tdpa_er", "osc+tdpa", "osc+tdpa_er")
 DELAYS = (0.25, 1.0)  # s, one way

@@ -30,11 +30,11 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs  # noqa: F401  (registers the environments)
-from benchmarks.parallel import Parallelism, map_cells
-from benchmarks.results_io import write_json
+from run_tools.parallel import Parallelism, map_cells
+from run_tools.results_file import write_json
 
 ENV_ID = "TeleCoop/ViaPointReach-v0"
-VECTOR_ENVS = ("subproc", "threaded")  # learned_operators.train.VEC_ENVS
+VECTOR_ENVS = ("subproc", "threaded")  # learned_operators.training_envs.VEC_ENVS
 
 
 def single_env_rate(steps: int) -> float:
@@ -54,7 +54,7 @@ def single_env_rate(steps: int) -> float:
 def vector_env_rate(n_envs: int, steps: int, vec_env: str) -> float:
     from stable_baselines3.common.env_util import make_vec_env
 
-    from learned_operators.train import VEC_ENVS, make_env
+    from learned_operators.training_envs import VEC_ENVS, make_env
 
     venv = make_vec_env(make_env, n_envs=n_envs, seed=0, env_kwargs={"env_id": ENV_ID}, vec_env_cls=VEC_ENVS[vec_env]())
     venv.reset()

@@ -25,10 +25,11 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.drilling_pattern import MATERIAL_ENVS, TARGET_DEPTH
 from benchmarks.drilling_runs import DrillingRecord, mean_contact_thrust, run_drilling_episode
-from benchmarks.parallel import add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import benchmark_parser, parse_benchmark_args, write_json
+from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
 from scripted_operators.drilling_operator import DrillingCommand
 from telecoop_envs.physics.materials import material
 from telecoop_envs.tasks.drilling import HOLE_PATTERN

@@ -12,12 +12,11 @@ from typing import Any
 import tomllib
 
 import telecoop_envs
-from learned_operators.demonstrations import DemonstrationConfig
 from scripted_operators.registry import OPERATORS_BY_NAME
-from telecoop_envs.core.threaded_vector_env import threads_pay_off
+from telecoop_envs.threaded_vector_env import threads_pay_off
 
 ALGORITHMS = ("ppo", "sac")
-VEC_ENV_NAMES = ("auto", "subproc", "threaded")  # how several training envs run (learned_operators.train.VEC_ENVS)
+VEC_ENV_NAMES = ("auto", "subproc", "threaded")  # how several training envs run (learned_operators.training_envs.VEC_ENVS)
 HYPERPARAMS_FILE = pathlib.Path(__file__).with_name("hyperparams.toml")
 # the hyperparameter keys the runner itself reads (the others go to the algorithm)
 RUN_KEYS = (
@@ -36,6 +35,94 @@ RUN_KEYS = (
 
 
 @dataclass(frozen=True)
+class DemonstrationConfig:
+    """What to record and how to clone it.
+
+    The demonstrations come from a live scripted ``operator`` or from a recorded Minari
+    ``dataset`` (:mod:`learned_operators.datasets`: any operator, a person's included),
+    exactly one of the two.
+
+    Attributes:
+        operator: the demonstrator, a name of :data:`scripted_operators.registry.OPERATORS_BY_NAME`.
+        operator_kwargs: its keyword arguments (e.g. ``lead_time``, s).
+        dataset: a local Minari dataset of the run's env; its episodes are replayed from
+            their seeds in the env the dataset recorded (its kwargs, not the run's
+            variants), and each recorded action is the demonstrated one.
+        replay: with a dataset, replay its episodes and check that they revisit the
+            recorded states (True), or learn from the recorded observations as they are,
+            stepping no env (False). False is for a dataset no env can replay exactly: a
+            person's session (``telecoop teleop --dataset``), whose replay with the
+            simulated hand stays within millimetres of the person's path but not on it.
+            Without a replay there is no privileged observation to give a privileged critic.
+        episodes: episodes recorded per env variant of the run (seeds 5000...); with a
+            dataset, its first ``episodes`` episodes.
+        epochs: passes of behaviour cloning over the recording.
+        batch_size: decisions per gradient step.
+        learning_rate: Adam's step size for the cloning.
+        holdout: share of the episodes kept out of the fit, to report how well the clone
+            generalises (0 <= holdout < 1).
+        noise: standard deviation, in the policy's action units, of Gaussian noise added
+            to each executed decision (not to the recorded one), drawn from a generator
+            seeded by the episode's seed. This is DART (Laskey et al., CoRL 2017): the
+            recording then visits the states the noisy policy of RL's first rollouts will,
+            and its observation statistics are theirs. Without it, a field the
+            demonstrator holds constant (an echo of its own command, such as
+            ViaPointReach's ``tool_command``) gets a variance of almost zero, and the
+            first noisy rollout's update of the normalisation throws the clone's input
+            far off (measured: the clone's fit fell from 0.77 to 0.11 of the variance).
+            The default, 1, is the exploration noise of PPO's default ``log_std_init`` of 0.
+            A dataset's states are the recorded ones, so with a dataset it must be 0.
+    """
+
+    operator: str | None = None
+    operator_kwargs: dict[str, Any] = field(default_factory=dict)
+    dataset: str | None = None
+    episodes: int = 40
+    epochs: int = 100
+    batch_size: int = 256
+    learning_rate: float = 1e-3
+    holdout: float = 0.1
+    noise: float = 1.0
+    replay: bool = True
+
+    def __post_init__(self) -> None:
+        if (self.operator is None) == (self.dataset is None):
+            raise ValueError("demonstrations come from an operator or from a dataset: give exactly one")
+        if not isinstance(self.replay, bool):
+            raise ValueError(f"demonstrations.replay must be true or false, got {self.replay!r}")
+        if not self.replay and self.dataset is None:
+            raise ValueError("demonstrations.replay = false is for a dataset: a live operator is always played")
+        if self.dataset is not None:
+            if self.noise != 0.0:
+                raise ValueError("a dataset's states are the recorded ones: demonstrations.noise must be 0 with a dataset")
+            return
+        if self.operator not in OPERATORS_BY_NAME:
+            raise ValueError(f"unknown demonstrator {self.operator!r}; choose one of {sorted(OPERATORS_BY_NAME)}")
+        if not isinstance(self.operator_kwargs, dict):
+            raise ValueError(f"operator_kwargs must be a dict, got {self.operator_kwargs!r}")
+        for name in ("episodes", "epochs", "batch_size"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+                raise ValueError(f"demonstrations.{name} must be an integer >= 1, got {value!r}")
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0.0):
+            raise ValueError(f"demonstrations.learning_rate must be > 0, got {self.learning_rate!r}")
+        if not (math.isfinite(self.holdout) and 0.0 <= self.holdout < 1.0):
+            raise ValueError(f"demonstrations.holdout must be in [0, 1), got {self.holdout!r}")
+        if not (math.isfinite(self.noise) and self.noise >= 0.0):
+            raise ValueError(f"demonstrations.noise must be >= 0, got {self.noise!r}")
+
+    @classmethod
+    def from_dict(cls, value: Any) -> DemonstrationConfig:
+        """The config of a run's ``hyperparams.demonstrations`` (unknown keys are an error)."""
+        if not isinstance(value, dict):
+            raise ValueError(f"demonstrations must be a table of {[f.name for f in fields(cls)]}, got {value!r}")
+        unknown = sorted(set(value) - {f.name for f in fields(cls)})
+        if unknown:
+            raise ValueError(f"unknown demonstrations key(s) {unknown}; known: {[f.name for f in fields(cls)]}")
+        return cls(**value)
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """One training run.
 
@@ -48,7 +135,7 @@ class TrainConfig:
             "threaded", threads of this process, :mod:`learned_operators.threaded_vec_env`;
             "subproc", SB3's ``SubprocVecEnv``, one process each; "auto", the default:
             threads in the via-point modes, processes in the haptic and shared modes
-            (:func:`telecoop_envs.core.threaded_vector_env.threads_pay_off`); the same
+            (:func:`telecoop_envs.threaded_vector_env.threads_pay_off`); the same
             results either way), ``n_timesteps``, ``normalize``, and what
             the policy sees and does (:mod:`learned_operators.policy_input`):
             ``exclude_observations`` (field patterns it does not see) and

@@ -11,10 +11,10 @@ CPUs, contact amplifies BLAS round-off, see ``benchmarks/intervals.py``).
 
 The infos kept are every numeric leaf of the env's info (flattened, ``"left/phase"``),
 the same keys at every step, as Minari requires: the keys are those of a probe step of a
-fresh env; a value the env does not give at a step (the reward terms at the reset, every
-key at a diverged step) is recorded as NaN (False for a flag), a scalar as shape (1,), and
-``diverged`` marks the
-step at which the env's divergence detector truncated the episode.
+fresh env; a value the env does not give at a step (the reward terms at the reset) is
+recorded as NaN (False for a flag), a scalar as shape (1,), and ``diverged`` marks the
+step at which the env's divergence detector truncated the episode (whose floats the env
+gives as NaN).
 
     telecoop record TeleCoop/ViaPointReach-v0 --operator scripted --episodes 20
         [--dataset telecoop/viapointreach/scripted-v0] [--seed 0] [--controller fic]
@@ -35,7 +35,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from learned_operators.evaluate import make_operator
+from learned_operators.operators import make_operator
 
 INFO_SEPARATOR = "/"  # "left/phase": the key of info["left"]["phase"]
 DIVERGED_KEY = "diverged"
@@ -139,7 +139,7 @@ def record_dataset(
     description: str | None = None,
 ) -> Any:
     """Record ``episodes`` episodes of ``operator`` (``scripted``, ``random``, a scripted
-    operator's or a shipped policy's name: :func:`learned_operators.evaluate.make_operator`)
+    operator's or a shipped policy's name: :func:`learned_operators.operators.make_operator`)
     on ``env_id`` with ``env_kwargs`` (and ``max_episode_steps``, default the registered
     length), reset seeds ``seed``, ``seed + 1``..., as the Minari dataset ``dataset_id``
     (default :func:`default_dataset_id`). Returns the dataset; nothing is left behind

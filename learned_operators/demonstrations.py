@@ -20,104 +20,19 @@ the scripted operator's (:meth:`~learned_operators.policy_input.PolicyInput.poli
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, field, fields
+import json
+import pathlib
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from learned_operators.config import DemonstrationConfig, TrainConfig
+from learned_operators.datasets import load_dataset_for, recorded_episodes
 from learned_operators.policy_input import PolicyInput
 from learned_operators.seeds import DEMONSTRATION_SEED
-from scripted_operators.registry import OPERATORS_BY_NAME, named_operator
-
-
-@dataclass(frozen=True)
-class DemonstrationConfig:
-    """What to record and how to clone it.
-
-    The demonstrations come from a live scripted ``operator`` or from a recorded Minari
-    ``dataset`` (:mod:`learned_operators.datasets`: any operator, a person's included),
-    exactly one of the two.
-
-    Attributes:
-        operator: the demonstrator, a name of :data:`scripted_operators.registry.OPERATORS_BY_NAME`.
-        operator_kwargs: its keyword arguments (e.g. ``lead_time``, s).
-        dataset: a local Minari dataset of the run's env; its episodes are replayed from
-            their seeds in the env the dataset recorded (its kwargs, not the run's
-            variants), and each recorded action is the demonstrated one.
-        replay: with a dataset, replay its episodes and check that they revisit the
-            recorded states (True), or learn from the recorded observations as they are,
-            stepping no env (False). False is for a dataset no env can replay exactly: a
-            person's session (``telecoop teleop --dataset``), whose replay with the
-            simulated hand stays within millimetres of the person's path but not on it.
-            Without a replay there is no privileged observation to give a privileged critic.
-        episodes: episodes recorded per env variant of the run (seeds 5000...); with a
-            dataset, its first ``episodes`` episodes.
-        epochs: passes of behaviour cloning over the recording.
-        batch_size: decisions per gradient step.
-        learning_rate: Adam's step size for the cloning.
-        holdout: share of the episodes kept out of the fit, to report how well the clone
-            generalises (0 <= holdout < 1).
-        noise: standard deviation, in the policy's action units, of Gaussian noise added
-            to each executed decision (not to the recorded one), drawn from a generator
-            seeded by the episode's seed. This is DART (Laskey et al., CoRL 2017): the
-            recording then visits the states the noisy policy of RL's first rollouts will,
-            and its observation statistics are theirs. Without it, a field the
-            demonstrator holds constant (an echo of its own command, such as
-            ViaPointReach's ``tool_command``) gets a variance of almost zero, and the
-            first noisy rollout's update of the normalisation throws the clone's input
-            far off (measured: the clone's fit fell from 0.77 to 0.11 of the variance).
-            The default, 1, is the exploration noise of PPO's default ``log_std_init`` of 0.
-            A dataset's states are the recorded ones, so with a dataset it must be 0.
-    """
-
-    operator: str | None = None
-    operator_kwargs: dict[str, Any] = field(default_factory=dict)
-    dataset: str | None = None
-    episodes: int = 40
-    epochs: int = 100
-    batch_size: int = 256
-    learning_rate: float = 1e-3
-    holdout: float = 0.1
-    noise: float = 1.0
-    replay: bool = True
-
-    def __post_init__(self) -> None:
-        if (self.operator is None) == (self.dataset is None):
-            raise ValueError("demonstrations come from an operator or from a dataset: give exactly one")
-        if not isinstance(self.replay, bool):
-            raise ValueError(f"demonstrations.replay must be true or false, got {self.replay!r}")
-        if not self.replay and self.dataset is None:
-            raise ValueError("demonstrations.replay = false is for a dataset: a live operator is always played")
-        if self.dataset is not None:
-            if self.noise != 0.0:
-                raise ValueError("a dataset's states are the recorded ones: demonstrations.noise must be 0 with a dataset")
-            return
-        if self.operator not in OPERATORS_BY_NAME:
-            raise ValueError(f"unknown demonstrator {self.operator!r}; choose one of {sorted(OPERATORS_BY_NAME)}")
-        if not isinstance(self.operator_kwargs, dict):
-            raise ValueError(f"operator_kwargs must be a dict, got {self.operator_kwargs!r}")
-        for name in ("episodes", "epochs", "batch_size"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
-                raise ValueError(f"demonstrations.{name} must be an integer >= 1, got {value!r}")
-        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0.0):
-            raise ValueError(f"demonstrations.learning_rate must be > 0, got {self.learning_rate!r}")
-        if not (math.isfinite(self.holdout) and 0.0 <= self.holdout < 1.0):
-            raise ValueError(f"demonstrations.holdout must be in [0, 1), got {self.holdout!r}")
-        if not (math.isfinite(self.noise) and self.noise >= 0.0):
-            raise ValueError(f"demonstrations.noise must be >= 0, got {self.noise!r}")
-
-    @classmethod
-    def from_dict(cls, value: Any) -> DemonstrationConfig:
-        """The config of a run's ``hyperparams.demonstrations`` (unknown keys are an error)."""
-        if not isinstance(value, dict):
-            raise ValueError(f"demonstrations must be a table of {[f.name for f in fields(cls)]}, got {value!r}")
-        unknown = sorted(set(value) - {f.name for f in fields(cls)})
-        if unknown:
-            raise ValueError(f"unknown demonstrations key(s) {unknown}; known: {[f.name for f in fields(cls)]}")
-        return cls(**value)
+from scripted_operators.registry import named_operator
 
 
 @dataclass(frozen=True)
@@ -235,8 +150,6 @@ def replay_dataset(env_id: str, env_kwargs: dict[str, Any], policy_input: dict[s
     ValueError if the replay leaves the recorded observations (a dataset recorded on
     another machine or library version can: contact amplifies round-off). With
     ``config.replay`` False the recorded observations are taken as they are."""
-    from learned_operators.datasets import load_dataset_for, recorded_episodes
-
     assert config.dataset is not None
     dataset = load_dataset_for(config.dataset, env_id, env_kwargs)
     recorder = _Recorder()
@@ -327,3 +240,14 @@ def clone(model: Any, normalizer: Any, demonstrations: Demonstrations, config: D
         "values_explained_fit": _explained(predicted_values[fit], values[fit]),
         "values_explained_held_out": _explained(predicted_values[~fit], values[~fit]) if (~fit).any() else None,
     }
+
+
+def pretrain(config: TrainConfig, model: Any, normalizer: Any, out: pathlib.Path) -> None:
+    """Record ``config.demonstrations`` under every env variant of the run, behaviour-clone
+    them into ``model`` (:func:`clone`) and write the
+    fit's summary to ``pretraining.json``."""
+    demonstrations = config.demonstrations
+    assert demonstrations is not None
+    recorded = record(config.env_id, config.evaluation_env_kwargs, config.policy_input_kwargs, demonstrations)
+    summary = clone(model, normalizer, recorded, demonstrations, config.seed)
+    (out / "pretraining.json").write_text(json.dumps(summary, indent=1))

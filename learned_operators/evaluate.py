@@ -16,7 +16,7 @@ Every (operator, controller, delay) cell runs episodes with seeds 3000, 3001... 
 seeds, :mod:`learned_operators.seeds`: neither training nor the choice of its checkpoint
 sees them; ``--seed-set unseen``: 4000, 4001..., which no operator's design looked at
 either), each episode one task of the chosen backend
-(:mod:`benchmarks.parallel`): the results are the same on every backend.
+(:mod:`run_tools.parallel`): the results are the same on every backend.
 
 Reported per cell, with the standard deviation over episodes: the return, the success
 rate (``info["is_success"]`` at the episode's end), the episode length, divergences, and
@@ -47,12 +47,15 @@ import gymnasium as gym
 import numpy as np
 
 import telecoop_envs
-from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
-from benchmarks.results_io import save_figure, write_json
 from controllers.registry import CONTROLLERS
-from learned_operators.policy_operator import PolicyOperator, shipped_policies
+from learned_operators.episodes import play
+from learned_operators.operators import OPERATOR_KINDS, make_operator
+from learned_operators.policy_operator import shipped_policies
 from learned_operators.seeds import REPORT_SEED, SELECTION_SEED, UNSEEN_SEED
-from scripted_operators.registry import OPERATORS_BY_NAME, named_operator, scripted_operator
+from run_tools.figures import save_figure
+from run_tools.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
+from run_tools.results_file import write_json
+from scripted_operators.registry import OPERATORS_BY_NAME
 
 
 def _mean_target_error_mm(infos: list[dict[str, Any]]) -> float:
@@ -109,32 +112,6 @@ TASK_METRICS: dict[str, dict[str, Metric]] = {
 }
 
 
-class RandomOperator:
-    """Uniform random actions, from a generator seeded per episode."""
-
-    def __init__(self, env: gym.Env, seed: int) -> None:
-        space = env.action_space
-        assert isinstance(space, gym.spaces.Box)
-        self._space, self._rng = space, np.random.default_rng(seed)
-
-    def act(self, observation: Any) -> np.ndarray:
-        return self._rng.uniform(self._space.low, self._space.high).astype(np.float32)
-
-
-def make_operator(name: str, env_id: str, env: gym.Env, seed: int) -> Any:
-    """The operator called ``name`` (see the module docstring) for one episode of ``env``."""
-    if name == "scripted":
-        return scripted_operator(env_id, env)
-    if name == "random":
-        return RandomOperator(env, seed)
-    if name in OPERATORS_BY_NAME:
-        return named_operator(name, env)
-    operator = PolicyOperator.load(name, env)
-    if operator.config is not None and operator.config.env_id != env_id:
-        raise ValueError(f"the policy {name!r} was trained on {operator.config.env_id}, not {env_id}")
-    return operator
-
-
 @dataclass(frozen=True)
 class EpisodeResult:
     """One evaluated episode."""
@@ -148,21 +125,6 @@ class EpisodeResult:
     success: bool
     diverged: bool
     metrics: dict[str, float] = field(default_factory=dict)
-
-
-def play(env: gym.Env, operator: Any, seed: int) -> tuple[float, list[dict[str, Any]]]:
-    """One episode of ``operator`` (reset first, when it has ``reset``) on ``env`` from
-    ``seed``: its undiscounted return and its infos, one per step."""
-    observation, _ = env.reset(seed=seed)
-    if hasattr(operator, "reset"):
-        operator.reset()
-    infos, total, done = [], 0.0, False
-    while not done:
-        observation, reward, terminated, truncated, info = env.step(operator.act(observation))
-        infos.append(info)
-        total += float(reward)
-        done = terminated or truncated
-    return total, infos
 
 
 def run_episode(env_id: str, env_kwargs: dict[str, Any], operator_name: str, controller: str, delay: float, seed: int) -> EpisodeResult:
@@ -261,7 +223,7 @@ def plot(summary: dict[str, Any], title: str, path: pathlib.Path) -> None:
 
 
 def _operator_name(value: str) -> str:
-    if value in ("scripted", "random") or value in OPERATORS_BY_NAME or value in shipped_policies():
+    if value in OPERATOR_KINDS or value in OPERATORS_BY_NAME or value in shipped_policies():
         return value
     if (pathlib.Path(value) / "config.json").is_file():
         return value

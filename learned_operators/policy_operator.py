@@ -3,14 +3,14 @@ scripted operators, so benchmarks can swap one for the other."""
 
 from __future__ import annotations
 
-import importlib.util
 import pathlib
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from learned_operators.config import ALGORITHMS, TrainConfig
+from learned_operators.algorithm import algorithm_class
+from learned_operators.config import TrainConfig
 from learned_operators.policy_input import PolicyInput
 from telecoop_envs.core.observations import Observation
 
@@ -40,17 +40,6 @@ def _spaces_only(model: Any) -> Any:
         observation_space, action_space = model.observation_space, model.action_space
 
     return DummyVecEnv([SpacesOnly])
-
-
-def algorithm_class(name: str) -> Any:
-    """The stable-baselines3 class for ``name`` ("ppo" or "sac")."""
-    if name not in ALGORITHMS:
-        raise ValueError(f"unknown algorithm {name!r}; choose one of {ALGORITHMS}")
-    if importlib.util.find_spec("stable_baselines3") is None:
-        raise ImportError('learned operators need the train extra: pip install torch==2.13.0 -e ".[train]"')
-    import stable_baselines3
-
-    return {"ppo": stable_baselines3.PPO, "sac": stable_baselines3.SAC}[name]
 
 
 class PolicyOperator:

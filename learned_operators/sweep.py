@@ -8,7 +8,7 @@ Each run is :func:`learned_operators.train.train` of its config with the run's s
 pure function of the two: the envs, the algorithm and the evaluations are seeded by it,
 and torch runs one thread. So a run on Ray gives the same checkpoint, to the bit, as the
 same run alone (tested on a tiny budget); only the wall time depends on where it ran.
-The tasks go through :func:`benchmarks.parallel.map_cells`, one CPU each; a run's
+The tasks go through :func:`run_tools.parallel.map_cells`, one CPU each; a run's
 ``n_envs`` above 1 starts its own env processes inside its task.
 
 Run folders: ``<out>/<config name>/seed-<k>/`` (the train module's run folder, with
@@ -26,8 +26,8 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from benchmarks.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
 from learned_operators.config import TrainConfig
+from run_tools.parallel import Parallelism, add_parallel_arguments, map_cells, parallelism
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """stable-baselines3's ``DummyVecEnv`` with its envs stepped in threads of one process.
 
 The TeleCoop envs release the GIL while their compiled ticks run
-(:mod:`telecoop_envs.core.threaded_vector_env`), so training can step its envs in threads
+(:mod:`telecoop_envs.threaded_vector_env`), so training can step its envs in threads
 instead of ``SubprocVecEnv``'s processes: no pickled envs, no pipes, no process start.
 Each env's step and its autoreset are exactly ``DummyVecEnv``'s (SB3's API: ``dones``,
 ``terminal_observation``, ``TimeLimit.truncated``), and the rewards are float64 as
@@ -20,7 +20,7 @@ import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-from telecoop_envs.core.threaded_vector_env import EnvThreads
+from telecoop_envs.threaded_vector_env import EnvThreads
 
 
 class ThreadedVecEnv(DummyVecEnv):

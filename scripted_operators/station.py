@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from telecoop_envs.core.env import TeleCoopEnv, unwrap
+from telecoop_envs.env import TeleCoopEnv, unwrap
 from telecoop_envs.teleop.operator_view import OperatorView
 
 

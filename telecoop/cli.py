@@ -103,7 +103,7 @@ def demo(
     """One episode of ENV_ID driven by an operator; prints its return and outcome."""
     from tqdm import tqdm
 
-    from learned_operators.evaluate import make_operator
+    from learned_operators.operators import make_operator
 
     if video is not None and viewer:
         raise click.UsageError("choose one of --video and --viewer")
@@ -135,10 +135,8 @@ def demo(
     with tqdm(total=env.spec.max_episode_steps if env.spec else None, desc=env_id, unit="step") as bar:
         while not done:
             started = time.perf_counter()
-            if render_mode is not None:
-                frame = env.render()
-                if video is not None:
-                    frames.append(frame)
+            if video is not None:  # the viewer (render_mode="human") is redrawn by step itself
+                frames.append(env.render())
             observation, reward, terminated, truncated, info = env.step(agent.act(observation))
             total += float(reward)
             done = terminated or truncated
@@ -183,16 +181,17 @@ def compare(context: click.Context) -> None:
 
 
 def _benchmarks() -> dict[str, str]:
-    """Every benchmark by name, with the first line of its module docstring (read from the
-    source, so listing them imports none)."""
+    """Every benchmark (a module of ``benchmarks`` with a ``main``) by name, with the first
+    line of its module docstring (read from the source, so listing them imports none)."""
     import benchmarks
 
-    helpers = {"coworker_runs", "drilling_runs", "intervals", "main_job_cell", "parallel", "results_io"}
     folder = pathlib.Path(benchmarks.__path__[0])
     listing = {}
-    for module in sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__) if m.name not in helpers):
-        docstring = ast.get_docstring(ast.parse((folder / f"{module}.py").read_text())) or ""
-        listing[module] = docstring.split("\n\n")[0].replace("\n", " ")
+    for module in sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__)):
+        tree = ast.parse((folder / f"{module}.py").read_text())
+        if any(isinstance(node, ast.FunctionDef) and node.name == "main" for node in tree.body):
+            docstring = ast.get_docstring(tree) or ""
+            listing[module] = docstring.split("\n\n")[0].replace("\n", " ")
     return listing
 
 

@@ -229,8 +229,6 @@ def run_teleop(
             observation, reward, terminated, truncated, info = env.step(action)
             if recorder is not None:  # the person's arm as the simulated hand would drive it
                 recorder.step(_with_master_action(action, info), observation, float(reward), terminated, truncated, info)
-            if viewer:
-                env.render()
             done_steps = k + 1
             margins = _margins(info)
             lowest = (min(lowest[0], margins[0]), min(lowest[1], margins[1]))

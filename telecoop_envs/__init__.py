@@ -1,8 +1,10 @@
 """TeleCoop: Gymnasium environments for dual-arm tele-cooperation with interaction control.
 
-Sub-packages: ``core`` (the base env and its 1 kHz loop), ``teleop`` (channel, actions,
-haptic master, operator link), ``physics`` (drilling, materials, workpieces) and
-``tasks`` (one env per file). Importing this package registers the environments (string entry points, so
+Floors, each importing only the ones below it: ``core`` (scene, robot state, sensors,
+observation layout, tick-model contract), ``physics`` (drilling, materials, workpieces,
+co-workers) and ``teleop`` (channel, actions, haptic master, operator link), then
+:mod:`telecoop_envs.env` (the base env and its 1 kHz loop) and ``tasks`` (one env per
+file). Importing this package registers the environments (string entry points, so
 ``gymnasium.make`` and ``gymnasium.make_vec`` work; ``make_vec`` steps the envs in threads
 by default, :class:`ThreadedVectorEnv`)::
 
@@ -17,9 +19,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from telecoop_envs.core import TeleCoopEnv, unwrap
-from telecoop_envs.core.threaded_vector_env import ThreadedVectorEnv, vector_entry_point
+from telecoop_envs.env import TeleCoopEnv, unwrap
 from telecoop_envs.tasks import DrillingEnv, ViaPointReachEnv
+from telecoop_envs.threaded_vector_env import ThreadedVectorEnv, vector_entry_point
 
 # The versioning rule (Gymnasium's): an id's -vN goes up whenever its reward, success or
 # defaults change what a result means; every env's Version History says what changed. The

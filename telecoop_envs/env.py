@@ -28,6 +28,13 @@ named terms, reported in ``info``), ``should_terminate()``, ``task_info()``; and
 ``operator_facts()``, ``privileged_observation()``. Objects that run in the loop (tick
 models) are built by the task after ``super().__init__()`` and registered with
 :meth:`TeleCoopEnv.add_tick_model`.
+
+The step's contract: the step-end flange wrench (:meth:`TeleCoopEnv.step_wrench`, what the
+observation, reward and info read) is measured once, right after the physics and before
+``after_step`` and every readout, so they may run in any order; ``info`` has the same keys on every
+step (``diverged`` and ``failure`` included; on a diverged step every float in it but the
+time is NaN, its reward terms too, and ``is_success`` is False); and ``render_mode="human"`` shows each
+step in the viewer from ``step`` and ``reset`` (Gymnasium's convention).
 """
 
 from __future__ import annotations
@@ -354,7 +361,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
     def _attach_master_handle(self, person: Any, haptic_config: HapticConfig | None) -> None:
         """Give a handle-driven person's device the scene's handle, placed at each reset."""
         self._master_handle: MasterHandle | None = None
-        if isinstance(person, HandleDriven) and self.link.haptic is not None:
+        if isinstance(person, HandleDriven) and self.link.master_arm is not None:
             assert haptic_config is not None
             self._master_handle = MasterHandle(self.model, self.data, haptic_config.mapping.position_scale)
             person.attach_handle(self._master_handle)
@@ -545,10 +552,13 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._reset_link()
         self.passivity.reset()
         self._failed = False
+        self._measure_step_wrench()
         observation = self._observation()
         self._potentials = {}
         self._update_progress()
-        return observation, self._info()
+        info = self._info()
+        self._render_for_human()
+        return observation, info
 
     def get_state(self) -> EnvState:
         """A copy of the joint state and the task state (holes, targets...)."""
@@ -595,8 +605,9 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         state = self.robot.refresh()
         tcp = [a.tcp_site for a in self.arms]
         self.link.reset(self._tick, state.site_pos[tcp].copy(), state.site_mat[tcp].reshape(-1, 3, 3).copy())
-        if self._master_handle is not None and self.link.haptic is not None:
-            site = tcp[self.link.haptic.arm_index]
+        master_arm = self.link.master_arm
+        if self._master_handle is not None and master_arm is not None:
+            site = tcp[master_arm]
             self._master_handle.place(state.site_pos[site], state.site_mat[site].reshape(3, 3))
         self.link.reset_feedback(self._tick, self._replica_flat_observation())
 
@@ -609,9 +620,8 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._simulate(self.frame_skip)
         failure = self.divergence.reason()
         if failure is not None:
-            self._failed = True
-            assert self._last_observation is not None  # reset() built one
-            return _copy_observation(self._last_observation), 0.0, False, True, {"failure": failure, "diverged": True}
+            return self._diverged_step(failure)
+        self._measure_step_wrench()
         self.after_step()
         observation = self._observation()
         self._update_progress()
@@ -619,7 +629,41 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         terminated = bool(self.should_terminate())
         info = self._info()
         info.update(reward_terms)
+        self._render_for_human()
         return observation, float(reward), terminated, False, info
+
+    def _diverged_step(self, failure: str) -> tuple[Observation, SupportsFloat, bool, bool, dict[str, Any]]:
+        """A diverged step: truncated, no reward, the last sound observation, and an info
+        with every key of a sound step whose floats are NaN (what the diverged state would
+        give is not data) but its ``time``, ``is_success`` False, ``diverged`` True and
+        ``failure`` why."""
+        self._failed = True
+        assert self._last_observation is not None  # reset() built one
+        with np.errstate(all="ignore"):
+            self._measure_step_wrench()
+            _, reward_terms = self.get_reward()
+            info = _without_data({**self._info(), **reward_terms})
+        info.update(time=float(self.data.time), diverged=True, failure=failure)
+        if "is_success" in info:
+            info["is_success"] = False
+        return _copy_observation(self._last_observation), 0.0, False, True, info
+
+    def _measure_step_wrench(self) -> None:
+        """Read the flange F/T sensors once for the step's readouts (:meth:`step_wrench`)."""
+        self._step_wrench[:] = self.flange_sensors.measure()
+
+    def step_wrench(self, arm: int) -> np.ndarray:
+        """The wrench the flange applies to arm ``arm``'s tool at the end of this step (world
+        frame, tool weight tared; force N, torque N m about the TCP): measured once per step,
+        right after its physics, before ``after_step`` and the observation, reward and info
+        read it (at ``reset``, before its readouts). A read-only view."""
+        view = self._step_wrench[arm].view()
+        view.flags.writeable = False
+        return view
+
+    def _render_for_human(self) -> None:
+        if self.render_mode == "human":
+            self.render()
 
     def _validated_action(self, action: np.ndarray) -> np.ndarray:
         try:
@@ -757,11 +801,10 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         """
         return self.flange_sensors.measure()[arm].copy()
 
-    def _write_robot_observation(self, out: np.ndarray) -> None:
-        """The robot's fields of the replica observation into their slices of ``out``; the
-        F/T reading also into ``_step_wrench`` (what info and the reward read)."""
+    def _write_robot_observation(self, out: np.ndarray, wrench: np.ndarray) -> None:
+        """The robot's fields of the replica observation into their slices of ``out``, with
+        ``wrench`` (n_arms, 6) as the F/T readings."""
         d = self.data
-        self._step_wrench[:] = self.flange_sensors.measure()
         for i, (arm, s) in enumerate(zip(self.arms, self._robot_slices, strict=True)):
             site, nominal = arm.tcp_site, self.nominal_rotations[i]
             out[s.joint_pos] = d.qpos[arm.qpos_index]
@@ -771,21 +814,22 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
             setpoint_position, setpoint_rotation = self.link.setpoint(i)
             out[s.setpoint_pos] = setpoint_position
             orientation_error_into(np.ascontiguousarray(setpoint_rotation), nominal, out[s.setpoint_rot])
-            out[s.flange_wrench] = self._step_wrench[i]
+            out[s.flange_wrench] = wrench[i]
             out[s.tool_command] = self.tool_command[i]
 
-    def _replica_flat_observation(self) -> np.ndarray:
-        """The replica side's observation fields, flat (what crosses the feedback channel)."""
+    def _replica_flat_observation(self, wrench: np.ndarray | None = None) -> np.ndarray:
+        """The replica side's observation fields, flat (what crosses the feedback channel),
+        with the F/T readings ``wrench`` (default: measured now, as inside a step)."""
         layout = self._replica_layout
         observation = np.empty(layout.size)
-        self._write_robot_observation(observation)
+        self._write_robot_observation(observation, self.flange_sensors.measure() if wrench is None else wrench)
         layout.write(observation, self.task_observation())
         return observation
 
     def _observation(self) -> Observation:
         """The operator's observation: the replica's fields as the channel delivers them
-        (also refreshing the true values that reward and info use), plus local fields."""
-        truth = self._replica_flat_observation()
+        (the true ones with the step's wrench), plus local fields."""
+        truth = self._replica_flat_observation(self._step_wrench)
         if self.link.feedback_due(self._tick):  # this tick's sample, built once for both uses
             self.link.send_feedback(self._tick, truth)
         replica = self.link.delivered_observation(self._tick, truth)
@@ -815,13 +859,13 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
 
     def _info(self) -> dict[str, Any]:
         position_error, angle_error = self.tracking_errors()
-        info: dict[str, Any] = {"time": float(self.data.time)}
+        info: dict[str, Any] = {"time": float(self.data.time), "diverged": False, "failure": None}
         phase = self.controller.phase  # a new array, for all arms
         for i, arm in enumerate(self.arms):
             info[arm.name] = {
                 "tracking_error_pos": float(position_error[i]),
                 "tracking_error_rot": float(angle_error[i]),
-                "flange_wrench": self._step_wrench[i].copy(),  # read once, by the observation
+                "flange_wrench": self._step_wrench[i].copy(),  # measured once, after the physics
                 "commanded_wrench": self.controller.wrench[i].copy(),
                 "phase": phase[i],
                 "torque": self.controller.torque[i].copy(),
@@ -862,3 +906,19 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()
+
+
+def _without_data(info: dict[str, Any]) -> dict[str, Any]:
+    """``info`` with every float (a Python or NumPy float, or a float array) replaced by
+    NaN, at any depth; other values as they are."""
+    out: dict[str, Any] = {}
+    for key, value in info.items():
+        if isinstance(value, dict):
+            out[key] = _without_data(value)
+        elif isinstance(value, float | np.floating):
+            out[key] = float("nan")
+        elif isinstance(value, np.ndarray) and np.issubdtype(value.dtype, np.floating):
+            out[key] = np.full_like(value, np.nan)
+        else:
+            out[key] = value
+    return out

@@ -1,7 +1,7 @@
 """A vector env that steps its envs in threads of one process.
 
 Each TeleCoop env runs the ticks of a step as one compiled call that releases the GIL
-(``tick_loop="compiled"``, :class:`telecoop_envs.core.env.TeleCoopEnv`), so threads step
+(``tick_loop="compiled"``, :class:`telecoop_envs.env.TeleCoopEnv`), so threads step
 the envs' physics and controllers in parallel, without the processes, pickling and pipes
 of ``AsyncVectorEnv`` or SB3's ``SubprocVecEnv``. What holds the GIL (the action decode,
 observation, reward and info of each step, and every tick of a step that runs the Python

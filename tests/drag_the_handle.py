@@ -46,8 +46,7 @@ def main() -> None:
     def run(steps: int) -> None:
         nonlocal observation
         for _ in range(steps):
-            observation, *_ = env.step(other.act(observation))
-            env.render()
+            observation, *_ = env.step(other.act(observation))  # render_mode="human": step redraws the viewer
 
     run(1)
     viewer = u._renderer._viewer  # type: ignore[attr-defined]

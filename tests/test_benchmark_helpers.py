@@ -16,9 +16,9 @@ from benchmarks.drilling_runs import DrillingRecord
 from benchmarks.exp1_consistency import stalled_prediction
 from benchmarks.haptic_delay import summarise_seeds
 from benchmarks.hold_time import TARGET_DEPTH, timing
-from benchmarks.parallel import Parallelism, map_cells
 from benchmarks.stability_boundary import stiffer
 from controllers import TaskSpaceGains
+from run_tools.parallel import Parallelism, map_cells
 from telecoop_envs.teleop import HumanHandParams
 
 

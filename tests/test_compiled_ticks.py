@@ -14,7 +14,7 @@ import pytest
 from scripted_operators import CarryOperator
 from scripted_operators.registry import scripted_operator
 from telecoop_envs import unwrap
-from telecoop_envs.core.env import TeleCoopEnv
+from telecoop_envs.env import TeleCoopEnv
 from telecoop_envs.teleop.channel import LOST, ChannelConfig, DelayChannel
 from telecoop_envs.teleop.person_at_device import MasterReading
 from telecoop_envs.teleop.tick_events import feedback_samples_seen, value_change_ticks

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from telecoop_envs.core.env import TeleCoopEnv
 from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, SceneConfig
+from telecoop_envs.env import TeleCoopEnv
 
 PAD_TABLE_FRICTION = 0.85  # MuJoCo takes the larger of pad (0.85) and table (0.5)
 

@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 import telecoop_envs  # noqa: F401  (registers the environments)
+from learned_operators.config import DemonstrationConfig
 from learned_operators.datasets import default_dataset_id, load_dataset_for, record_dataset, recorded_episodes
-from learned_operators.demonstrations import DemonstrationConfig, record
+from learned_operators.demonstrations import record
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("minari") is None, reason="the datasets extra is not installed")
 needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None, reason="the train extra is not installed")
@@ -120,7 +121,8 @@ def test_a_policy_cloned_from_a_recorded_dataset_beats_holding_the_centre(tmp_pa
     the held-out decisions' variance and ends below holding the centre; with the targets,
     0.68, and 84 % of the gap is closed)."""
     from learned_operators import PolicyOperator, TrainConfig
-    from learned_operators.evaluate import make_operator, play
+    from learned_operators.episodes import play
+    from learned_operators.operators import make_operator
     from learned_operators.train import train
 
     steps = 100

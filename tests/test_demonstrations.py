@@ -14,7 +14,8 @@ import pytest
 
 import telecoop_envs  # noqa: F401  (registers the environments)
 from learned_operators import PolicyOperator, TrainConfig
-from learned_operators.demonstrations import DemonstrationConfig, Demonstrations, record
+from learned_operators.config import DemonstrationConfig
+from learned_operators.demonstrations import Demonstrations, record
 from learned_operators.policy_input import PolicyInput
 from scripted_operators import AnticipatingReachOperator
 
@@ -111,7 +112,7 @@ def test_a_run_with_demonstrations_starts_rl_from_their_clone(tmp_path: pathlib.
 
 
 def test_a_scripted_operator_is_found_by_name_in_configs_and_evaluations() -> None:
-    from learned_operators.evaluate import make_operator
+    from learned_operators.operators import make_operator
     from scripted_operators.registry import named_operator
 
     env = gym.make(ENV)

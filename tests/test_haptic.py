@@ -140,7 +140,7 @@ def test_fic_teleoperation_stays_bounded_under_1s_delay_at_20hz() -> None:
     peak_speed = 0.0
     for _ in range(2000):  # 20 s
         obs, _, terminated, _truncated, info = env.step(operator.act(obs))
-        assert "failure" not in info, info.get("failure")
+        assert info["failure"] is None, info["failure"]
         peak_speed = max(peak_speed, float(np.max(np.abs(task.data.qvel[task.arms[0].dof_index]))))
         if terminated:
             break
@@ -224,7 +224,7 @@ def test_clutching_cannot_ratchet_the_replica_orientation_past_the_tilt_range() 
     tilts = []
     for _ in range(250):
         obs, _, terminated, truncated, info = env.step(env.action_space.sample())
-        assert not (truncated and "failure" in info), info.get("failure")
+        assert not (truncated and info["failure"] is not None), info.get("failure")
         tilts.append(float(np.linalg.norm(layout.get(obs, "left/setpoint_rot"))))
         if terminated or truncated:
             break

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import telecoop_envs
-from learned_operators.evaluate import play
+from learned_operators.episodes import play
 from scripted_operators.registry import scripted_operator
 from telecoop_envs import DrillingEnv, TeleCoopEnv, unwrap
 
@@ -20,7 +20,7 @@ SEEDS = range(3000, 3010)  # the report seeds
 
 
 def _episode(env: gym.Env, operator: Any, seed: int) -> tuple[float, dict[str, Any], dict[str, float]]:
-    """One episode of ``operator`` (:func:`learned_operators.evaluate.play`: reset with the
+    """One episode of ``operator`` (:func:`learned_operators.episodes.play`: reset with the
     env): its return, its last info and each reward term's sum."""
     total, infos = play(env, operator, seed)
     sums = {key: sum(info[key] for info in infos) for key in infos[-1] if key.startswith("reward_")}

@@ -14,9 +14,10 @@ import pytest
 
 import telecoop_envs  # registers the environments; its ENVIRONMENTS lists them
 from learned_operators import PolicyOperator, TrainConfig
+from learned_operators.algorithm import algorithm_class
 from learned_operators.config import default_hyperparams
-from learned_operators.policy_operator import algorithm_class
-from learned_operators.train import _training_env, train
+from learned_operators.train import train
+from learned_operators.training_envs import training_env
 from telecoop_envs import ViaPointReachEnv, unwrap
 
 needs_sb3 = pytest.mark.skipif(importlib.util.find_spec("stable_baselines3") is None, reason="the train extra is not installed")
@@ -89,7 +90,7 @@ def test_each_training_env_runs_its_variant_of_the_env(tmp_path: pathlib.Path) -
                          env_kwargs_per_env=[{"delay": 0.0}, {"delay": 1.0}])  # fmt: skip
     delays = []
     for rank in range(4):
-        env = _training_env(config, rank)
+        env = training_env(config, rank)
         delays.append(unwrap(env, ViaPointReachEnv).link.channel.delay)
         assert unwrap(env, ViaPointReachEnv).controller_name == "fic"  # the shared kwargs stay
         env.close()

@@ -28,7 +28,7 @@ def test_random_actions_never_diverge(env_id: str, action_mode: str, controller:
         for _ in range(STEPS):
             _, _, terminated, truncated, info = env.step(env.action_space.sample())
             # a divergence truncates with a reason (a dropped object terminates: not a divergence)
-            assert not (truncated and "failure" in info), f"seed {seed}: {info.get('failure')}"
+            assert not (truncated and info["failure"] is not None), f"seed {seed}: {info.get('failure')}"
             if terminated or truncated:
                 break
     env.close()
@@ -44,7 +44,7 @@ def test_a_bit_that_reaches_a_hole_through_the_part_side_is_not_pulled_into_it()
     env.reset(seed=0)
     for _ in range(240):
         _, _, terminated, truncated, info = env.step(env.action_space.sample())
-        assert not (truncated and "failure" in info), info.get("failure")
+        assert not (truncated and info["failure"] is not None), info.get("failure")
         if terminated or truncated:
             break
     env.close()

@@ -210,8 +210,7 @@ import gymnasium as gym, telecoop_envs
 env = gym.make("TeleCoop/ViaPointReach-v0", render_mode="human", render_overlays=True)
 env.reset(seed=0)
 for _ in range(3):
-    env.step(env.action_space.sample())
-    env.render()
+    env.step(env.action_space.sample())  # render_mode="human": each step is shown
 print("shown, not closed")
 """
 

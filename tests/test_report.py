@@ -9,7 +9,7 @@ import shutil
 import pytest
 
 from benchmarks import report
-from benchmarks.results_io import rl_card_image
+from benchmarks.names import rl_card_image
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

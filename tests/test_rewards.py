@@ -87,5 +87,6 @@ def test_a_diverged_step_pays_nothing_and_reports_why() -> None:
     task.set_state(task.data.qpos.copy(), qvel)
     _, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
     assert reward == 0.0 and truncated and not terminated
-    assert "failure" in info and not any(k.startswith("reward_") for k in info)
+    assert info["diverged"] and "joint" in info["failure"]
+    assert np.all(np.isnan([v for k, v in info.items() if k.startswith("reward_")]))  # the terms of every step, none of them data
     env.close()

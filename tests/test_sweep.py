@@ -9,9 +9,9 @@ import pathlib
 import numpy as np
 import pytest
 
-from benchmarks.parallel import Parallelism
 from learned_operators.config import TrainConfig
 from learned_operators.sweep import plan, run_sweep
+from run_tools.parallel import Parallelism
 
 needs = pytest.mark.skipif(
     importlib.util.find_spec("stable_baselines3") is None or importlib.util.find_spec("ray") is None,

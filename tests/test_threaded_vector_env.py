@@ -63,7 +63,7 @@ def test_sb3_threaded_vec_env_equals_subproc_vec_env() -> None:
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from learned_operators.threaded_vec_env import ThreadedVecEnv
-    from learned_operators.train import make_env
+    from learned_operators.training_envs import make_env
 
     make = functools.partial(make_env, ENV_ID, max_episode_steps=3)  # picklable, for the subprocesses
     runs = []

@@ -1,8 +1,9 @@
-"""The env's core: the base env and its 1 kHz loop, scene, robot state, sensors, passivity
-observer, observation layout and the tick-model contract."""
+"""The ground floor the rest of the env builds on (``physics``, ``teleop`` and the base env
+above them): the scene, robot state, sensors, passivity observer, divergence detector,
+observation layout, per-step noise and the tick-model contract. Nothing here imports the
+floors above."""
 
 from telecoop_envs.core.divergence import DivergenceDetector
-from telecoop_envs.core.env import EnvState, TeleCoopEnv, default_workspace, unwrap
 from telecoop_envs.core.ft_sensors import FlangeWrenchSensors
 from telecoop_envs.core.observations import Observation, ObservationField, ObservationLayout
 from telecoop_envs.core.passivity_observer import ArmPortInputs, PassivityObserver
@@ -17,7 +18,6 @@ __all__ = [
     "ArmHandles",
     "ArmPortInputs",
     "DivergenceDetector",
-    "EnvState",
     "FlangeWrenchSensors",
     "MujocoRobotState",
     "Observation",
@@ -27,9 +27,6 @@ __all__ = [
     "Scene",
     "SceneConfig",
     "StepNoise",
-    "TeleCoopEnv",
     "TickModel",
     "build_scene",
-    "default_workspace",
-    "unwrap",
 ]

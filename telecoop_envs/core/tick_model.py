@@ -13,7 +13,7 @@ class TickModel(Protocol):
     """A force model that runs every physics tick (a material, a co-worker's hand).
 
     A task builds its tick models after the base env is constructed and registers them
-    with :meth:`telecoop_envs.core.env.TeleCoopEnv.add_tick_model`. At the start of every
+    with :meth:`telecoop_envs.env.TeleCoopEnv.add_tick_model`. At the start of every
     env step the env calls, in registration order:
 
     - ``begin_step(n_ticks, np_random)``: every random draw of the step comes from

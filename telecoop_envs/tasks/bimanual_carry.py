@@ -27,9 +27,9 @@ import numpy as np
 
 from controllers.so3 import matrix_to_rotvec, rotvec_to_matrix
 from controllers.validation import checked_positive
-from telecoop_envs.core.env import TeleCoopEnv
 from telecoop_envs.core.observations import ObservationField
 from telecoop_envs.core.scene import TABLE_TOP_HEIGHT, ArmHandles, SceneConfig, add_tracking_camera
+from telecoop_envs.env import TeleCoopEnv
 from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 OBJECT_BODY = "object/body"

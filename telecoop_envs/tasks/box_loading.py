@@ -63,7 +63,7 @@ class BoxLoadingEnv(BimanualCarryEnv):
         claims: tracking accuracy while the carried mass changes.
 
     Action space
-        The base env's (:class:`~telecoop_envs.core.env.TeleCoopEnv`): via-points for both
+        The base env's (:class:`~telecoop_envs.env.TeleCoopEnv`): via-points for both
         arms (orientation offsets from the sideways pad, see
         :mod:`telecoop_envs.tasks.bimanual_carry`), or ``action_mode="haptic"`` for one arm.
 

@@ -392,11 +392,12 @@ class DrillingEnv(TeleCoopEnv):
         return _angle_between_axes(R, tool)
 
     def thrust_and_lateral_force(self) -> tuple[float, float]:
-        """From the drill arm's F/T sensor (tool weight removed), N: the force along the bit
-        axis pushing the tool back (thrust), and the magnitude of the rest."""
+        """From the drill arm's F/T sensor at the step's end (:meth:`step_wrench`, tool weight
+        removed), N: the force along the bit axis pushing the tool back (thrust), and the
+        magnitude of the rest."""
         _, tool = self.tool_pose(DRILL_ARM)
         axis = tool[:, 2]
-        force = self._step_wrench[DRILL_ARM, :3]
+        force = self.step_wrench(DRILL_ARM)[:3]
         thrust = float(-force @ axis)
         lateral = force + thrust * axis
         return thrust, math.sqrt(float(lateral @ lateral))

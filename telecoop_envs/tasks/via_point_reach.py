@@ -23,8 +23,8 @@ import numpy as np
 
 from controllers.so3 import orientation_error, rotvec_to_matrix
 from controllers.validation import checked_positive
-from telecoop_envs.core.env import TeleCoopEnv
 from telecoop_envs.core.observations import ObservationField
+from telecoop_envs.env import TeleCoopEnv
 
 # Targets are drawn in a box inside the workspace (world frame offsets from the arm base,
 # m). With the hand pointing down, points lower than ~20 cm above the table close to the

@@ -42,11 +42,11 @@ from typing import Any
 
 import numpy as np
 
+import telecoop_envs.teleop.haptic_tick as ht
 from controllers.kernel_call import KernelCall
 from controllers.state import TaskReference
 from controllers.trajectory import TrajectoryLimits
 from telecoop_envs.core.observations import ObservationField
-from telecoop_envs.teleop import haptic_tick as ht
 from telecoop_envs.teleop.channel import LOST, ChannelConfig, DelayChannel
 from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
 from telecoop_envs.teleop.haptic_tick import CMD_TOOL, COMMAND_SIZE, FEEDBACK_SIZE

@@ -159,6 +159,11 @@ class OperatorLink:
         return {} if self.haptic is None else {"master": self.haptic.info()}
 
     @property
+    def master_arm(self) -> int | None:
+        """The arm the haptic master drives (its index, 0 left, 1 right); None without a master."""
+        return None if self.haptic is None else self.haptic.arm_index
+
+    @property
     def master_drives(self) -> bool:
         """Whether the master commands its arm now (always in haptic mode)."""
         return self.haptic is not None and self.haptic.drives_replica

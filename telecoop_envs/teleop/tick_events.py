@@ -21,7 +21,7 @@ channel directions and the replica's set-point run compiled every tick
 (:mod:`telecoop_envs.teleop.haptic_tick`); the loop stops where the tool command the
 replica holds changes (:func:`value_change_ticks` of the tool entry: the step's packets
 all carry the step's tool button), because what the tool does to the task is Python's
-(:meth:`~telecoop_envs.core.env.TeleCoopEnv.after_tool_command`).
+(:meth:`~telecoop_envs.env.TeleCoopEnv.after_tool_command`).
 
 All are worked out at the step's start from the channel's state and the step's loss and
 jitter draws (:class:`telecoop_envs.teleop.channel.DelayChannel`), so the packets, draws
