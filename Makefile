@@ -1,6 +1,7 @@
 # Two commands on a fresh machine (Debian with python3 and make):
 #   make bench   set up .venv if needed, then run the main job (FIC vs IC)
 #   make test    set up .venv if needed, then run the tests
+# and make test-fast (the tests but the slow ones), make check (ruff, mypy), make docs (the site).
 # The set-up installs the CPU build of torch first (plain "torch" would pull a multi-GB
 # CUDA build), then the suite with every extra. It reruns only when setup.cfg or
 # pyproject.toml changed (a stamp file in the venv). ARGS passes options through, e.g.
@@ -13,9 +14,9 @@ ARGS ?=
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.telecoop-installed
 TORCH := torch==2.13.0
-EXTRAS := bench,train,test,dev,ray,video,render,datasets,teleop
+EXTRAS := bench,train,test,dev,docs,ray,video,render,datasets,teleop
 
-.PHONY: setup bench test check
+.PHONY: setup bench test test-fast check docs
 
 setup: $(STAMP)
 
@@ -34,7 +35,16 @@ bench: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q $(ARGS)
 
+# The edit-run loop: every test but those marked slow, viewer, training or network
+# (tests/conftest.py), a few minutes on 2 cores; make test and CI still run them all.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow and not viewer and not training and not network" $(ARGS)
+
 check: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
+
+# The docs site (mkdocs.yml) into site/, strictly: a broken link or reference fails it.
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet

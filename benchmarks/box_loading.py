@@ -22,9 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.coworker_runs import CoworkerRecord, compare_controllers, counted, plot_band, spread
+from benchmarks.coworker_runs import CoworkerRecord, Panel, compare_controllers, counted, plot_panels, spread
 from benchmarks.names import MAIN_JOB_CONTROLLERS
-from run_tools.figures import save_figure
 from scripted_operators import CarryOperator
 from telecoop_envs.core.scene import ARM_NAMES
 
@@ -70,24 +69,15 @@ def summarise(records: list[CoworkerRecord]) -> dict[str, Any]:
 
 
 def plot(runs: dict[str, list[CoworkerRecord]], path: pathlib.Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for controller, records in runs.items():
+    for records in runs.values():
         for r in records:  # the worse arm, step by step
             r.trace["tracking_worse"] = list(np.maximum(r.trace["tracking_left"], r.trace["tracking_right"]))
-        plot_band(axes[0], records, controller, "tracking_worse", lambda t: 1e3 * t)
-        plot_band(axes[1], records, controller, "loaded_mass")
-    axes[0].axhline(1e3 * X_B, color="grey", ls="--", lw=0.8, label="FIC x_b")
-    axes[0].set_ylabel("tracking error, worse arm,\nacross the squeeze [mm]")
-    axes[1].set_ylabel("load in the box [kg]")
-    axes[1].set_xlabel("time [s]")
-    axes[0].legend(fontsize=8)
-    axes[0].set_title(f"{ENV_ID}: mean over {len(next(iter(runs.values())))} seeds, 95 % bands;\nthe same command for every controller")
-    save_figure(fig, path)
+    panels = (
+        Panel("tracking_worse", "tracking error, worse arm,\nacross the squeeze [mm]", lambda t: 1e3 * t, (1e3 * X_B, "FIC x_b")),
+        Panel("loaded_mass", "load in the box [kg]"),
+    )
+    seeds = len(next(iter(runs.values())))
+    plot_panels(runs, panels, f"{ENV_ID}: mean over {seeds} seeds, 95 % bands;\nthe same command for every controller", path)
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:

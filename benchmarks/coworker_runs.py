@@ -17,6 +17,7 @@ from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
 from benchmarks.intervals import mean_interval, proportion_interval, trace_band
 from benchmarks.names import CONTROLLER_COLOURS, CONTROLLER_LABELS
 from benchmarks.tank_trace import TankTrace
+from run_tools.figures import save_figure
 from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
 from run_tools.results_file import write_json
 
@@ -100,6 +101,44 @@ def plot_band(
     colour = CONTROLLER_COLOURS[controller]
     ax.plot(time, mean, color=colour, ls=LINE_STYLES[controller], lw=1.4, label=CONTROLLER_LABELS[controller])
     ax.fill_between(time, low, high, color=colour, alpha=0.15, lw=0)
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One panel of a co-worker benchmark's figure: a trace of every controller's runs.
+
+    Attributes:
+        trace: the :attr:`CoworkerRecord.trace` key.
+        ylabel: the axis label, with its unit.
+        transform: applied to each run's trace before averaging (e.g. m -> mm).
+        reference: a horizontal line, (value in the plotted unit, its legend label).
+    """
+
+    trace: str
+    ylabel: str
+    transform: Callable[[np.ndarray], np.ndarray] | None = None
+    reference: tuple[float, str] | None = None
+
+
+def plot_panels(runs: dict[str, list[CoworkerRecord]], panels: tuple[Panel, Panel], title: str, path: pathlib.Path) -> None:
+    """A two-panel figure over time, one seed-averaged trace with its 95 % band per
+    controller in each panel (:func:`plot_band`), written to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for ax, panel in zip(axes, panels, strict=True):
+        for controller, records in runs.items():
+            plot_band(ax, records, controller, panel.trace, panel.transform)
+        if panel.reference is not None:
+            ax.axhline(panel.reference[0], color="grey", ls="--", lw=0.8, label=panel.reference[1])
+        ax.set_ylabel(panel.ylabel)
+    axes[1].set_xlabel("time [s]")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(title)
+    save_figure(fig, path)
 
 
 def compare_controllers(

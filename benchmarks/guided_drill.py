@@ -24,10 +24,9 @@ from typing import Any
 import numpy as np
 
 from benchmarks.cli_args import benchmark_parser, parse_benchmark_args
-from benchmarks.coworker_runs import DEFAULT_SEEDS, CoworkerRecord, counted, plot_band, run_coworker_episode, spread
+from benchmarks.coworker_runs import DEFAULT_SEEDS, CoworkerRecord, Panel, counted, plot_panels, run_coworker_episode, spread
 from benchmarks.names import MAIN_JOB_CONTROLLERS
 from benchmarks.tank_trace import TankTrace
-from run_tools.figures import save_figure
 from run_tools.parallel import add_parallel_arguments, map_cells, parallelism
 from run_tools.results_file import write_json
 from scripted_operators import GuidedDrillOperator
@@ -70,22 +69,10 @@ def summarise(records: list[CoworkerRecord]) -> dict[str, Any]:
 
 
 def plot(runs: dict[str, list[CoworkerRecord]], path: pathlib.Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for controller, records in runs.items():
-        plot_band(axes[0], records, controller, "inclination", np.degrees)
-        plot_band(axes[1], records, controller, "push")
-    axes[0].axhline(np.degrees(FUNNEL_ANGLE), color="grey", ls="--", lw=0.8, label="funnel (5 deg)")
-    axes[0].set_ylabel("bit inclination from\nthe face normal [deg]")
-    axes[1].set_ylabel("person's push [N]")
-    axes[1].set_xlabel("time [s]")
-    axes[0].legend(fontsize=8)
-    axes[0].set_title(f"{ENV_ID}, wrist torque {PLOTTED_BIAS} N m:\nmean over {len(next(iter(runs.values())))} seeds, 95 % bands")
-    save_figure(fig, path)
+    funnel = (float(np.degrees(FUNNEL_ANGLE)), "funnel (5 deg)")
+    panels = (Panel("inclination", "bit inclination from\nthe face normal [deg]", np.degrees, funnel), Panel("push", "person's push [N]"))
+    seeds = len(next(iter(runs.values())))
+    plot_panels(runs, panels, f"{ENV_ID}, wrist torque {PLOTTED_BIAS} N m:\nmean over {seeds} seeds, 95 % bands", path)
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:

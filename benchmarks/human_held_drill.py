@@ -22,9 +22,8 @@ from __future__ import annotations
 import pathlib
 from typing import Any
 
-from benchmarks.coworker_runs import CoworkerRecord, compare_controllers, counted, plot_band, spread
+from benchmarks.coworker_runs import CoworkerRecord, Panel, compare_controllers, counted, plot_panels, spread
 from benchmarks.names import MAIN_JOB_CONTROLLERS
-from run_tools.figures import save_figure
 from scripted_operators import CarryOperator
 
 ENV_ID = "TeleCoop/HumanHeldDrill-v0"
@@ -57,21 +56,9 @@ def summarise(records: list[CoworkerRecord]) -> dict[str, Any]:
 
 
 def plot(runs: dict[str, list[CoworkerRecord]], path: pathlib.Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
-    for controller, records in runs.items():
-        plot_band(axes[0], records, controller, "height", lambda h: 1e3 * (h - h[0]))
-        plot_band(axes[1], records, controller, "thrust")
-    axes[0].set_ylabel("brick height from start [mm]")
-    axes[1].set_ylabel("bit thrust [N]")
-    axes[1].set_xlabel("time [s]")
-    axes[0].legend(fontsize=8)
-    axes[0].set_title(f"{ENV_ID}: mean over {len(next(iter(runs.values())))} seeds,\n95 % bands (a drop ends a trace)")
-    save_figure(fig, path)
+    panels = (Panel("height", "brick height from start [mm]", lambda h: 1e3 * (h - h[0])), Panel("thrust", "bit thrust [N]"))
+    seeds = len(next(iter(runs.values())))
+    plot_panels(runs, panels, f"{ENV_ID}: mean over {seeds} seeds,\n95 % bands (a drop ends a trace)", path)
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:

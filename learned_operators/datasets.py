@@ -212,6 +212,12 @@ class DatasetRecorder:
         episode["truncations"].append(bool(truncated))
         episode["infos"].append(recorded_info(info, self._template))
 
+    def truncate(self) -> None:
+        """End the current episode at its last recorded step, marked truncated (a session
+        interrupted before its episode ended)."""
+        if self._episodes and self._episodes[-1]["truncations"]:
+            self._episodes[-1]["truncations"][-1] = True
+
     def save(self, operator: str, description: str) -> Any:
         """Write the episodes as the dataset, made by ``operator``; returns it. Nothing is
         left behind if the writing fails."""

@@ -38,7 +38,7 @@ import gymnasium as gym
 import numpy as np
 
 from scripted_operators.registry import named_operator, scripted_operator
-from scripted_operators.station import operator_view
+from scripted_operators.view import operator_view
 from telecoop_envs.core.observations import Observation, ObservationLayout
 from telecoop_envs.teleop.operator_view import Operator
 

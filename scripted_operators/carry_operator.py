@@ -34,7 +34,7 @@ import numpy as np
 
 from controllers.so3 import rotvec_to_matrix
 from controllers.validation import require_positive
-from scripted_operators.station import operator_view
+from scripted_operators.view import operator_view
 from telecoop_envs.core.observations import Observation
 from telecoop_envs.tasks.bimanual_carry import CarryFacts
 

@@ -14,8 +14,8 @@ from scripted_operators.drilling_operator import DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator, SlowDescentGuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.placing_carry_operator import PlacingCarryOperator
-from scripted_operators.station import operator_view
 from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
+from scripted_operators.view import operator_view
 from telecoop_envs.teleop.operator_view import Operator
 
 SCRIPTED_OPERATORS: dict[str, Callable[[gym.Env], Operator]] = {

@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from controllers.so3 import rotvec_to_matrix
-from scripted_operators.station import operator_view
+from scripted_operators.view import operator_view
 from telecoop_envs.core.observations import Observation
 from telecoop_envs.tasks.via_point_reach import ViaPointReachFacts
 

@@ -39,7 +39,7 @@ import gymnasium as gym
 
 import telecoop_envs
 from controllers.registry import CONTROLLERS
-from telecoop_envs.env_docs import env_kwargs, summary, with_tables
+from telecoop_envs.env_docs import GENERATED_BLOCKS, env_kwargs, summary, with_tables
 
 PASS_THROUGH = {"ignore_unknown_options": True, "allow_extra_args": True, "help_option_names": []}
 
@@ -61,22 +61,27 @@ def list_envs(show_kwargs: bool) -> None:
 
 
 @main.command()
-@click.option("--readme", type=click.Path(exists=True, dir_okay=False, path_type=pathlib.Path), default="README.md", show_default=True)
-@click.option("--write", is_flag=True, help="rewrite the README's generated env tables (default: check them)")
-def docs(readme: pathlib.Path, write: bool) -> None:
-    """Check (or rewrite) the README's env and kwarg tables against the code."""
-    text = readme.read_text()
-    try:
-        fresh = with_tables(text)
-    except ValueError as exc:
-        raise click.ClickException(str(exc)) from exc
-    if write:
-        readme.write_text(fresh)
-        click.echo(f"wrote the env tables into {readme}")
-    elif fresh != text:
-        raise click.ClickException(f"the env tables in {readme} are out of date: run telecoop docs --write")
-    else:
-        click.echo(f"the env tables in {readme} match the code")
+@click.option(
+    "--root", type=click.Path(exists=True, file_okay=False, path_type=pathlib.Path), default=".", show_default=True, help="the repository"
+)
+@click.option("--write", is_flag=True, help="rewrite the generated env tables (default: check them)")
+def docs(root: pathlib.Path, write: bool) -> None:
+    """Check (or rewrite) the env table of the README and the kwarg tables of
+    docs/environments.md against the code."""
+    for document in GENERATED_BLOCKS:
+        path = root / document
+        text = path.read_text()
+        try:
+            fresh = with_tables(document, text)
+        except ValueError as exc:
+            raise click.ClickException(f"{path}: {exc}") from exc
+        if write:
+            path.write_text(fresh)
+            click.echo(f"wrote the env tables into {path}")
+        elif fresh != text:
+            raise click.ClickException(f"the env tables in {path} are out of date: run telecoop docs --write")
+        else:
+            click.echo(f"the env tables in {path} match the code")
 
 
 @main.command()
@@ -180,19 +185,27 @@ def compare(context: click.Context) -> None:
         report.write_report(fic_vs_ic.DEFAULT_RESULTS, readme)
 
 
-def _benchmarks() -> dict[str, str]:
-    """Every benchmark (a module of ``benchmarks`` with a ``main``) by name, with the first
-    line of its module docstring (read from the source, so listing them imports none)."""
+def _benchmarks() -> dict[str, tuple[str, str]]:
+    """Every benchmark (a module of ``benchmarks`` with a ``main``, or a package whose
+    ``__main__`` has one) by name: the module to run, and the first line of its docstring
+    (read from the source, so listing them imports none)."""
     import benchmarks
 
     folder = pathlib.Path(benchmarks.__path__[0])
     listing = {}
-    for module in sorted(m.name for m in pkgutil.iter_modules(benchmarks.__path__)):
-        tree = ast.parse((folder / f"{module}.py").read_text())
-        if any(isinstance(node, ast.FunctionDef) and node.name == "main" for node in tree.body):
-            docstring = ast.get_docstring(tree) or ""
-            listing[module] = docstring.split("\n\n")[0].replace("\n", " ")
-    return listing
+    for module in pkgutil.iter_modules(benchmarks.__path__):
+        runnable, documented = (
+            (folder / module.name / "__main__.py", folder / module.name / "__init__.py")
+            if module.ispkg
+            else (folder / f"{module.name}.py",) * 2
+        )
+        if not runnable.is_file():
+            continue
+        if any(isinstance(node, ast.FunctionDef) and node.name == "main" for node in ast.parse(runnable.read_text()).body):
+            docstring = ast.get_docstring(ast.parse(documented.read_text())) or ""
+            target = f"benchmarks.{module.name}" + (".__main__" if module.ispkg else "")
+            listing[module.name] = (target, docstring.split("\n\n")[0].replace("\n", " "))
+    return dict(sorted(listing.items()))
 
 
 @main.command(context_settings=PASS_THROUGH)
@@ -205,12 +218,12 @@ def bench(context: click.Context, name: str | None) -> None:
     if name is None or name in ("-h", "--help"):
         click.echo("Usage: telecoop bench NAME [ARGS...]   (python -m benchmarks.NAME ARGS...; NAME --help for its options)\n")
         width = max(len(n) for n in listing)
-        for benchmark, line in listing.items():
+        for benchmark, (_, line) in listing.items():
             click.echo(f"  {benchmark:{width}s}  {line}")
         return
     if name not in listing:
         raise click.BadParameter(f"{name!r} is not a benchmark; choose one of {', '.join(listing)}", param_hint="NAME")
-    importlib.import_module(f"benchmarks.{name}").main(list(context.args))
+    importlib.import_module(listing[name][0]).main(list(context.args))
 
 
 @main.command()
@@ -264,7 +277,10 @@ def teleop(
 ) -> None:  # fmt: skip
     """A person at DEVICE (or a master process across --link) drives one arm of ENV_ID in
     haptic mode, paced to the wall clock (telecoop.teleop; keys for the keyboard device:
-    telecoop.devices.keyboard; for the mouse: telecoop.devices.mouse)."""
+    telecoop.devices.keyboard; for the mouse: telecoop.devices.mouse). Ctrl-C or SIGTERM
+    ends the session as its time does: the report, and the recording (its last step
+    marked truncated). Exit code: 0 (time up, the episode over), 1 (an error before the
+    session ran), 2 (the simulation diverged), 130 (interrupted)."""
     from telecoop.teleop import run_teleop
 
     if device is None and link is None:
@@ -277,6 +293,8 @@ def teleop(
     except (ValueError, ImportError, RuntimeError, TimeoutError) as exc:
         raise click.ClickException(str(exc)) from exc
     click.echo(report.summary())
+    if report.exit_code:
+        raise SystemExit(report.exit_code)
 
 
 @main.command()

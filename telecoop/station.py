@@ -1,7 +1,12 @@
-"""The master's side of a real link: the operator station as its own process.
+"""The master's side of a real link: the master's station as its own process.
 
-    python -m telecoop.station --device spacemouse|forcedimension|haply [--address tcp://127.0.0.1:5757]
-        [--seconds 60] [--passivity none|tdpa|tdpa_er] [--keys FOLDER]
+    python -m telecoop.station --device spacemouse|forcedimension|haply|scripted [--address tcp://127.0.0.1:5757]
+        [--seconds 60] [--passivity none|tdpa|tdpa_er] [--keys FOLDER] [--first-packet-timeout 30]
+
+``scripted`` (:class:`telecoop.devices.ScriptedDevice`, the handle held at its centre)
+needs no hardware, so the two-process set-up can be tried on any machine. Every error
+(no replica answering, a device or its SDK missing, a bad address or key) ends the process
+with one line on stderr and exit code 1.
 
 The replica (an env made with ``action_mode="haptic"`` and
 ``HapticConfig(remote=LinkEndpoint("replica", ...))``) binds the link and runs the robots;
@@ -10,7 +15,10 @@ the master's half of the haptic coupling (the same code as in one process:
 :meth:`telecoop_envs.teleop.haptic_coupling.HapticTeleoperation.master_tick`: FIC_SHE,
 ``K_A F_FB``, the master port's passivity controller), sends the master's state and
 renders the replica's fed-back wrench on the device. The master's clock starts at the
-first feedback packet, so both sides' tick counts start together.
+first feedback packet, so both sides' tick counts start together. A watchdog: when no
+valid feedback has arrived for the link's ``watchdog_s`` (0.1 s), the fed-back wrench is
+zero (the device keeps only the master's own centring spring, FIC_SHE) until the replica
+is back, and the station prints each change.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ import numpy as np
 from telecoop.link import CurveKeys, LinkEndpoint, keys_from_folder
 from telecoop_envs.teleop.channel import ChannelConfig
 from telecoop_envs.teleop.haptic_coupling import COMMAND_SIZE, FEEDBACK_SIZE, HapticConfig, HapticTeleoperation
+from telecoop_envs.teleop.haptic_tick import FB_WRENCH
 from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 TICK_S = 0.001
@@ -49,9 +58,11 @@ def run_station(
     passivity: str = "none",
     keys: CurveKeys | None = None,
     config: HapticConfig | None = None,
+    first_packet_timeout_s: float = FIRST_PACKET_TIMEOUT_S,
 ) -> dict[str, float]:
     """Run the master for ``seconds`` of wall time after the replica's first packet, with
-    the person at ``device`` (a :class:`~telecoop_envs.teleop.person_at_device.MasterSource`).
+    the person at ``device`` (a :class:`~telecoop_envs.teleop.person_at_device.MasterSource`);
+    TimeoutError when no replica answers within ``first_packet_timeout_s``.
     Returns what it measured: ticks run, late ticks, the largest lag (s)."""
     haptic = master_side(HapticConfig(person=device) if config is None else config, passivity)
     link = LinkEndpoint.for_address("master", address, command_size=COMMAND_SIZE, feedback_size=FEEDBACK_SIZE, keys=keys)
@@ -59,18 +70,29 @@ def run_station(
         waited = time.monotonic()
         while not link.poll():  # announce ourselves and wait for the replica's first feedback
             link.send(haptic.master_tick(0, np.zeros(FEEDBACK_SIZE)))
-            if time.monotonic() - waited > FIRST_PACKET_TIMEOUT_S:
-                raise TimeoutError(f"no replica answered at {address} within {FIRST_PACKET_TIMEOUT_S:g} s")
+            if time.monotonic() - waited > first_packet_timeout_s:
+                raise TimeoutError(f"no replica answered at {address} within {first_packet_timeout_s:g} s")
             time.sleep(TICK_S)
         haptic.reset(0, np.zeros(3), np.eye(3))
         if hasattr(device, "connect"):
             device.connect()  # the device's own clock starts with the replica's
         ticks = int(round(seconds / TICK_S))
         late, largest = 0, 0.0
+        silent = False
+        feedback = np.zeros(FEEDBACK_SIZE)
         start = time.perf_counter()
         for tick in range(ticks):
             link.poll()
-            link.send(haptic.master_tick(tick, link.held))
+            feedback[:] = link.held
+            if link.stale:  # the watchdog: no force from a replica that has gone quiet
+                feedback[FB_WRENCH : FB_WRENCH + 6] = 0.0
+            if link.stale != silent:
+                silent = link.stale
+                print(
+                    f"replica silent for {link.watchdog_s:g} s: force feedback off" if silent else "replica back: force feedback on",
+                    flush=True,
+                )
+            link.send(haptic.master_tick(tick, feedback))
             lag = time.perf_counter() - (start + (tick + 1) * TICK_S)
             if lag > 0.0:
                 late, largest = late + 1, max(largest, lag)
@@ -84,17 +106,26 @@ def run_station(
 def main(argv: list[str] | None = None) -> None:
     from telecoop.devices import make_device
 
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--device", choices=["spacemouse", "forcedimension", "haply"], default="spacemouse")
+    parser = argparse.ArgumentParser(
+        prog="python -m telecoop.station", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--device", choices=["spacemouse", "forcedimension", "haply", "scripted"], default="spacemouse")
     parser.add_argument("--address", default="tcp://127.0.0.1:5757", help="the replica's link address")
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--passivity", choices=["none", "tdpa", "tdpa_er"], default="none")
     parser.add_argument("--keys", default=None, help="a folder with master.key_secret and replica.key (telecoop keys)")
+    parser.add_argument("--first-packet-timeout", type=float, default=FIRST_PACKET_TIMEOUT_S, help="s to wait for the replica")
     args = parser.parse_args(argv)
-    kwargs = {"dt": TICK_S} if args.device == "spacemouse" else {}
-    keys = None if args.keys is None else keys_from_folder(args.keys, "master")
-    device = make_device(args.device, **kwargs)
-    report = run_station(device, address=args.address, seconds=args.seconds, passivity=args.passivity, keys=keys)
+    kwargs = {"dt": TICK_S} if args.device in ("spacemouse", "scripted") else {}
+    try:
+        keys = None if args.keys is None else keys_from_folder(args.keys, "master")
+        device = make_device(args.device, **kwargs)
+        report = run_station(
+            device, address=args.address, seconds=args.seconds, passivity=args.passivity, keys=keys,
+            first_packet_timeout_s=args.first_packet_timeout,
+        )  # fmt: skip
+    except (ValueError, ImportError, RuntimeError, TimeoutError, OSError) as exc:
+        parser.exit(1, f"{parser.prog}: error: {' '.join(str(exc).split())}\n")
     print(f"{report['ticks']:.0f} ticks, {report['late_ticks']:.0f} late (largest lag {1e3 * report['largest_lag_s']:.1f} ms)")
 
 

@@ -1,5 +1,5 @@
-"""The operator station: a person at a device drives one arm of an env in haptic mode, in
-real time.
+"""A person's teleoperation session: a person at a device drives one arm of an env in
+haptic mode, in real time.
 
     telecoop teleop TeleCoop/DrillWood-v0 --device keyboard|mouse|spacemouse|forcedimension|haply|scripted
         [--arm left] [--delay S --bandwidth HZ --loss P] [--controller fic] [--seconds 60] [--no-viewer]
@@ -19,8 +19,11 @@ a step takes longer to compute than it simulates).
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,7 +32,7 @@ import numpy as np
 
 from controllers.so3 import rotvec_to_matrix
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
-from scripted_operators.station import operator_view
+from scripted_operators.view import operator_view
 from telecoop.devices import make_device
 from telecoop_envs.core.scene import ARM_NAMES
 from telecoop_envs.tasks.drilling import DrillingFacts
@@ -41,6 +44,9 @@ STATUS_PERIOD_S = 1.0  # s of simulated time between status lines
 # 100 Hz in real time (a longer step computes its ticks in one burst and sees the master
 # as it was at the burst) and the viewer is redrawn at 100 Hz
 SESSION_FRAME_SKIP = 10
+# How a session ended -> the command's exit code (other endings, time up or the episode over: 0;
+# an error before the session runs: 1, from the command line).
+EXIT_CODES = {"diverged": 2, "interrupted": 130}
 MOUSE_CAMERA = "overview"  # every task's; it shows both arms' tools, where the mouse's handle starts
 
 
@@ -87,6 +93,12 @@ class TeleopReport:
     setpoint_moved_m: np.ndarray  # (3,) the driven arm's set-point, end minus start, world frame
     outcome: str
 
+    @property
+    def exit_code(self) -> int:
+        """The session's exit code (:data:`EXIT_CODES`): 0 when it ran its time or its
+        episode ended, 2 on a divergence, 130 when it was interrupted (Ctrl-C, SIGTERM)."""
+        return EXIT_CODES.get(self.outcome.split(":")[0], 0)
+
     def summary(self) -> str:
         return (
             f"{self.simulated_s:.1f} s simulated in {self.wall_s:.1f} s; {self.late_steps} of {self.steps} steps late "
@@ -95,6 +107,24 @@ class TeleopReport:
             f"replica {self.lowest_replica_margin:.3g} J; set-point moved "
             f"[{', '.join(f'{1e3 * v:.0f}' for v in self.setpoint_moved_m)}] mm; {self.outcome}"
         )
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts() -> Iterator[None]:
+    """Inside: SIGTERM interrupts the session as Ctrl-C does (in the main thread; elsewhere
+    nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _margins(info: dict[str, Any]) -> tuple[float, float]:
@@ -139,7 +169,7 @@ def _with_master_action(action: np.ndarray, info: dict[str, Any]) -> np.ndarray:
     (``info["master"]["equivalent_action"]``). Replayed in the env with the simulated hand,
     the recording follows the person's path through the hand's dynamics."""
     recorded = np.array(action, dtype=np.float32)
-    if "master" in info:  # not at a diverged step (the dataset flags it; its action is moot)
+    if not info["diverged"]:  # a diverged step's is NaN (the dataset flags the step; its action is moot)
         recorded[:HAPTIC_ARM_ACTION_SIZE] = info["master"]["equivalent_action"]
     return recorded
 
@@ -224,31 +254,41 @@ def run_teleop(
         late, largest_lag, outcome, done_steps = 0, 0.0, "time up", 0
         lowest = (float("inf"), float("inf"))
         start = time.perf_counter()
-        for k in range(steps):
-            action = other.act(observation)
-            observation, reward, terminated, truncated, info = env.step(action)
-            if recorder is not None:  # the person's arm as the simulated hand would drive it
-                recorder.step(_with_master_action(action, info), observation, float(reward), terminated, truncated, info)
-            done_steps = k + 1
-            margins = _margins(info)
-            lowest = (min(lowest[0], margins[0]), min(lowest[1], margins[1]))
-            lag = time.perf_counter() - (start + done_steps * dt)
-            if lag > 0.0:
-                late, largest_lag = late + 1, max(largest_lag, lag)
-            else:
-                time.sleep(-lag)
-            if done_steps % max(1, round(STATUS_PERIOD_S / dt)) == 0:
-                master = info["master"]
-                status(
-                    f"t {done_steps * dt:6.1f} s  delay: command {1e3 * master['command_age_s']:4.0f} ms, "
-                    f"feedback {1e3 * master['feedback_age_s']:4.0f} ms  TDPA margin: master {margins[0]:.3g} J, "
-                    f"replica {margins[1]:.3g} J  clutch {'on' if master['grasp_pressed'] else 'off'}"
-                    + (f"  link {1e3 * endpoint.age_s:.1f} ms{' STALE' if endpoint.stale else ''}" if endpoint is not None else "")
-                    + (f"  behind by {1e3 * lag:.0f} ms" if lag > 0.0 else "")
-                )
-            if terminated or truncated:
-                outcome = info.get("failure") or ("success" if info.get("is_success") else "episode over")
-                break
+        with _sigterm_interrupts():
+            try:
+                for k in range(steps):
+                    action = other.act(observation)
+                    observation, reward, terminated, truncated, info = env.step(action)
+                    if recorder is not None:  # the person's arm as the simulated hand would drive it
+                        recorder.step(_with_master_action(action, info), observation, float(reward), terminated, truncated, info)
+                    done_steps = k + 1
+                    margins = _margins(info)
+                    lowest = (min(lowest[0], margins[0]), min(lowest[1], margins[1]))
+                    lag = time.perf_counter() - (start + done_steps * dt)
+                    if lag > 0.0:
+                        late, largest_lag = late + 1, max(largest_lag, lag)
+                    else:
+                        time.sleep(-lag)
+                    if done_steps % max(1, round(STATUS_PERIOD_S / dt)) == 0:
+                        master = info["master"]
+                        status(
+                            f"t {done_steps * dt:6.1f} s  delay: command {1e3 * master['command_age_s']:4.0f} ms, "
+                            f"feedback {1e3 * master['feedback_age_s']:4.0f} ms  TDPA margin: master {margins[0]:.3g} J, "
+                            f"replica {margins[1]:.3g} J  clutch {'on' if master['grasp_pressed'] else 'off'}"
+                            + (f"  link {1e3 * endpoint.age_s:.1f} ms{' STALE' if endpoint.stale else ''}" if endpoint is not None else "")
+                            + (f"  behind by {1e3 * lag:.0f} ms" if lag > 0.0 else "")
+                        )
+                    if terminated or truncated:
+                        outcome = (
+                            f"diverged: {info['failure']}"
+                            if info["diverged"]
+                            else info["failure"] or ("success" if info["is_success"] else "episode over")
+                        )
+                        break
+            except KeyboardInterrupt:  # Ctrl-C or SIGTERM: the steps done so far stand
+                outcome = "interrupted"
+                if recorder is not None:
+                    recorder.truncate()
         wall = time.perf_counter() - start
         if recorder is not None:
             recorder.save(f"person-{device}" if device is not None else "remote-master", _session_description(env_id, device, simulated))

@@ -1,5 +1,8 @@
 """Shared fixtures. Tests run on the CPU.
 
+Markers (setup.cfg): ``slow``, ``viewer`` (given here to every test that uses
+:func:`display_env`), ``training`` and ``network``; ``make test-fast`` leaves them out.
+
 Under CI (the ``CI`` environment variable set, as ``.ci/run`` does) a skipped test is a
 failure: CI installs every optional dependency (the train extra, the OSMesa renderer), so
 a skip there means an install step broke, not that a feature is absent.
@@ -45,6 +48,13 @@ def display_env() -> Iterator[dict[str, str]]:
     finally:
         server.terminate()
         server.wait(timeout=10)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """A test that uses the virtual display (:func:`display_env`) is a viewer test."""
+    for item in items:
+        if "display_env" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.viewer)
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -1,6 +1,6 @@
 """A scripted device: a pose trajectory played back tick by tick, recording every wrench it
 is sent. It stands in for a force-feedback device wherever none is attached (the tests,
-a dry run of the operator station)."""
+a dry run of a person's session)."""
 
 from __future__ import annotations
 

@@ -14,7 +14,9 @@ Safety, because a socket that moves a robot must let no one in by accident:
   replica is the CURVE server with its secret key and accepts only the master public keys
   it is given (a ZAP handler refuses any other); the master needs the replica's public
   key. Make keys with :func:`make_keys`, or as certificate files with
-  :func:`write_key_pair` (``telecoop keys``), and load a side's with :func:`keys_from_folder`.
+  :func:`write_key_pair` (``telecoop keys``: the secret key readable by its owner alone,
+  mode 0600), and load a side's with :func:`keys_from_folder`, which refuses a secret key
+  that others can read.
 - **Packets are checked** (:mod:`telecoop.link.packets`): malformed, oversized,
   non-finite, or out-of-order packets are dropped and counted, and the held sample does
   not change. ZeroMQ itself drops a peer that sends a message over ``MAX_MESSAGE_BYTES``.
@@ -46,6 +48,7 @@ DEFAULT_PORT = 5757  # commands; feedback on the next port
 MAX_MESSAGE_BYTES = 65536  # far above a packet (a few hundred bytes); a larger message drops its peer
 WATCHDOG_S = 0.1  # s: ten missed packets at 100 Hz
 ROLES = ("master", "replica")
+SECRET_KEY_MODE = 0o600  # a secret key file: its owner reads and writes it, no one else
 
 
 def _zmq() -> Any:
@@ -90,7 +93,13 @@ def write_key_pair(folder: str | os.PathLike[str], name: str) -> tuple[pathlib.P
     from zmq import auth
 
     pathlib.Path(folder).mkdir(parents=True, exist_ok=True)
-    public, secret = auth.create_certificates(str(folder), name)
+    previous = os.umask(0o077)  # the secret is never readable by others, not even for an instant
+    try:
+        public, secret = auth.create_certificates(str(folder), name)
+    finally:
+        os.umask(previous)
+    os.chmod(secret, SECRET_KEY_MODE)
+    os.chmod(public, 0o644)  # the public key is for handing out
     return pathlib.Path(public), pathlib.Path(secret)
 
 
@@ -106,6 +115,9 @@ def keys_from_folder(folder: str | os.PathLike[str], role: str) -> CurveKeys:
     own = root / f"{role}.key_secret"
     if not own.is_file():
         raise ValueError(f"no {own} (make it with: telecoop keys {root} --name {role})")
+    mode = own.stat().st_mode & 0o777
+    if os.name == "posix" and mode & 0o077:
+        raise ValueError(f"{own} is readable by others (mode {mode:o}): chmod 600 {own}, or make new keys")
     public, secret = auth.load_certificate(str(own))
     if role == "master":
         peer = root / "replica.key"
@@ -189,13 +201,17 @@ class LinkEndpoint:
                     socket.curve_server = True
                 else:
                     socket.curve_serverkey = keys.peers[0]
+            if ":" in host:  # an IPv6 address
+                socket.setsockopt(zmq.IPV6, 1)
         incoming, outgoing = (port, port + 1) if replica else (port + 1, port)
-        if replica:
-            self._receiver.bind(f"tcp://{host}:{incoming}")
-            self._sender.bind(f"tcp://{host}:{outgoing}")
-        else:
-            self._receiver.connect(f"tcp://{host}:{incoming}")
-            self._sender.connect(f"tcp://{host}:{outgoing}")
+        where = f"[{host}]" if ":" in host else host
+        try:
+            for socket, socket_port in ((self._receiver, incoming), (self._sender, outgoing)):
+                address = f"tcp://{where}:{socket_port}"
+                (socket.bind if replica else socket.connect)(address)
+        except zmq.ZMQError as exc:
+            self.close()
+            raise ValueError(f"cannot {'bind' if replica else 'connect to'} {address}: {exc.strerror}") from exc
         self._sequence = 0
         self.held = np.zeros(self._sizes["receive"])
         self.held_sent_at = float("nan")

@@ -37,6 +37,7 @@ person's device and a remote master are read in Python, between the kernels.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,6 +49,7 @@ from controllers.state import TaskReference
 from controllers.trajectory import TrajectoryLimits
 from telecoop_envs.core.observations import ObservationField
 from telecoop_envs.teleop.channel import LOST, ChannelConfig, DelayChannel
+from telecoop_envs.teleop.command_bounds import CommandBounds
 from telecoop_envs.teleop.haptic_master import HapticDevice, HapticDeviceParams, HumanHandParams, MasterControlParams
 from telecoop_envs.teleop.haptic_tick import CMD_TOOL, COMMAND_SIZE, FEEDBACK_SIZE
 from telecoop_envs.teleop.person_at_device import MasterSource, PersonAtDevice
@@ -182,6 +184,10 @@ class HapticTeleoperation:
         self.received_wrench = v[ht.V_RECEIVED_WRENCH]
         self._last_pose = v[ht.V_LAST_POSE]
         self._tool_seen = -1.0  # the received tool command the link last looked at
+        # a remote master's commands: checked on arrival, the last one in range followed
+        self._command_bounds = CommandBounds.for_device(config.device)
+        self._remote_command: np.ndarray | None = None
+        self.remote_out_of_range: Counter[str] = Counter()
 
     # ------------------------------------------------------------------ packed scalars
     @property
@@ -282,10 +288,12 @@ class HapticTeleoperation:
             self.command_channel.send_if_due(tick, self.master_tick(tick, fb.held))
         else:
             remote.send(fb.held)
-            remote.poll()
-            self._ints[ht.H_STALE] = remote.stale
+            if remote.poll():
+                self._take_remote_command(remote.held)
+            self._ints[ht.H_STALE] = remote.stale or self._remote_command is None
             if not self.link_stale:
-                self.command_channel.send_if_due(tick, remote.held)
+                assert self._remote_command is not None
+                self.command_channel.send_if_due(tick, self._remote_command)
         cmd = self.command_channel.arrays
         ht.replica_half(
             self._ints, self._floats, self._vectors, self._points, self._frames, self.replica_port.side, wrench,
@@ -295,6 +303,19 @@ class HapticTeleoperation:
         m = self.master
         ht.port_powers(m.hand_wrench, m.she_wrench, m.feedback_wrench, m.velocity, powers)
         self._ints[ht.H_TICK] = tick + 1
+
+    def _take_remote_command(self, payload: np.ndarray) -> None:
+        """A new command from a remote master: kept if it is in range
+        (:class:`~telecoop_envs.teleop.command_bounds.CommandBounds`), else dropped and
+        counted by reason (the replica keeps following the last one in range)."""
+        reason = self._command_bounds.violation(payload)
+        if reason is None:
+            if self._remote_command is None:
+                self._remote_command = payload.copy()
+            else:
+                self._remote_command[:] = payload
+        else:
+            self.remote_out_of_range[reason] += 1
 
     def master_tick(self, tick: int, feedback: np.ndarray) -> np.ndarray:
         """The master's half of a tick: take the received ``feedback`` payload (the
@@ -419,6 +440,7 @@ class HapticTeleoperation:
             "drives_replica": self.drives_replica,
             "received_wrench": self.received_wrench.copy(),
             "link_stale": self.link_stale,
+            "link_out_of_range": sum(self.remote_out_of_range.values()),  # a remote master's commands dropped on arrival
             # how old, at the last tick, the master state the replica follows and the wrench
             # the master renders are (s): the channel's delay as measured, not as configured
             "command_age_s": (last_tick - self.command_channel.held_since) * self.dt,
