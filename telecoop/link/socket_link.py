@@ -19,7 +19,11 @@ Safety, because a socket that moves a robot must let no one in by accident:
   that others can read.
 - **Packets are checked** (:mod:`telecoop.link.packets`): malformed, oversized,
   non-finite, or out-of-order packets are dropped and counted, and the held sample does
-  not change. ZeroMQ itself drops a peer that sends a message over ``MAX_MESSAGE_BYTES``.
+  not change. **Sessions**: each endpoint sends under a random session id; a receiver
+  follows one session and lets another take over only once the followed one has been
+  quiet for ``watchdog_s`` (a restarted process reconnects at once, a forged sequence
+  number locks no one out), and the replica follows a new master only after its clutch
+  has been released and pressed again. ZeroMQ itself drops a peer that sends a message over ``MAX_MESSAGE_BYTES``.
 - **A watchdog**: :attr:`LinkEndpoint.stale` turns True when no valid packet has arrived
   for ``watchdog_s``; the replica then holds its set-point and says so.
 
@@ -41,7 +45,7 @@ from urllib.parse import urlsplit
 
 import numpy as np
 
-from telecoop.link.packets import COMMAND, FEEDBACK, PacketReader, encode
+from telecoop.link.packets import COMMAND, FEEDBACK, PacketReader, encode, new_session_id
 
 LOCALHOST = "127.0.0.1"
 DEFAULT_PORT = 5757  # commands; feedback on the next port
@@ -179,7 +183,8 @@ class LinkEndpoint:
         replica = role == "replica"
         self._sizes = {"send": feedback_size if replica else command_size, "receive": command_size if replica else feedback_size}
         self._send_kind = FEEDBACK if replica else COMMAND
-        self.reader = PacketReader(COMMAND if replica else FEEDBACK, self._sizes["receive"])
+        self.reader = PacketReader(COMMAND if replica else FEEDBACK, self._sizes["receive"], takeover_s=self.watchdog_s)
+        self.session_id = new_session_id()  # this endpoint's: every packet it sends carries it
         self._context = zmq.Context()
         self._authenticator: Any = None
         if replica and keys is not None:
@@ -234,7 +239,7 @@ class LinkEndpoint:
         self._sequence += 1
         zmq = _zmq()
         with contextlib.suppress(zmq.Again):  # no peer yet: the sample is lost, as on a link that is down
-            self._sender.send(encode(self._send_kind, self._sequence, time.time(), values), zmq.NOBLOCK)
+            self._sender.send(encode(self._send_kind, self.session_id, self._sequence, time.time(), values), zmq.NOBLOCK)
 
     def poll(self) -> bool:
         """Take in what has arrived; True if a new valid sample is now held."""
@@ -253,6 +258,12 @@ class LinkEndpoint:
                 self.received += 1
                 updated = True
         return updated
+
+    @property
+    def session(self) -> int:
+        """The other side's session whose samples are held (0 before the first): it changes
+        when a restarted process takes over from a quiet one."""
+        return self.reader.session or 0
 
     @property
     def stale(self) -> bool:

@@ -187,6 +187,7 @@ class HapticTeleoperation:
         # a remote master's commands: checked on arrival, the last one in range followed
         self._command_bounds = CommandBounds.for_device(config.device)
         self._remote_command: np.ndarray | None = None
+        self._remote_session, self._await_release = 0, True
         self.remote_out_of_range: Counter[str] = Counter()
 
     # ------------------------------------------------------------------ packed scalars
@@ -307,15 +308,23 @@ class HapticTeleoperation:
     def _take_remote_command(self, payload: np.ndarray) -> None:
         """A new command from a remote master: kept if it is in range
         (:class:`~telecoop_envs.teleop.command_bounds.CommandBounds`), else dropped and
-        counted by reason (the replica keeps following the last one in range)."""
+        counted by reason (the replica keeps following the last one in range). From a new
+        master session its grasp reads as released until the master has released it once."""
         reason = self._command_bounds.violation(payload)
-        if reason is None:
-            if self._remote_command is None:
-                self._remote_command = payload.copy()
-            else:
-                self._remote_command[:] = payload
-        else:
+        if reason is not None:
             self.remote_out_of_range[reason] += 1
+            return
+        session = self.config.remote.session if self.config.remote is not None else 0
+        if session != self._remote_session:  # a new master: its clutch counts from a release
+            self._remote_session, self._await_release = session, True
+        if self._await_release and payload[ht.CMD_PRESSED] == 0.0:
+            self._await_release = False
+        if self._remote_command is None:
+            self._remote_command = payload.copy()
+        else:
+            self._remote_command[:] = payload
+        if self._await_release:
+            self._remote_command[ht.CMD_PRESSED] = 0.0
 
     def master_tick(self, tick: int, feedback: np.ndarray) -> np.ndarray:
         """The master's half of a tick: take the received ``feedback`` payload (the

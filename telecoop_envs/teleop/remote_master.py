@@ -7,7 +7,10 @@ measured wrench and its channel energies) goes back through it. The simulated ch
 delay, jitter and loss still apply on top, at the replica, in both directions. While the
 link is :attr:`~RemoteMaster.stale` (no valid packet for the link's watchdog time) the
 replica holds its set-point, with no feed-forward force, and says so in
-``info["master"]["link_stale"]``.
+``info["master"]["link_stale"]``. When another master process takes over
+(:attr:`~RemoteMaster.session` changes), the replica takes its grasp as released until it
+has seen it released: it follows a new master only after a fresh clutch press, never
+toward the new master's pose on its own.
 
 The link is the application's (``telecoop.link.LinkEndpoint`` over ZeroMQ); the library
 only names what it needs of one.
@@ -25,6 +28,12 @@ class RemoteMaster(Protocol):
     """What the replica needs of a link to a master process."""
 
     held: np.ndarray  # the newest valid command payload received
+
+    @property
+    def session(self) -> int:
+        """The master process's session the held payload is from: a new value means a new
+        master (a restarted process) has taken over."""
+        ...
 
     @property
     def stale(self) -> bool:

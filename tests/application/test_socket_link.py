@@ -95,7 +95,7 @@ def test_a_fuzzing_sender_never_moves_the_replica() -> None:
     from telecoop.link.packets import COMMAND, FEEDBACK, HEADER, encode
 
     port = free_port()
-    replica, master = endpoints(port)
+    replica, master = endpoints(port, replica={"watchdog_s": 30.0})  # the master's session stays the live one throughout
     fuzzer: Any = zmq.Context.instance().socket(zmq.PUSH)
     fuzzer.setsockopt(zmq.LINGER, 0)
     fuzzer.connect(f"tcp://127.0.0.1:{port}")
@@ -103,14 +103,16 @@ def test_a_fuzzing_sender_never_moves_the_replica() -> None:
     try:
         valid = np.linspace(-1.0, 1.0, COMMAND_SIZE)
         assert wait_for(lambda: delivered(master, replica, valid))
-        good = encode(COMMAND, 10**6, time.time(), valid + 1.0)
+        session = master.session_id  # the live master's: the fuzzer knows it, the worst case for the order check
+        good = encode(COMMAND, session, 10**6, time.time(), valid + 1.0)
         bad = [
             rng.bytes(int(rng.integers(0, 400))) for _ in range(30)
         ] + [
-            good[:-1], good + b"\0", b"XXXX" + good[4:], encode(FEEDBACK, 10**6, time.time(), valid + 1.0),
-            encode(COMMAND, 10**6, time.time(), np.zeros(COMMAND_SIZE + 1))[: HEADER.size + 8 * COMMAND_SIZE],
-            encode(COMMAND, 10**6, time.time(), np.full(COMMAND_SIZE, np.nan)),
-            encode(COMMAND, 1, time.time(), valid + 1.0),  # a replay of an old sequence number
+            good[:-1], good + b"\0", b"XXXX" + good[4:], encode(FEEDBACK, session, 10**6, time.time(), valid + 1.0),
+            encode(COMMAND, session, 10**6, time.time(), np.zeros(COMMAND_SIZE + 1))[: HEADER.size + 8 * COMMAND_SIZE],
+            encode(COMMAND, session, 10**6, time.time(), np.full(COMMAND_SIZE, np.nan)),
+            encode(COMMAND, session, 1, time.time(), valid + 1.0),  # a replay of an old sequence number
+            encode(COMMAND, session ^ 1, 2**64 - 1, time.time(), valid + 1.0),  # another session, the highest number
         ]  # fmt: skip
         before = dict(replica.reader.dropped)
         for message in bad:  # one at a time, each judged before the next (CONFLATE would merge a burst)
@@ -120,7 +122,7 @@ def test_a_fuzzing_sender_never_moves_the_replica() -> None:
         np.testing.assert_array_equal(replica.held, valid)
         dropped = sum(replica.reader.dropped.values()) - sum(before.values())
         assert dropped == len(bad), replica.reader.dropped
-        assert {"length", "magic", "kind", "size", "not_finite", "out_of_order"} <= set(replica.reader.dropped)
+        assert {"length", "magic", "kind", "size", "not_finite", "out_of_order", "other_session"} <= set(replica.reader.dropped)
         fuzzer.send(b"\0" * (1 << 20))  # over MAX_MESSAGE_BYTES: ZeroMQ drops the peer
         time.sleep(0.05)
         replica.poll()
@@ -464,3 +466,40 @@ def test_sigterm_ends_a_session_with_its_report_its_exit_code_and_its_recording(
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
     episode = next(iter(minari.load_dataset("telecoop/drillwood/interrupted-v0").iterate_episodes()))
     assert len(episode.actions) >= 200 and episode.truncations[-1] and not episode.truncations[:-1].any()
+
+
+def test_a_restarted_master_takes_over_at_once_and_a_forged_number_locks_no_one_out() -> None:
+    """Sessions, not bare sequence numbers: a packet of another session with the highest
+    sequence number is dropped while the master's session is live, and the master goes on;
+    a new master process (a new session, its numbers from 1) takes over as soon as the old
+    one has been quiet for the watchdog time (0.1 s), not after as long as the old one ran."""
+    import zmq
+
+    from telecoop.link import LinkEndpoint
+    from telecoop.link.packets import COMMAND, encode
+
+    port = free_port()
+    replica, master = endpoints(port)
+    forger: Any = zmq.Context.instance().socket(zmq.PUSH)
+    forger.setsockopt(zmq.LINGER, 0)
+    forger.connect(f"tcp://127.0.0.1:{port}")
+    try:
+        for _ in range(300):  # the first master runs for a while: 300 packets
+            master.send(np.full(COMMAND_SIZE, 1.0))
+            replica.poll()
+            time.sleep(0.001)
+        first = replica.session
+        forger.send(encode(COMMAND, first ^ 1, 2**64 - 1, time.time(), np.full(COMMAND_SIZE, 9.0)))
+        assert wait_for(lambda: (replica.poll(), replica.reader.dropped["other_session"] == 1)[1])
+        assert wait_for(lambda: delivered(master, replica, np.full(COMMAND_SIZE, 2.0)))  # not locked out
+        np.testing.assert_array_equal(replica.held, 2.0)
+        master.close()  # the master process ends; another starts
+        restarted = LinkEndpoint("master", port=port, command_size=COMMAND_SIZE, feedback_size=FEEDBACK_SIZE)
+        started = time.monotonic()
+        assert wait_for(lambda: delivered(restarted, replica, np.full(COMMAND_SIZE, 3.0)), timeout=5.0)
+        assert time.monotonic() - started < 1.0 and replica.session not in (0, first)
+        np.testing.assert_array_equal(replica.held, 3.0)
+        restarted.close()
+    finally:
+        forger.close(0)
+        replica.close()

@@ -36,6 +36,11 @@ class QueuedRemote:
     def __init__(self) -> None:
         self.held = np.zeros(ht.COMMAND_SIZE)
         self.queue: list[np.ndarray] = []
+        self.session_id = 1  # a new value: another master process took over
+
+    @property
+    def session(self) -> int:
+        return self.session_id
 
     @property
     def stale(self) -> bool:
@@ -86,10 +91,38 @@ def test_the_replica_never_follows_an_out_of_range_pose_with_the_clutch_on_and_c
         run.info = info  # type: ignore[attr-defined]
         return task.link.setpoint(0)[0].copy()
 
-    start = run([command(pressed=True)] * 10)  # clutched at the centre
+    start = run([command()] * 5 + [command(pressed=True)] * 10)  # released, then clutched at the centre
     held = run([command(pose=(1.0, 0, 0, 0, 0, 0), pressed=True)] * 200 + [command(pose=(0.2, 0, 0, 0, 0, 0), pressed=True)] * 200)
     np.testing.assert_allclose(held, start, atol=1e-9)  # 400 commands dropped: the replica held
     assert run.info["master"]["link_out_of_range"] == 400 and not run.info["diverged"]  # type: ignore[attr-defined]
     moved = run([command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])  # in range: followed
     assert np.linalg.norm(moved - start) > 0.03  # m: the 2 cm master move, scaled (x3)
+    env.close()
+
+
+def test_a_new_master_moves_the_replica_only_after_a_fresh_clutch_press() -> None:
+    """A restarted master process (a new session) that arrives with its clutch held and
+    its handle 2 cm off does not pull the replica toward its pose; released and pressed
+    again, it drives the replica."""
+    remote = QueuedRemote()
+    env = gym.make("TeleCoop/DrillWood-v1", action_mode="haptic", frame_skip=10, haptic_config=HapticConfig(remote=remote))
+    task = unwrap(env, TeleCoopEnv)
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape or ())
+
+    def run(payloads: list[np.ndarray]) -> np.ndarray:
+        remote.queue.extend(payloads)
+        while remote.queue:
+            env.step(action)
+        for _ in range(30):
+            env.step(action)
+        return task.link.setpoint(0)[0].copy()
+
+    start = run([command()] * 5 + [command(pressed=True)] * 10)
+    remote.session_id = 2  # the master process restarts, its person holding the clutch, the handle moved
+    held = run([command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])
+    np.testing.assert_allclose(held, start, atol=1e-9)
+    released = [command(pose=(0.02 - 0.02 * k / 20, 0, 0, 0, 0, 0)) for k in range(21)]  # the handle taken back, clutch off
+    moved = run(released + [command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])
+    assert np.linalg.norm(moved - start) > 0.03  # m: the fresh press, then the 2 cm move (x3)
     env.close()
