@@ -33,10 +33,11 @@ import numpy as np
 from controllers.so3 import rotvec_to_matrix
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.view import operator_view
-from telecoop.devices import make_device
+from telecoop.devices import key_help, make_device
 from telecoop_envs.core.scene import ARM_NAMES
 from telecoop_envs.tasks.drilling import DrillingFacts
 from telecoop_envs.teleop.haptic_coupling import FEEDBACK_SIZE, HAPTIC_ARM_ACTION_SIZE, HapticConfig
+from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 TICK_S = 0.001  # the simulation's tick: the rate a device is read at
 STATUS_PERIOD_S = 1.0  # s of simulated time between status lines
@@ -125,6 +126,21 @@ def _sigterm_interrupts() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+LIMIT_TOLERANCE = 1e-3  # m: a set-point this close to its box's face cannot move further out
+
+
+def directions_at_limit(setpoint: np.ndarray, workspace: WorkspaceBounds) -> list[str]:
+    """The world directions (``+x``...) in which ``setpoint`` sits at its box's face, so a
+    command that way moves nothing until it has moved away."""
+    low, high = np.asarray(workspace.low), np.asarray(workspace.high)
+    return [
+        f"{sign}{axis}"
+        for i, axis in enumerate("xyz")
+        for sign, at in (("-", setpoint[i] - low[i]), ("+", high[i] - setpoint[i]))
+        if at < LIMIT_TOLERANCE
+    ]
 
 
 def _margins(info: dict[str, Any]) -> tuple[float, float]:
@@ -243,8 +259,17 @@ def run_teleop(
         observation, info = env.reset(seed=seed)
         if recorder is not None:
             recorder.reset(seed, observation, info)
-        layout = operator_view(env).observation_layout
+        view = operator_view(env)
+        layout = view.observation_layout
         start_setpoint = layout.get(observation, f"{arm}/setpoint_pos").copy()
+        assert view.haptic is not None
+        at_limit = directions_at_limit(start_setpoint, view.haptic.setpoint_workspace)
+        if at_limit:
+            status(
+                f"the {arm} set-point starts at its box's limit toward {', '.join(at_limit)}: those moves do nothing until it moves away"
+            )
+        if device is not None and key_help(device):
+            status(f"{device} keys:\n{key_help(device)}")
         if hasattr(other, "reset"):
             other.reset()
         if endpoint is not None:
@@ -262,14 +287,16 @@ def run_teleop(
                     if recorder is not None:  # the person's arm as the simulated hand would drive it
                         recorder.step(_with_master_action(action, info), observation, float(reward), terminated, truncated, info)
                     done_steps = k + 1
+                    if k == 0:  # the wall clock starts after the first step: its start-up is not lag
+                        start = time.perf_counter() - dt
                     margins = _margins(info)
                     lowest = (min(lowest[0], margins[0]), min(lowest[1], margins[1]))
-                    lag = time.perf_counter() - (start + done_steps * dt)
+                    lag = 0.0 if k == 0 else time.perf_counter() - (start + done_steps * dt)
                     if lag > 0.0:
                         late, largest_lag = late + 1, max(largest_lag, lag)
                     else:
                         time.sleep(-lag)
-                    if done_steps % max(1, round(STATUS_PERIOD_S / dt)) == 0:
+                    if k == 0 or done_steps % max(1, round(STATUS_PERIOD_S / dt)) == 0:  # from the first step on
                         master = info["master"]
                         status(
                             f"t {done_steps * dt:6.1f} s  delay: command {1e3 * master['command_age_s']:4.0f} ms, "

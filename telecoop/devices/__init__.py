@@ -22,6 +22,7 @@ clear error naming the extra to install or what to check.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from typing import Any
 
@@ -42,6 +43,16 @@ DEVICES: dict[str, Callable[..., Any]] = {
 }
 
 
+def key_help(name: str) -> str | None:
+    """The key table of device ``name`` (the rows between the borders of the table in its
+    module's docstring: the keyboard's and the mouse's), or None for a device without one."""
+    if name not in DEVICES:
+        raise ValueError(f"unknown device {name!r}; choose one of {sorted(DEVICES)}")
+    lines = (inspect.getdoc(inspect.getmodule(DEVICES[name])) or "").splitlines()
+    borders = [i for i, line in enumerate(lines) if line.startswith("==")]
+    return "\n".join(lines[borders[0] + 1 : borders[1]]) if len(borders) >= 2 else None
+
+
 def make_device(name: str, **kwargs: Any) -> Any:
     """The device called ``name`` (of :data:`DEVICES`), made with ``kwargs`` and connected."""
     if name not in DEVICES:
@@ -59,5 +70,6 @@ __all__ = [
     "MouseDevice",
     "ScriptedDevice",
     "SpaceMouseDevice",
+    "key_help",
     "make_device",
 ]

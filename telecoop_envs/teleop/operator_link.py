@@ -179,6 +179,7 @@ class OperatorLink:
                 position_scale=self.haptic.config.mapping.position_scale,
                 device_workspace=self.haptic.config.device.workspace_box,
                 hand_reach=self.haptic.hand_reach[:3],
+                setpoint_workspace=self.haptic.workspace,
             )
         return OperatorView(
             observation_layout=observation_layout,

@@ -17,7 +17,7 @@ import numpy as np
 
 from telecoop_envs.core.observations import Observation, ObservationLayout
 from telecoop_envs.teleop.channel import ChannelConfig
-from telecoop_envs.teleop.via_point_actions import ViaPointActionMap
+from telecoop_envs.teleop.via_point_actions import ViaPointActionMap, WorkspaceBounds
 
 
 @dataclass(frozen=True)
@@ -30,12 +30,14 @@ class HapticView:
             pressed.
         device_workspace: half-extents of the box around the master's workspace, m.
         hand_reach: the hand target per unit of the translational action (3), m.
+        setpoint_workspace: the box the driven arm's set-point is kept in (world frame, m).
     """
 
     arm_index: int
     position_scale: float
     device_workspace: np.ndarray
     hand_reach: np.ndarray
+    setpoint_workspace: WorkspaceBounds
 
 
 @dataclass(frozen=True)

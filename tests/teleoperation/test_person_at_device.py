@@ -343,3 +343,47 @@ def test_the_other_arm_holds_its_set_point_in_any_task(env_id: str) -> None:
     env.close()
     held = env.unwrapped.workspaces[1].clip(start)  # type: ignore[attr-defined]
     np.testing.assert_allclose(layout.get(observation, "right/setpoint_pos"), held, atol=1e-6)
+
+
+def test_a_haply_with_turned_axes_renders_the_force_through_the_inverse_of_its_permutation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With a cyclic signed permutation (its own inverse it is not) the handle's motion
+    along the device's x reads as the master's y, and a master-frame force goes out in
+    the device's frame: the power the device renders is the power the master asked for."""
+    import types
+
+    api = types.ModuleType("HaplyHardwareAPI")
+    made: list[FakeInverse3] = []
+    api.detect_inverse3s = lambda: ["/dev/ttyACM0"]  # type: ignore[attr-defined]
+    api.SerialStream = lambda port: port  # type: ignore[attr-defined]
+
+    def inverse3(stream: object) -> FakeInverse3:
+        made.append(FakeInverse3(stream))
+        return made[-1]
+
+    api.Inverse3 = inverse3  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "HaplyHardwareAPI", api)
+    axes = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # device x -> master y, y -> -z, z -> x
+    device = make_device("haply", axes=axes)
+    force = np.array([1.0, -2.0, 3.0])  # N, the master's frame
+    device.send_feedback(np.concatenate([force, np.zeros(3)]))
+    reading = device.read()
+    np.testing.assert_allclose(reading.pose[:3], [0.0, 0.01, 0.0], atol=1e-12)  # 1 cm along the device's x
+    sent = np.array(made[0].sent[-1])
+    np.testing.assert_allclose(sent, [-2.0, -3.0, 1.0])  # axes.T @ force, not axes @ force ([3, 1, 2])
+    device_velocity = np.array([0.05, 0.0, 0.0])
+    assert float(sent @ device_velocity) == pytest.approx(float(force @ reading.velocity[:3]))
+
+
+def test_a_session_says_where_its_set_point_is_at_a_limit_and_shows_the_keys_from_the_start() -> None:
+    """DrillWood's left set-point starts on its box's -x, +y and +z faces (measured: 3 of 6
+    keyboard directions did nothing, with no word why): the session says so, lists the
+    keyboard's keys, and reports status from its first step, its start-up not counted as lag."""
+    from telecoop.teleop import directions_at_limit, run_teleop
+    from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
+
+    lines: list[str] = []
+    report = run_teleop("TeleCoop/DrillWood-v1", device="keyboard", viewer=False, seconds=0.05, status=lines.append)
+    assert "toward -x, +y, +z" in lines[0] and "Page Up / Page Down" in lines[1] and lines[2].startswith("t    0.0 s")
+    assert "behind" not in lines[2] and report.exit_code == 0
+    box = WorkspaceBounds(low=(0.0, 0.0, 0.0), high=(1.0, 1.0, 1.0))
+    assert directions_at_limit(np.array([0.5, 0.0005, 1.0]), box) == ["-y", "+z"]
