@@ -6,6 +6,7 @@ the scripted device stands behind the same protocol."""
 from __future__ import annotations
 
 import importlib.util
+import pathlib
 import shutil
 import subprocess
 import sys
@@ -387,3 +388,38 @@ def test_a_session_says_where_its_set_point_is_at_a_limit_and_shows_the_keys_fro
     assert "behind" not in lines[2] and report.exit_code == 0
     box = WorkspaceBounds(low=(0.0, 0.0, 0.0), high=(1.0, 1.0, 1.0))
     assert directions_at_limit(np.array([0.5, 0.0005, 1.0]), box) == ["-y", "+z"]
+
+
+@pytest.mark.slow
+def test_a_divergence_in_a_recorded_session_ends_it_with_its_report_and_keeps_every_step(
+    tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A session whose simulation diverges (here the detector reports one on its 20th
+    call, the 19th step) ends with its report, exit code 2 and the recording of every step, the diverged
+    one flagged; before 0.22.0 it ended in ``KeyError: 'master'`` and lost the recording."""
+    pytest.importorskip("minari")
+    import minari
+
+    from telecoop.teleop import run_teleop
+    from telecoop_envs.core.divergence import DivergenceDetector
+
+    calls = {"n": 0}
+
+    def diverges_at_the_20th_step(self: DivergenceDetector) -> str | None:
+        calls["n"] += 1
+        return "forced: a joint too fast at t = 0.200 s" if calls["n"] == 20 else None
+
+    monkeypatch.setattr(DivergenceDetector, "reason", diverges_at_the_20th_step)
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
+    report = run_teleop(
+        "TeleCoop/DrillWood-v1",
+        device="scripted",
+        viewer=False,
+        seconds=1.0,
+        dataset="telecoop/drillwood/diverged-v0",
+        status=lambda _: None,
+    )
+    assert report.exit_code == 2 and report.outcome.startswith("diverged: forced") and report.steps == 19
+    episode = next(iter(minari.load_dataset("telecoop/drillwood/diverged-v0").iterate_episodes()))
+    assert len(episode.actions) == 19 and episode.truncations[-1] and episode.infos["diverged"][-1].all()
+    assert not episode.infos["diverged"][:-1].any()
