@@ -278,9 +278,10 @@ def teleop(
     """A person at DEVICE (or a master process across --link) drives one arm of ENV_ID in
     haptic mode, paced to the wall clock (telecoop.teleop; keys for the keyboard device:
     telecoop.devices.keyboard; for the mouse: telecoop.devices.mouse). Ctrl-C or SIGTERM
-    ends the session as its time does: the report, and the recording (its last step
-    marked truncated). Exit code: 0 (time up, the episode over), 1 (an error before the
-    session ran), 2 (the simulation diverged), 130 (interrupted)."""
+    ends the session as its time does, and so does closing the viewer's window: the
+    report, and the recording (its last step marked truncated when interrupted). Exit
+    code: 0 (time up, the episode over, the viewer closed), 1 (an error before the session
+    ran), 2 (the simulation diverged), 130 (interrupted)."""
     from telecoop.teleop import run_teleop
 
     if device is None and link is None:

@@ -96,8 +96,9 @@ class TeleopReport:
 
     @property
     def exit_code(self) -> int:
-        """The session's exit code (:data:`EXIT_CODES`): 0 when it ran its time or its
-        episode ended, 2 on a divergence, 130 when it was interrupted (Ctrl-C, SIGTERM)."""
+        """The session's exit code (:data:`EXIT_CODES`): 0 when it ran its time, its
+        episode ended or the person closed the viewer, 2 on a divergence, 130 when it was
+        interrupted (Ctrl-C, SIGTERM)."""
         return EXIT_CODES.get(self.outcome.split(":")[0], 0)
 
     def summary(self) -> str:
@@ -305,6 +306,11 @@ def run_teleop(
                             + (f"  link {1e3 * endpoint.age_s:.1f} ms{' STALE' if endpoint.stale else ''}" if endpoint is not None else "")
                             + (f"  behind by {1e3 * lag:.0f} ms" if lag > 0.0 else "")
                         )
+                    if env.unwrapped.viewer_closed:  # type: ignore[attr-defined]
+                        outcome = "viewer closed"
+                        if recorder is not None:
+                            recorder.truncate()
+                        break
                     if terminated or truncated:
                         outcome = (
                             f"diverged: {info['failure']}"

@@ -882,6 +882,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         it needs a display); None without a render mode."""
         return None if self._renderer is None else self._renderer.render()
 
+    @property
+    def viewer_closed(self) -> bool:
+        """``render_mode="human"``: whether the person has closed the viewer's window (False
+        before it opens, and in every other mode)."""
+        return self._renderer is not None and self._renderer.viewer_closed
+
     def coworker_visuals(self) -> list[CoworkerVisual]:
         """Hook: what a rendered frame shows of the task's co-workers (none by default)."""
         return []

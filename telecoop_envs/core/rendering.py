@@ -219,6 +219,12 @@ class SceneRenderer:
                 self._draw_extras(self._viewer.user_scn)
         self._viewer.sync()
 
+    @property
+    def viewer_closed(self) -> bool:
+        """Whether MuJoCo's viewer was opened (``human`` mode) and its window has since been
+        closed by the person."""
+        return self._viewer is not None and not self._viewer.is_running()
+
     def close(self) -> None:
         """Free the GL context or close the viewer (safe to call twice)."""
         if self._renderer is not None:

@@ -423,3 +423,20 @@ def test_a_divergence_in_a_recorded_session_ends_it_with_its_report_and_keeps_ev
     episode = next(iter(minari.load_dataset("telecoop/drillwood/diverged-v0").iterate_episodes()))
     assert len(episode.actions) == 19 and episode.truncations[-1] and episode.infos["diverged"][-1].all()
     assert not episode.infos["diverged"][:-1].any()
+
+
+def test_closing_the_viewer_ends_the_session_with_its_report(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The person closes the viewer's window (here the env reports it at the 10th step):
+    the session ends there, with its report and exit code 0."""
+    from telecoop.teleop import run_teleop
+    from telecoop_envs.env import TeleCoopEnv
+
+    steps = {"n": 0}
+
+    def closed_at_the_10th_step(self: TeleCoopEnv) -> bool:
+        steps["n"] += 1
+        return steps["n"] >= 10
+
+    monkeypatch.setattr(TeleCoopEnv, "viewer_closed", property(closed_at_the_10th_step))
+    report = run_teleop("TeleCoop/DrillWood-v1", device="scripted", viewer=False, seconds=1.0, status=lambda _: None)
+    assert (report.outcome, report.steps, report.exit_code) == ("viewer closed", 10, 0)
