@@ -7,7 +7,9 @@
 - vectorised env: steps per second (summed over the envs) of SB3's ``SubprocVecEnv``
   (one worker process per env) and of the threaded vector env
   (``learned_operators.threaded_vec_env.ThreadedVecEnv``: the envs in threads of this
-  process, as many threads as cores) with 1, 2, 4 and 8 envs, random actions;
+  process, as many threads as cores) and of Ray actors
+  (``learned_operators.ray_vec_env.RayVecEnv``: one actor per env on a local Ray) with 1,
+  2, 4 and 8 envs, random actions;
 - training: env steps per second of PPO ``learn()`` (the suite's ViaPointReach
   hyperparameters: VecNormalize, 512 steps per env per rollout, 10 epochs) with 1, 2
   and 4 envs on either vector env, the updates included;
@@ -34,7 +36,7 @@ from run_tools.parallel import Parallelism, map_cells
 from run_tools.results_file import write_json
 
 ENV_ID = "TeleCoop/ViaPointReach-v0"
-VECTOR_ENVS = ("subproc", "threaded")  # learned_operators.training_envs.VEC_ENVS
+VECTOR_ENVS = ("subproc", "threaded", "ray")  # learned_operators.training_envs.VEC_ENVS
 
 
 def single_env_rate(steps: int) -> float:

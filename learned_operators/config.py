@@ -16,7 +16,7 @@ from scripted_operators.registry import OPERATORS_BY_NAME
 from telecoop_envs.threaded_vector_env import threads_pay_off
 
 ALGORITHMS = ("ppo", "sac")
-VEC_ENV_NAMES = ("auto", "subproc", "threaded")  # how several training envs run (learned_operators.training_envs.VEC_ENVS)
+VEC_ENV_NAMES = ("auto", "subproc", "threaded", "ray")  # how several training envs run (learned_operators.training_envs.VEC_ENVS)
 HYPERPARAMS_FILE = pathlib.Path(__file__).with_name("hyperparams.toml")
 # the hyperparameter keys the runner itself reads (the others go to the algorithm)
 RUN_KEYS = (
@@ -133,7 +133,9 @@ class TrainConfig:
         hyperparams: the algorithm's constructor kwargs plus the runner's keys (defaults
             from ``hyperparams.toml``): ``n_envs``, ``vec_env`` (how several envs run:
             "threaded", threads of this process, :mod:`learned_operators.threaded_vec_env`;
-            "subproc", SB3's ``SubprocVecEnv``, one process each; "auto", the default:
+            "subproc", SB3's ``SubprocVecEnv``, one process each; "ray", a Ray actor each,
+            on a local Ray or the cluster ``RAY_ADDRESS`` names
+            (:mod:`learned_operators.ray_vec_env`); "auto", the default:
             threads in the via-point modes, processes in the haptic and shared modes
             (:func:`telecoop_envs.threaded_vector_env.threads_pay_off`); the same
             results either way), ``n_timesteps``, ``normalize``, and what

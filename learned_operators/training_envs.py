@@ -47,8 +47,14 @@ def _threaded_vec_env() -> type:
     return ThreadedVecEnv
 
 
+def _ray_vec_env() -> type:
+    from learned_operators.ray_vec_env import RayVecEnv
+
+    return RayVecEnv
+
+
 # the config's vec_env -> its SB3 VecEnv class (imported when asked for: SB3 is the train extra's)
-VEC_ENVS: dict[str, Callable[[], type]] = {"subproc": _subproc_vec_env, "threaded": _threaded_vec_env}
+VEC_ENVS: dict[str, Callable[[], type]] = {"subproc": _subproc_vec_env, "threaded": _threaded_vec_env, "ray": _ray_vec_env}
 
 
 def vectorised_envs(config: TrainConfig, gamma: float) -> Any:

@@ -175,11 +175,11 @@ def speed_tables(record: dict[str, Any]) -> Sequence[Table]:
 
 @_simple("Throughput (env steps per second)")
 def throughput_tables(record: dict[str, Any]) -> Sequence[Table]:
-    kinds = [("subproc", "SubprocVecEnv"), ("threaded", "threaded vector env")]
     if "vector_env_steps_per_s" in record:  # older files: SubprocVecEnv only
         record = {**record, "subproc_vector_env_steps_per_s": record["vector_env_steps_per_s"],
                   "subproc_training_steps_per_s": record["training_steps_per_s"]}  # fmt: skip
-        kinds = kinds[:1]
+    labels = [("subproc", "SubprocVecEnv"), ("threaded", "threaded vector env"), ("ray", "Ray actors")]
+    kinds = [(kind, label) for kind, label in labels if f"{kind}_vector_env_steps_per_s" in record]  # those the file measured
     envs = list(record["subproc_vector_env_steps_per_s"])
     rows = [["one env, this process", fmt(record["single_env_steps_per_s"], 0), *[""] * (len(envs) - 1)]]
     for kind, label in kinds:

@@ -122,3 +122,23 @@ def test_a_run_on_threaded_envs_gives_the_checkpoint_of_subprocess_envs(tmp_path
     assert auto.vec_env == "subproc" and TrainConfig("TeleCoop/DrillWood-v0", "ppo", {}, TINY).vec_env == "threaded"
     with pytest.raises(ValueError, match="unknown vec_env 'gpu'"):
         TrainConfig("TeleCoop/DrillWood-v0", "ppo", {}, {**TINY, "vec_env": "gpu"})
+
+
+@pytest.mark.slow
+@pytest.mark.training
+def test_a_run_on_ray_actors_gives_the_checkpoint_of_subprocess_envs(tmp_path: pathlib.Path) -> None:
+    """``vec_env="ray"``: each training env in a Ray actor (here a local Ray of 2 CPUs,
+    started for the run and shut down with it) gives the run on ``SubprocVecEnv`` to the bit."""
+    pytest.importorskip("ray")
+    import ray
+
+    from learned_operators.train import train
+
+    runs = {}
+    for vec_env in ("ray", "subproc"):
+        hyperparams = {**TINY, "n_envs": 2, "vec_env": vec_env}
+        config = TrainConfig("TeleCoop/ViaPointReach-v0", "ppo", {"max_episode_steps": 10}, hyperparams, eval_freq=1000, eval_episodes=1)
+        runs[vec_env] = parameters(train(config, tmp_path / vec_env, progress=False))
+        assert not ray.is_initialized()
+    for a, b in zip(runs["ray"], runs["subproc"], strict=True):
+        np.testing.assert_array_equal(a, b)
