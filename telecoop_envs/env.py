@@ -31,10 +31,11 @@ models) are built by the task after ``super().__init__()`` and registered with
 
 The step's contract: the step-end flange wrench (:meth:`TeleCoopEnv.step_wrench`, what the
 observation, reward and info read) is measured once, right after the physics and before
-``after_step`` and every readout, so they may run in any order; ``info`` has the same keys on every
-step (``diverged`` and ``failure`` included; on a diverged step every float in it but the
-time is NaN, its reward terms too, and ``is_success`` is False); and ``render_mode="human"`` shows each
-step in the viewer from ``step`` and ``reset`` (Gymnasium's convention).
+``after_step`` and every readout, so they may run in any order; ``info`` has the same keys
+on every step (``diverged`` and ``failure`` included; on a diverged step every float in it
+but the time is NaN, its reward terms too, and ``is_success`` is False); and
+``render_mode="human"`` shows each step in the viewer from ``step`` and ``reset``
+(Gymnasium's convention).
 """
 
 from __future__ import annotations
@@ -462,6 +463,12 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         terms = {**terms, "reward_success": success}
         return sum(terms.values()), terms
 
+    def _restart_progress(self) -> None:
+        """The stage potentials of the state just set (a reset, ``set_state``): the next
+        step's progress counts from here."""
+        self._potentials = {}
+        self._update_progress()
+
     def _update_progress(self) -> None:
         """The stage potentials now, and their change since the last reset or step."""
         potentials = self.stage_potentials()
@@ -554,8 +561,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         self._failed = False
         self._measure_step_wrench()
         observation = self._observation()
-        self._potentials = {}
-        self._update_progress()
+        self._restart_progress()
         info = self._info()
         self._render_for_human()
         return observation, info
@@ -581,8 +587,7 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
         if task_state is not None:
             self.set_task_state(task_state)
         self._reset_link()
-        self._potentials = {}  # the next step's progress counts from this state
-        self._update_progress()
+        self._restart_progress()
 
     def operator_view(self) -> OperatorView:
         """What an operator may know about this env besides its observations."""

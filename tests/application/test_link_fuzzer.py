@@ -6,30 +6,17 @@ reported as it must be."""
 from __future__ import annotations
 
 import importlib.util
-import socket
 import time
 from typing import Any
 
 import numpy as np
 import pytest
+from loopback import free_port
 
 pytestmark = [
     pytest.mark.network,
     pytest.mark.skipif(importlib.util.find_spec("zmq") is None, reason="the teleop extra (pyzmq) is not installed"),
 ]
-
-
-def _free_port() -> int:
-    for _ in range(50):
-        with socket.socket() as a, socket.socket() as b:
-            a.bind(("127.0.0.1", 0))
-            port = a.getsockname()[1]
-            try:
-                b.bind(("127.0.0.1", port + 1))
-            except OSError:
-                continue
-            return int(port)
-    raise RuntimeError("no free pair of ports")
 
 
 def test_a_replay_with_the_same_sequence_and_one_nan_among_finite_values_are_dropped() -> None:
@@ -49,7 +36,7 @@ def test_a_replay_with_the_same_sequence_and_one_nan_among_finite_values_are_dro
 def test_a_link_that_never_received_a_packet_is_stale_from_the_start() -> None:
     from telecoop.link import LinkEndpoint
 
-    replica = LinkEndpoint("replica", port=_free_port(), command_size=3, feedback_size=2)
+    replica = LinkEndpoint("replica", port=free_port(), command_size=3, feedback_size=2)
     try:
         assert replica.stale and replica.received == 0 and replica.session == 0
     finally:
@@ -74,7 +61,7 @@ def test_a_seeded_fuzzer_never_moves_the_replica_beyond_what_the_real_master_com
     from telecoop_envs.teleop.haptic_coupling import HapticConfig
 
     rng = np.random.default_rng(0)
-    port = _free_port()
+    port = free_port()
     link = LinkEndpoint("replica", port=port, command_size=ht.COMMAND_SIZE, feedback_size=ht.FEEDBACK_SIZE, watchdog_s=60.0)
     env = gym.make("TeleCoop/DrillWood-v1", action_mode="haptic", frame_skip=10, haptic_config=HapticConfig(remote=link))
     task = unwrap(env, TeleCoopEnv)

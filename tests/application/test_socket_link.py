@@ -9,7 +9,6 @@ import importlib.util
 import os
 import pathlib
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -18,6 +17,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from loopback import free_port
 
 pytestmark = [
     pytest.mark.network,
@@ -25,20 +25,6 @@ pytestmark = [
 ]
 
 COMMAND_SIZE, FEEDBACK_SIZE = 14, 6
-
-
-def free_port() -> int:
-    """An even free port whose successor is free too (the link uses port and port + 1)."""
-    for _ in range(50):
-        with socket.socket() as a, socket.socket() as b:
-            a.bind(("127.0.0.1", 0))
-            port = a.getsockname()[1]
-            try:
-                b.bind(("127.0.0.1", port + 1))
-            except OSError:
-                continue
-            return int(port)
-    raise RuntimeError("no free pair of ports")
 
 
 def wait_for(condition: Callable[[], Any], timeout: float = 5.0) -> bool:

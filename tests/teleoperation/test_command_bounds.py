@@ -6,6 +6,8 @@ range (issue 41: a 0.2 m pose had driven the tool at 1.06 m/s, a 1.0 m pose dive
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -75,54 +77,49 @@ def test_each_out_of_range_value_is_named(payload: np.ndarray, reason: str) -> N
     assert bounds.violation(grasp) == "grasp"
 
 
+class RemoteSession:
+    """A haptic DrillWood driven by a :class:`QueuedRemote`: each :meth:`run` plays its
+    commands (one per tick), then 0.3 s more so the set-point settles on what was accepted."""
+
+    def __init__(self) -> None:
+        self.remote = QueuedRemote()
+        self.env = gym.make("TeleCoop/DrillWood-v1", action_mode="haptic", frame_skip=10, haptic_config=HapticConfig(remote=self.remote))
+        self.task = unwrap(self.env, TeleCoopEnv)
+        self.env.reset(seed=0)
+        self.action = np.zeros(self.env.action_space.shape or ())
+        self.info: dict[str, Any] = {}
+
+    def run(self, payloads: list[np.ndarray]) -> np.ndarray:
+        """The driven arm's set-point (m, world) after ``payloads``."""
+        self.remote.queue.extend(payloads)
+        while self.remote.queue:
+            self.env.step(self.action)
+        for _ in range(30):
+            _, _, _, _, self.info = self.env.step(self.action)
+        return self.task.link.setpoint(0)[0].copy()
+
+
 def test_the_replica_never_follows_an_out_of_range_pose_with_the_clutch_on_and_counts_it() -> None:
-    remote = QueuedRemote()
-    env = gym.make("TeleCoop/DrillWood-v1", action_mode="haptic", frame_skip=10, haptic_config=HapticConfig(remote=remote))
-    task = unwrap(env, TeleCoopEnv)
-    env.reset(seed=0)
-    action = np.zeros(env.action_space.shape or ())
-
-    def run(payloads: list[np.ndarray]) -> np.ndarray:
-        remote.queue.extend(payloads)
-        while remote.queue:
-            env.step(action)
-        for _ in range(30):  # 0.3 s more: the set-point settles on what was accepted
-            _, _, _, _, info = env.step(action)
-        run.info = info  # type: ignore[attr-defined]
-        return task.link.setpoint(0)[0].copy()
-
-    start = run([command()] * 5 + [command(pressed=True)] * 10)  # released, then clutched at the centre
-    held = run([command(pose=(1.0, 0, 0, 0, 0, 0), pressed=True)] * 200 + [command(pose=(0.2, 0, 0, 0, 0, 0), pressed=True)] * 200)
+    session = RemoteSession()
+    start = session.run([command()] * 5 + [command(pressed=True)] * 10)  # released, then clutched at the centre
+    held = session.run([command(pose=(1.0, 0, 0, 0, 0, 0), pressed=True)] * 200 + [command(pose=(0.2, 0, 0, 0, 0, 0), pressed=True)] * 200)
     np.testing.assert_allclose(held, start, atol=1e-9)  # 400 commands dropped: the replica held
-    assert run.info["master"]["link_out_of_range"] == 400 and not run.info["diverged"]  # type: ignore[attr-defined]
-    moved = run([command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])  # in range: followed
+    assert session.info["master"]["link_out_of_range"] == 400 and not session.info["diverged"]
+    moved = session.run([command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])  # in range: followed
     assert np.linalg.norm(moved - start) > 0.03  # m: the 2 cm master move, scaled (x3)
-    env.close()
+    session.env.close()
 
 
 def test_a_new_master_moves_the_replica_only_after_a_fresh_clutch_press() -> None:
     """A restarted master process (a new session) that arrives with its clutch held and
     its handle 2 cm off does not pull the replica toward its pose; released and pressed
     again, it drives the replica."""
-    remote = QueuedRemote()
-    env = gym.make("TeleCoop/DrillWood-v1", action_mode="haptic", frame_skip=10, haptic_config=HapticConfig(remote=remote))
-    task = unwrap(env, TeleCoopEnv)
-    env.reset(seed=0)
-    action = np.zeros(env.action_space.shape or ())
-
-    def run(payloads: list[np.ndarray]) -> np.ndarray:
-        remote.queue.extend(payloads)
-        while remote.queue:
-            env.step(action)
-        for _ in range(30):
-            env.step(action)
-        return task.link.setpoint(0)[0].copy()
-
-    start = run([command()] * 5 + [command(pressed=True)] * 10)
-    remote.session_id = 2  # the master process restarts, its person holding the clutch, the handle moved
-    held = run([command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])
+    session = RemoteSession()
+    start = session.run([command()] * 5 + [command(pressed=True)] * 10)
+    session.remote.session_id = 2  # the master process restarts, its person holding the clutch, the handle moved
+    held = session.run([command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])
     np.testing.assert_allclose(held, start, atol=1e-9)
     released = [command(pose=(0.02 - 0.02 * k / 20, 0, 0, 0, 0, 0)) for k in range(21)]  # the handle taken back, clutch off
-    moved = run(released + [command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])
+    moved = session.run(released + [command(pose=(0.02 * k / 100, 0, 0, 0, 0, 0), pressed=True) for k in range(101)])
     assert np.linalg.norm(moved - start) > 0.03  # m: the fresh press, then the 2 cm move (x3)
-    env.close()
+    session.env.close()

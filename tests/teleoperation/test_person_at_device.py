@@ -301,7 +301,8 @@ class FakeInverse3:
         return [x, -0.15, 0.2], [0.05, 0.0, 0.0]
 
 
-def test_the_haply_driver_reads_relative_to_connect_and_sends_the_force(monkeypatch: pytest.MonkeyPatch) -> None:
+def _with_fake_haply_sdk(monkeypatch: pytest.MonkeyPatch) -> list[FakeInverse3]:
+    """Haply's API as a stand-in module; returns the list the devices it opens go into."""
     import types
 
     api = types.ModuleType("HaplyHardwareAPI")
@@ -315,6 +316,11 @@ def test_the_haply_driver_reads_relative_to_connect_and_sends_the_force(monkeypa
 
     api.Inverse3 = inverse3  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "HaplyHardwareAPI", api)
+    return made
+
+
+def test_the_haply_driver_reads_relative_to_connect_and_sends_the_force(monkeypatch: pytest.MonkeyPatch) -> None:
+    made = _with_fake_haply_sdk(monkeypatch)
     device = make_device("haply")
     device.send_feedback(np.array([1.0, -2.0, 3.0, 0.5, 0.5, 0.5]))
     reading = device.read()
@@ -350,19 +356,7 @@ def test_a_haply_with_turned_axes_renders_the_force_through_the_inverse_of_its_p
     """With a cyclic signed permutation (its own inverse it is not) the handle's motion
     along the device's x reads as the master's y, and a master-frame force goes out in
     the device's frame: the power the device renders is the power the master asked for."""
-    import types
-
-    api = types.ModuleType("HaplyHardwareAPI")
-    made: list[FakeInverse3] = []
-    api.detect_inverse3s = lambda: ["/dev/ttyACM0"]  # type: ignore[attr-defined]
-    api.SerialStream = lambda port: port  # type: ignore[attr-defined]
-
-    def inverse3(stream: object) -> FakeInverse3:
-        made.append(FakeInverse3(stream))
-        return made[-1]
-
-    api.Inverse3 = inverse3  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "HaplyHardwareAPI", api)
+    made = _with_fake_haply_sdk(monkeypatch)
     axes = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # device x -> master y, y -> -z, z -> x
     device = make_device("haply", axes=axes)
     force = np.array([1.0, -2.0, 3.0])  # N, the master's frame
