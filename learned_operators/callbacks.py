@@ -1,5 +1,6 @@
 """What runs inside a training run's learning loop (SB3 callbacks): the seeded evaluation
-that keeps the best checkpoint, and PPO's annealed exploration noise."""
+that keeps the best checkpoint, the log of how safely the training episodes went, and
+PPO's annealed exploration noise."""
 
 from __future__ import annotations
 
@@ -92,3 +93,54 @@ def annealed_exploration(schedule: tuple[float, float], total: int) -> Any:
             return True
 
     return AnnealedExploration()
+
+
+ARMS = ("left", "right")
+SAFETY_LOG_EVERY = 50  # training episodes between rewrites of the safety log, so a cut-off run keeps most of it
+
+
+def peak_arm_force(info: dict[str, Any], key: str) -> float:
+    """The larger arm's force magnitude (N) of the wrench ``info[arm][key]`` (its first three
+    components, world frame), non-finite values (a diverged step) left out; 0 when no arm has it."""
+    forces = [float(np.linalg.norm(info[arm][key][:3])) for arm in ARMS if isinstance(info.get(arm), dict) and key in info[arm]]
+    finite = [f for f in forces if np.isfinite(f)]
+    return max(finite, default=0.0)
+
+
+def training_safety(out: pathlib.Path) -> Any:
+    """A callback that books every training episode as it ends: the env steps so far, whether
+    it diverged (``info["failure"]`` and ``info["diverged"]``) and its peak forces (N) over
+    both arms, the flange's measured force (``flange_wrench``) and the controller's commanded
+    force (``commanded_wrench``); written to ``training_episodes.json`` every
+    :data:`SAFETY_LOG_EVERY` episodes and at the end. What a policy does to the robot while it
+    learns, which the evaluations of its deterministic checkpoints do not see."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class TrainingSafety(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.episodes: list[dict[str, Any]] = []
+            self._flange = np.zeros(self.training_env.num_envs)
+            self._commanded = np.zeros(self.training_env.num_envs)
+
+        def _on_step(self) -> bool:
+            for i, (info, done) in enumerate(zip(self.locals["infos"], self.locals["dones"], strict=True)):
+                self._flange[i] = max(self._flange[i], peak_arm_force(info, "flange_wrench"))
+                self._commanded[i] = max(self._commanded[i], peak_arm_force(info, "commanded_wrench"))
+                if done:
+                    self.episodes.append({
+                        "timesteps": int(self.num_timesteps), "diverged": bool(info.get("diverged", False)),
+                        "failure": info.get("failure"), "peak_flange_force_n": float(self._flange[i]),
+                        "peak_commanded_force_n": float(self._commanded[i]),
+                    })  # fmt: skip
+                    self._flange[i] = self._commanded[i] = 0.0
+                    if len(self.episodes) % SAFETY_LOG_EVERY == 0:
+                        self._write()
+            return True
+
+        def _on_training_end(self) -> None:
+            self._write()
+
+        def _write(self) -> None:
+            (out / "training_episodes.json").write_text(json.dumps(self.episodes))
+
+    return TrainingSafety()

@@ -12,7 +12,8 @@ envs. The run folder gets ``config.json`` (everything needed to rerun it),
 at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize.pkl``
 (the best of the evaluations at the start and every ``eval_freq`` steps, each on the
 same selection seeds 1000..., with the normalisation of that moment; the tables report on 3000...), ``evaluations.json``,
-``pretraining.json`` (with ``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
+``training_episodes.json`` (each training episode's divergence and peak forces:
+:func:`~learned_operators.callbacks.training_safety`), ``pretraining.json`` (with ``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
 the train extra). The run is one pipeline, each step in its own module: the config
 (:mod:`~learned_operators.config`) -> the training envs (:mod:`~learned_operators.training_envs`)
 -> demonstrations cloned into the model, if any (:mod:`~learned_operators.demonstrations`)
@@ -34,7 +35,7 @@ from typing import Any
 
 from controllers.registry import CONTROLLERS
 from learned_operators.algorithm import build_model
-from learned_operators.callbacks import annealed_exploration, seeded_evaluation
+from learned_operators.callbacks import annealed_exploration, seeded_evaluation, training_safety
 from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
 from learned_operators.demonstrations import pretrain
 from learned_operators.episodes import score
@@ -64,7 +65,7 @@ def train(config: TrainConfig, out: pathlib.Path, progress: bool = True) -> path
     if config.demonstrations is not None:
         pretrain(config, model, normalizer, out)
     total = int(config.hyperparams.get("n_timesteps", 10_000))
-    callbacks = [seeded_evaluation(config, out, venv, config.eval_freq)]
+    callbacks = [seeded_evaluation(config, out, venv, config.eval_freq), training_safety(out)]
     if config.log_std_schedule is not None:
         callbacks.append(annealed_exploration(config.log_std_schedule, total))
     bar = progress and all(importlib.util.find_spec(m) is not None for m in ("tqdm", "rich"))

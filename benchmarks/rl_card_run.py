@@ -1,0 +1,126 @@
+"""One training run of the RL card at its real budget, kept as a record that can be committed.
+
+    python -m benchmarks.rl_card_run --env TeleCoop/ViaPointReach-v1 --algo ppo \
+        [--controller fic] [--seed 0] [--timesteps 1000000] [--episodes 10] \
+        [--runs runs/rl_card] [--out results/rl_card_runs]
+
+The card at a real budget is about a hundred core-hours on this suite's 2-core reference
+machine (PPO trains at about 140 env steps/s on one core, SAC at about 25), so it is made
+one run at a time, over many sessions, each run a pure function of its arguments. A run
+trains PPO or SAC from scratch (the ``rl-card`` tables of
+``learned_operators/hyperparams.toml``: no residual, no demonstrations, every field seen,
+one env, no channel delay) under ``--controller`` for ``--timesteps`` env steps, with
+:data:`CURVE_POINTS` selection evaluations of :data:`CURVE_EPISODES` episodes each (seeds
+1000..., which also pick the best checkpoint), then plays the best checkpoint on the
+report seeds 3000... that neither training nor selection saw.
+
+The record, ``<out>/<task>-<controller>-<algo>-seed<k>.json``, holds the config, the wall
+time, the learning curve, what training did to the robot (:func:`safety_by_stage`: the
+training episodes' divergences and peak forces in :data:`SAFETY_STAGES` stages of the
+budget) and every report episode. The models stay in ``--runs`` (git-ignored).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import pathlib
+import time
+from typing import Any
+
+import numpy as np
+
+import telecoop_envs
+from controllers.registry import CONTROLLERS
+from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
+from learned_operators.evaluate import run_episode
+from learned_operators.seeds import REPORT_SEED
+from learned_operators.train import train
+from run_tools.results_file import write_json
+
+CARD_TABLE = "rl-card"  # the hyperparameter tables of the card's from-scratch runs
+CURVE_POINTS = 20  # selection evaluations after the one at the start
+CURVE_EPISODES = 5  # selection episodes per evaluation
+SAFETY_STAGES = 10  # stages of the budget the training episodes' safety is summarised over
+
+
+def run_name(env_id: str, controller: str, algo: str, seed: int) -> str:
+    """The record's file stem, e.g. ``viapointreach-v1-fic-ppo-seed0``."""
+    return f"{env_id.split('/')[-1].lower()}-{controller}-{algo}-seed{seed}"
+
+
+def card_config(env_id: str, algo: str, controller: str, seed: int, timesteps: int) -> TrainConfig:
+    """The card's from-scratch run of ``algo`` on ``env_id`` under ``controller``."""
+    hyperparams = {**default_hyperparams(CARD_TABLE, algo), "n_timesteps": timesteps}
+    every = max(1, timesteps // CURVE_POINTS)
+    return TrainConfig(env_id, algo, {"controller": controller}, hyperparams, seed=seed, eval_freq=every, eval_episodes=CURVE_EPISODES)
+
+
+def safety_by_stage(episodes: list[dict[str, Any]], timesteps: int, stages: int = SAFETY_STAGES) -> list[dict[str, Any]]:
+    """The training episodes (:func:`learned_operators.callbacks.training_safety`) in
+    ``stages`` equal stages of the ``timesteps`` budget, by the env step each ended at: per
+    stage the episodes, the diverged ones, and the median and largest of the episodes' peak
+    flange and commanded forces (N)."""
+    out = []
+    for k in range(stages):
+        low, high = k * timesteps / stages, (k + 1) * timesteps / stages
+        stage = [e for e in episodes if low < e["timesteps"] <= high]
+        row: dict[str, Any] = {"until": int(high), "episodes": len(stage), "diverged": sum(e["diverged"] for e in stage)}
+        for key in ("peak_flange_force_n", "peak_commanded_force_n"):
+            values = np.array([e[key] for e in stage])
+            row[key] = {"median": float(np.median(values)), "max": float(values.max())} if values.size else None
+        out.append(row)
+    return out
+
+
+def run(env_id: str, algo: str, controller: str, seed: int, timesteps: int, episodes: int, runs: pathlib.Path) -> dict[str, Any]:
+    """Train the card's run into ``runs`` and report its best checkpoint (see the module doc)."""
+    config = card_config(env_id, algo, controller, seed, timesteps)
+    folder = runs / run_name(env_id, controller, algo, seed)
+    start = time.perf_counter()
+    train(config, folder, progress=False)
+    wall_s = time.perf_counter() - start
+    report = [run_episode(env_id, {}, str(folder), controller, 0.0, REPORT_SEED + e) for e in range(episodes)]
+    training_episodes = json.loads((folder / "training_episodes.json").read_text())
+    training = {"episodes": len(training_episodes), "diverged": sum(e["diverged"] for e in training_episodes)}
+    return {
+        "config": dataclasses.asdict(config),
+        "wall_s": wall_s,
+        "env_steps_per_s": timesteps / wall_s,
+        "curve": json.loads((folder / "evaluations.json").read_text()),
+        "training": {**training, "by_stage": safety_by_stage(training_episodes, timesteps)},
+        "report_seeds": f"{REPORT_SEED}-{REPORT_SEED + episodes - 1}",
+        "report": [
+            {"seed": r.seed, "return": r.episode_return, "success": r.success, "diverged": r.diverged, "metrics": r.metrics} for r in report
+        ],
+    }
+
+
+def main(argv: list[str] | None = None) -> pathlib.Path:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", required=True, choices=sorted(telecoop_envs.ENVIRONMENTS))
+    parser.add_argument("--algo", required=True, choices=ALGORITHMS)
+    parser.add_argument("--controller", default="fic", choices=sorted(CONTROLLERS))
+    parser.add_argument("--seed", type=int, default=0, help="the training seed")
+    parser.add_argument("--timesteps", type=int, default=1_000_000, help="env steps of training")
+    parser.add_argument("--episodes", type=int, default=10, help="report episodes (seeds 3000...)")
+    parser.add_argument("--runs", type=pathlib.Path, default=pathlib.Path("runs/rl_card"), help="where the models go")
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results/rl_card_runs"), help="where the record goes")
+    args = parser.parse_args(argv)
+    if args.timesteps < CURVE_POINTS or args.episodes < 1:
+        parser.error(f"--timesteps must be >= {CURVE_POINTS} and --episodes >= 1")
+    record = run(args.env, args.algo, args.controller, args.seed, args.timesteps, args.episodes, args.runs)
+    command = (
+        f"python -m benchmarks.rl_card_run --env {args.env} --algo {args.algo} --controller {args.controller} "
+        f"--seed {args.seed} --timesteps {args.timesteps} --episodes {args.episodes}"
+    )
+    path = write_json(args.out, run_name(args.env, args.controller, args.algo, args.seed), record, command)
+    successes = sum(r["success"] for r in record["report"])
+    print(f"{path}: {successes}/{args.episodes} report successes, mean return "
+          f"{np.mean([r['return'] for r in record['report']]):.2f}, {record['wall_s']:.0f} s")  # fmt: skip
+    return path
+
+
+if __name__ == "__main__":
+    main()
