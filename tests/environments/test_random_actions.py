@@ -5,7 +5,7 @@ action space allows).
 CI-sized: 20 seeds of 1 s per env, mode and controller. The divergence this guards against
 built up over 15 s of clutching (the haptic set-point's orientation ratcheting past the
 wrist's range); ``tests/teleoperation/test_haptic.py`` replays that case at full length, and the full
-episodes of every env were checked once (README, CHANGELOG 0.4.0)."""
+episodes of every env were checked once (docs/results.md, "Measured in 0.4.0")."""
 
 from __future__ import annotations
 
