@@ -11,6 +11,7 @@
 PYTHON ?= python3
 VENV ?= .venv
 ARGS ?=
+TEST_WORKERS ?= auto
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.telecoop-installed
 TORCH := torch==2.13.0
@@ -32,13 +33,14 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.fic_vs_ic $(ARGS)
 	$(if $(findstring --quick,$(ARGS)),,$(BIN)/python -m benchmarks.report)
 
+# One pytest-xdist worker per core; TEST_WORKERS=0 runs them in this process
 test: $(STAMP)
-	$(BIN)/python -m pytest -q $(ARGS)
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup $(ARGS)
 
 # The edit-run loop: every test but those marked slow, viewer, training or network
 # (tests/conftest.py), a few minutes on 2 cores; make test and CI still run them all.
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow and not viewer and not training and not network" $(ARGS)
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup -m "not slow and not viewer and not training and not network" $(ARGS)
 
 check: $(STAMP)
 	$(BIN)/ruff check .

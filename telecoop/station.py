@@ -15,15 +15,18 @@ the master's half of the haptic coupling (the same code as in one process:
 :meth:`telecoop_envs.teleop.haptic_coupling.HapticTeleoperation.master_tick`: FIC_SHE,
 ``K_A F_FB``, the master port's passivity controller), sends the master's state and
 renders the replica's fed-back wrench on the device. The master's clock starts at the
-first feedback packet, so both sides' tick counts start together. A watchdog: when no
-valid feedback has arrived for the link's ``watchdog_s`` (0.1 s), the fed-back wrench is
-zero (the device keeps only the master's own centring spring, FIC_SHE) until the replica
-is back, and the station prints each change.
+first feedback packet, so both sides' tick counts start together. A watchdog
+(:class:`ForceGate`): when no valid feedback has arrived for the link's ``watchdog_s``
+(0.1 s), the device is sent a zero wrench, the master's own centring spring included, and
+then put in its own safe state (``safe_stop()``: a Force Dimension device's forces off and
+brakes on, a Haply Inverse3's force held at zero) until the replica is back
+(``resume()``); the station prints each change.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from typing import Any
 
@@ -37,6 +40,39 @@ from telecoop_envs.teleop.via_point_actions import WorkspaceBounds
 
 TICK_S = 0.001
 FIRST_PACKET_TIMEOUT_S = 30.0
+
+
+class ForceGate:
+    """The person's device (a :class:`~telecoop_envs.teleop.person_at_device.MasterSource`)
+    as the master's coupling sees it, behind the station's watchdog: open, every wrench goes
+    through; :meth:`close` sends one zero wrench, puts the device in its own safe state
+    (its ``safe_stop()``, where it has one) and drops every wrench until :meth:`open`
+    (which calls the device's ``resume()``)."""
+
+    def __init__(self, device: Any) -> None:
+        self.device = device
+        self.renders_force = bool(device.renders_force)
+        self.is_open = True
+
+    def read(self) -> Any:
+        return self.device.read()
+
+    def send_feedback(self, wrench: np.ndarray) -> None:
+        if self.is_open:
+            self.device.send_feedback(wrench)
+
+    def close(self) -> None:
+        if self.is_open:
+            self.is_open = False
+            self.device.send_feedback(np.zeros(6))
+            if hasattr(self.device, "safe_stop"):
+                self.device.safe_stop()
+
+    def open(self) -> None:
+        if not self.is_open:
+            if hasattr(self.device, "resume"):
+                self.device.resume()
+            self.is_open = True
 
 
 def master_side(config: HapticConfig, passivity: str = "none") -> HapticTeleoperation:
@@ -61,10 +97,12 @@ def run_station(
     first_packet_timeout_s: float = FIRST_PACKET_TIMEOUT_S,
 ) -> dict[str, float]:
     """Run the master for ``seconds`` of wall time after the replica's first packet, with
-    the person at ``device`` (a :class:`~telecoop_envs.teleop.person_at_device.MasterSource`);
-    TimeoutError when no replica answers within ``first_packet_timeout_s``.
-    Returns what it measured: ticks run, late ticks, the largest lag (s)."""
-    haptic = master_side(HapticConfig(person=device) if config is None else config, passivity)
+    the person at ``device`` (a :class:`~telecoop_envs.teleop.person_at_device.MasterSource`)
+    behind the watchdog's :class:`ForceGate`; TimeoutError when no replica answers within
+    ``first_packet_timeout_s``. ``config`` (its ``person`` replaced by the gate) sets the
+    master's parameters. Returns what it measured: ticks run, late ticks, the largest lag (s)."""
+    gate = ForceGate(device)
+    haptic = master_side(dataclasses.replace(config or HapticConfig(), person=gate), passivity)
     link = LinkEndpoint.for_address("master", address, command_size=COMMAND_SIZE, feedback_size=FEEDBACK_SIZE, keys=keys)
     try:
         waited = time.monotonic()
@@ -84,14 +122,17 @@ def run_station(
         for tick in range(ticks):
             link.poll()
             feedback[:] = link.held
-            if link.stale:  # the watchdog: no force from a replica that has gone quiet
-                feedback[FB_WRENCH : FB_WRENCH + 6] = 0.0
-            if link.stale != silent:
+            if link.stale != silent:  # the watchdog: no force while the replica is quiet
                 silent = link.stale
-                print(
-                    f"replica silent for {link.watchdog_s:g} s: force feedback off" if silent else "replica back: force feedback on",
-                    flush=True,
-                )
+                if silent:
+                    feedback[FB_WRENCH : FB_WRENCH + 6] = 0.0
+                    gate.close()
+                    print(f"replica silent for {link.watchdog_s:g} s: device forces off, device in its safe state", flush=True)
+                else:
+                    gate.open()
+                    print("replica back: device forces on", flush=True)
+            elif silent:
+                feedback[FB_WRENCH : FB_WRENCH + 6] = 0.0
             link.send(haptic.master_tick(tick, feedback))
             lag = time.perf_counter() - (start + (tick + 1) * TICK_S)
             if lag > 0.0:

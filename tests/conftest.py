@@ -1,7 +1,13 @@
 """Shared fixtures. Tests run on the CPU.
 
 Markers (setup.cfg): ``slow``, ``viewer`` (given here to every test that uses
-:func:`display_env`), ``training`` and ``network``; ``make test-fast`` leaves them out.
+:func:`display_env`), ``training``, ``network`` and ``ray``; ``make test-fast`` leaves
+out all but ``ray``.
+
+``make test`` runs the tests on one pytest-xdist worker per core (``--dist loadgroup``).
+The tests that pace themselves by the wall clock (``viewer``, ``network``) share one
+group, so no two of them run at once, and so do the ones that start a local Ray
+(``ray``), so that no two local clusters start side by side.
 
 Under CI (the ``CI`` environment variable set, as ``.ci/run`` does) a skipped test is a
 failure: CI installs every optional dependency (the train extra, the OSMesa renderer), so
@@ -50,11 +56,19 @@ def display_env() -> Iterator[dict[str, str]]:
         server.wait(timeout=10)
 
 
+WORKER_GROUPS = {"viewer": "wall_clock", "network": "wall_clock", "ray": "ray"}  # marker -> pytest-xdist group
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """A test that uses the virtual display (:func:`display_env`) is a viewer test."""
+    """A test that uses the virtual display (:func:`display_env`) is a viewer test; a test
+    with a marker of :data:`WORKER_GROUPS` runs in that marker's pytest-xdist group."""
     for item in items:
         if "display_env" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.viewer)
+        groups = {group for marker, group in WORKER_GROUPS.items() if item.get_closest_marker(marker) is not None}
+        if groups:
+            (group,) = groups  # a test in two groups could run beside either
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -4,7 +4,7 @@ Force Dimension SDK's ``libdhd``, which comes with the device).
 
 Written against forcedimension-core 1.0's documented API (SDK 3.16: ``dhd.open``,
 ``getPositionAndOrientationRad``, ``getLinearVelocity``, ``getAngularVelocityRad``,
-``getButton``, ``setForceAndTorqueAndGripperForce``, ``close``). It has not run against a
+``getButton``, ``setForceAndTorqueAndGripperForce``, ``stop``, ``enableForce``, ``close``). It has not run against a
 device here (none is attached to the machines this suite is built on); the protocol it
 implements is tested with :class:`telecoop.devices.scripted.ScriptedDevice`.
 
@@ -50,6 +50,18 @@ class ForceDimensionDevice:
             self._dhd.setForceAndTorqueAndGripperForce([0.0] * 3, [0.0] * 3, 0.0, self.device_id)
             self._dhd.close(self.device_id)
             self._dhd = None
+
+    def safe_stop(self) -> None:
+        """The device's own safe state: forces off and the electromagnetic brakes on
+        (``dhd.stop``: "disables the force on the haptic device and puts it into BRAKE
+        mode", forcedimension-core's docs of SDK 3.16)."""
+        if self._dhd is not None:
+            self._checked(self._dhd.stop(self.device_id), "stopping the device (brake mode)")
+
+    def resume(self) -> None:
+        """Forces on again after :meth:`safe_stop` (``dhd.enableForce``)."""
+        if self._dhd is not None:
+            self._checked(self._dhd.enableForce(True, self.device_id), "enabling the force")
 
     def _checked(self, result: int, what: str) -> None:
         if result < 0:

@@ -43,6 +43,7 @@ class HaplyInverse3Device:
         self._device: Any = None
         self._centre = np.zeros(3)
         self._force = np.zeros(3)
+        self._safe = False
 
     def connect(self) -> None:
         try:
@@ -73,5 +74,16 @@ class HaplyInverse3Device:
         return MasterReading(pose=pose, velocity=twist, grasp=self.clutch, tool=False)
 
     def send_feedback(self, wrench: np.ndarray) -> None:
-        """Keep the force of ``wrench`` for the next read (the device renders no torque)."""
-        self._force[:] = np.asarray(wrench, dtype=np.float64)[:3]
+        """Keep the force of ``wrench`` for the next read (the device renders no torque);
+        ignored while in the safe state."""
+        if not self._safe:
+            self._force[:] = np.asarray(wrench, dtype=np.float64)[:3]
+
+    def safe_stop(self) -> None:
+        """The device's safe state: zero force on every read until :meth:`resume` (the
+        Inverse3 has no brakes; its force is set with each read)."""
+        self._safe = True
+        self._force[:] = 0.0
+
+    def resume(self) -> None:
+        self._safe = False

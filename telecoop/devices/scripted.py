@@ -22,13 +22,15 @@ def hold_still(tick: int) -> tuple[np.ndarray, bool, bool]:
 class ScriptedDevice:
     """Plays ``trajectory`` at ``dt`` per read (velocity by finite difference) and keeps
     every wrench it is sent in :attr:`feedback` (N, N m, device frame), as a motorised
-    device would receive them."""
+    device would receive them, and each change of its safe state in :attr:`safe_changes`
+    (the read count and True at :meth:`safe_stop`, False at :meth:`resume`)."""
 
     def __init__(self, trajectory: Trajectory = hold_still, dt: float = 0.001, renders_force: bool = True) -> None:
         if not dt > 0.0:
             raise ValueError(f"dt must be > 0 s, got {dt}")
         self.trajectory, self.dt, self.renders_force = trajectory, float(dt), bool(renders_force)
         self.feedback: list[np.ndarray] = []
+        self.safe_changes: list[tuple[int, bool]] = []
         self._tick = 0
         self._previous: np.ndarray | None = None
         self.connected = False
@@ -36,6 +38,7 @@ class ScriptedDevice:
     def connect(self) -> None:
         self._tick, self._previous, self.connected = 0, None, True
         self.feedback.clear()
+        self.safe_changes.clear()
 
     def close(self) -> None:
         self.connected = False
@@ -50,3 +53,9 @@ class ScriptedDevice:
 
     def send_feedback(self, wrench: np.ndarray) -> None:
         self.feedback.append(np.array(wrench, dtype=np.float64))
+
+    def safe_stop(self) -> None:
+        self.safe_changes.append((self._tick, True))
+
+    def resume(self) -> None:
+        self.safe_changes.append((self._tick, False))

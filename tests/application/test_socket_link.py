@@ -393,10 +393,11 @@ def test_the_station_runs_with_a_scripted_device_and_says_in_one_line_what_is_mi
     assert no_sdk.returncode == 1 and "Traceback" not in no_sdk.stderr and no_sdk.stderr.strip().count("\n") == 0
 
 
-def test_the_station_stops_the_fed_back_force_when_the_replica_goes_silent() -> None:
-    """The replica feeds back 2.5 N for about 1 s, then goes quiet: within the master's
-    watchdog (0.1 s) the device gets no fed-back force (its handle rests at the centre,
-    where the master's own centring spring pushes nothing)."""
+def test_the_station_zeroes_the_device_and_puts_it_in_its_safe_state_when_the_replica_goes_silent() -> None:
+    """The replica feeds back 2.5 N for 1 s, is quiet for 0.6 s, speaks for 0.5 s and goes
+    quiet again: within the master's watchdog (0.1 s) of each silence the device is sent one
+    zero wrench and put in its safe state, and nothing more until the replica is back,
+    when it resumes and gets the fed-back force again."""
     import threading
 
     from telecoop.devices import ScriptedDevice
@@ -410,20 +411,30 @@ def test_the_station_stops_the_fed_back_force_when_the_replica_goes_silent() -> 
     device = ScriptedDevice()
     wrench = np.zeros(FEEDBACK)
     wrench[0] = 2.5  # N along x, as the replica's F/T sensor measured it
-    station = threading.Thread(target=run_station, args=(device,), kwargs={"address": f"tcp://127.0.0.1:{port}", "seconds": 2.5})
+    station = threading.Thread(target=run_station, args=(device,), kwargs={"address": f"tcp://127.0.0.1:{port}", "seconds": 3.0})
     station.start()
-    try:
-        speaking_until = time.monotonic() + 1.0
-        while time.monotonic() < speaking_until:
+
+    def speak(seconds: float) -> None:
+        until = time.monotonic() + seconds
+        while time.monotonic() < until:
             replica.send(wrench)
             replica.poll()
             time.sleep(0.002)
+
+    try:
+        speak(1.0)
+        time.sleep(0.6)
+        speak(0.5)
         station.join(timeout=60)
     finally:
         replica.close()
-    forces = np.array([np.linalg.norm(f[:3]) for f in device.feedback])
-    assert forces.size == 2500 and forces[200:700].min() > 0.1  # N: the fed-back share while the replica spoke
-    assert np.all(forces[-1000:] < 1e-6)  # and none once it went quiet
+    assert [safe for _, safe in device.safe_changes] == [True, False, True]
+    first_stop, back, second_stop = (tick for tick, _ in device.safe_changes)
+    assert 900 < first_stop < 1400 and back - first_stop > 400 and second_stop - back > 300  # ticks of 1 ms
+    forces = [float(np.linalg.norm(f[:3])) for f in device.feedback]
+    assert min(forces[200:700]) > 0.1  # N: the fed-back share while the replica spoke
+    assert forces[first_stop] == 0.0 and len(forces) == second_stop + 1 - (back - first_stop - 1)  # none while safe
+    assert forces[-1] == 0.0 and min(forces[first_stop + 1 + 100 : first_stop + 1 + 300]) > 0.1  # back, with force
 
 
 def test_sigterm_ends_a_session_with_its_report_its_exit_code_and_its_recording(

@@ -51,7 +51,9 @@ def _outcomes(where: Parallelism) -> list[tuple]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("where", [Parallelism("process", 2), Parallelism("ray", 2)], ids=["process", "ray"])
+@pytest.mark.parametrize(
+    "where", [Parallelism("process", 2), pytest.param(Parallelism("ray", 2), marks=pytest.mark.ray)], ids=["process", "ray"]
+)
 def test_parallel_backends_give_the_serial_results(where: Parallelism) -> None:
     """Three short drilling episodes (carton, three pattern points): the same outcomes
     serially, on two local processes and as Ray tasks on a local Ray of 2 CPUs (shut down

@@ -29,6 +29,7 @@ def parameters(folder: pathlib.Path) -> list[np.ndarray]:
 
 @pytest.mark.slow
 @pytest.mark.training
+@pytest.mark.ray
 @needs
 def test_a_sweep_on_ray_gives_the_checkpoints_of_the_same_runs_alone(tmp_path: pathlib.Path) -> None:
     config = TrainConfig("TeleCoop/ViaPointReach-v0", "ppo", {"max_episode_steps": 10}, TINY, eval_freq=1000, eval_episodes=1)
@@ -126,6 +127,7 @@ def test_a_run_on_threaded_envs_gives_the_checkpoint_of_subprocess_envs(tmp_path
 
 @pytest.mark.slow
 @pytest.mark.training
+@pytest.mark.ray
 def test_a_run_on_ray_actors_gives_the_checkpoint_of_subprocess_envs(tmp_path: pathlib.Path) -> None:
     """``vec_env="ray"``: each training env in a Ray actor (here a local Ray of 2 CPUs,
     started for the run and shut down with it) gives the run on ``SubprocVecEnv`` to the bit."""

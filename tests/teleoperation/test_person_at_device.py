@@ -223,6 +223,7 @@ class FakeDHD:
     def __init__(self, opens: bool = True) -> None:
         self.opens, self.closed = opens, False
         self.forces: list[tuple[list[float], list[float], float]] = []
+        self.modes: list[str] = []  # "brake" at stop(), "force" at enableForce(True)
 
     def open(self) -> int:
         return 0 if self.opens else -1
@@ -250,6 +251,14 @@ class FakeDHD:
         self.forces.append((list(f), list(t), fg))
         return 0
 
+    def stop(self, ID: int = -1) -> int:
+        self.modes.append("brake")
+        return 0
+
+    def enableForce(self, enable: bool, ID: int = -1) -> int:  # noqa: N802
+        self.modes.append("force" if enable else "no force")
+        return 0
+
     def close(self, ID: int = -1) -> int:
         self.closed = True
         return 0
@@ -275,6 +284,29 @@ def test_the_force_dimension_driver_reads_and_renders_through_the_sdk(monkeypatc
     assert dhd.forces[-1] == ([1.0, 2.0, 3.0], [0.1, 0.2, 0.3], 0.0)
     device.close()
     assert dhd.closed and dhd.forces[-1] == ([0.0] * 3, [0.0] * 3, 0.0)  # the motors are released first
+
+
+def test_the_force_dimension_safe_state_is_the_sdks_brake_mode(monkeypatch: pytest.MonkeyPatch) -> None:
+    dhd = FakeDHD()
+    _with_fake_sdk(monkeypatch, dhd)
+    device = make_device("forcedimension")
+    device.safe_stop()
+    device.resume()
+    assert dhd.modes == ["brake", "force"]
+
+
+def test_the_haply_safe_state_holds_its_force_at_zero_until_resumed(monkeypatch: pytest.MonkeyPatch) -> None:
+    made = _with_fake_haply_sdk(monkeypatch)
+    device = make_device("haply")
+    device.send_feedback(np.array([1.0, -2.0, 3.0, 0.0, 0.0, 0.0]))
+    device.safe_stop()
+    device.send_feedback(np.array([4.0, 4.0, 4.0, 0.0, 0.0, 0.0]))
+    device.read()
+    assert made[0].sent[-1] == [0.0, 0.0, 0.0]
+    device.resume()
+    device.send_feedback(np.array([4.0, 4.0, 4.0, 0.0, 0.0, 0.0]))
+    device.read()
+    assert made[0].sent[-1] == [4.0, 4.0, 4.0]
 
 
 def test_a_force_dimension_device_that_cannot_be_opened_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
