@@ -271,17 +271,22 @@ def record(
 @click.option("--viewer/--no-viewer", default=True, help="show MuJoCo's viewer (needs a display)")
 @click.option("--camera", default=None, help="the viewer's camera [default: the task's; the overview for the mouse]")
 @click.option("--dataset", default=None, help="record the session as this Minari dataset (needs the datasets extra)")
+@click.option(
+    "--link-timeout", type=click.FloatRange(min=0.0, min_open=True), default=5.0, show_default=True,
+    help="s without a packet from the master process that end a --link session",
+)  # fmt: skip
 def teleop(
     env_id: str, device: str | None, link: str | None, keys: str | None, arm: str, controller: str, delay: float, bandwidth: float,
-    loss: float, passivity: str, seconds: float, viewer: bool, camera: str | None, dataset: str | None,
+    loss: float, passivity: str, seconds: float, viewer: bool, camera: str | None, dataset: str | None, link_timeout: float,
 ) -> None:  # fmt: skip
     """A person at DEVICE (or a master process across --link) drives one arm of ENV_ID in
     haptic mode, paced to the wall clock (telecoop.teleop; keys for the keyboard device:
-    telecoop.devices.keyboard; for the mouse: telecoop.devices.mouse). Ctrl-C or SIGTERM
-    ends the session as its time does, and so does closing the viewer's window: the
-    report, and the recording (its last step marked truncated when interrupted). Exit
-    code: 0 (time up, the episode over, the viewer closed), 1 (an error before the session
-    ran), 2 (the simulation diverged), 130 (interrupted)."""
+    telecoop.devices.keyboard; for the mouse: telecoop.devices.mouse). Q in the viewer,
+    closing its window, Ctrl-C, SIGTERM, a divergence or a master silent for
+    --link-timeout end the session as its time does: the report, and the recording (its
+    last step marked truncated when cut short). Exit code: 0 (time up, the episode over,
+    Q, the viewer closed), 1 (an error before the session ran), 2 (the simulation
+    diverged), 3 (the link lost), 130 (interrupted)."""
     from telecoop.teleop import run_teleop
 
     if device is None and link is None:
@@ -289,7 +294,8 @@ def teleop(
     try:
         report = run_teleop(
             env_id, device=device, link=link, keys=keys, arm=arm, controller=controller, delay=delay, bandwidth=bandwidth, loss=loss,
-            passivity=passivity, seconds=seconds, viewer=viewer, camera=camera, dataset=dataset, status=click.echo,
+            passivity=passivity, seconds=seconds, viewer=viewer, camera=camera, dataset=dataset, link_timeout=link_timeout,
+            status=click.echo,
         )  # fmt: skip
     except (ValueError, ImportError, RuntimeError, TimeoutError) as exc:
         raise click.ClickException(str(exc)) from exc

@@ -15,6 +15,12 @@ configured) and the lowest TDPA margins on each side.
 Real time: each env step is paced to the wall clock; a step that ends late is counted,
 and the run's report says how many did and by how much (the simulation falls behind when
 a step takes longer to compute than it simulates).
+
+A session ends, with its report and its recording kept (the last step marked truncated
+when cut short), on each of these (:data:`EXIT_CODES`, the command's exit code):
+its time up or its episode over (0), Q in the viewer (:data:`QUIT_KEY`: "quit", 0), the
+viewer's window closed (0), the simulation diverged (2), no packet from the master
+process for ``link_timeout`` s ("link lost", 3), Ctrl-C or SIGTERM ("interrupted", 130).
 """
 
 from __future__ import annotations
@@ -47,8 +53,28 @@ STATUS_PERIOD_S = 1.0  # s of simulated time between status lines
 SESSION_FRAME_SKIP = 10
 # How a session ended -> the command's exit code (other endings, time up or the episode over: 0;
 # an error before the session runs: 1, from the command line).
-EXIT_CODES = {"diverged": 2, "interrupted": 130}
+EXIT_CODES = {"diverged": 2, "link lost": 3, "interrupted": 130}
+# GLFW's code of Q, typed into the viewer: ends the session. MuJoCo's viewer also toggles its
+# camera frames on Q, which does no harm as the window closes.
+QUIT_KEY = 81
+LINK_TIMEOUT_S = 5.0  # s without a packet from the master process that ends a session
 MOUSE_CAMERA = "overview"  # every task's; it shows both arms' tools, where the mouse's handle starts
+
+
+class SessionKeys:
+    """The viewer's key presses during a session: :data:`QUIT_KEY` asks the session to end
+    (:attr:`quit_requested`); every other key goes to the person's device (``on_key``, the
+    keyboard's and the mouse's), if it has one."""
+
+    def __init__(self, person: Any) -> None:
+        self._forward = getattr(person, "on_key", None)
+        self.quit_requested = False
+
+    def on_key(self, keycode: int) -> None:
+        if keycode == QUIT_KEY:
+            self.quit_requested = True
+        elif self._forward is not None:
+            self._forward(keycode)
 
 
 class HoldOtherArm:
@@ -144,6 +170,18 @@ def directions_at_limit(setpoint: np.ndarray, workspace: WorkspaceBounds) -> lis
     ]
 
 
+def _ended_by_person_or_link(env: gym.Env, keys: SessionKeys, endpoint: Any, link_timeout: float) -> str | None:
+    """How the person or the link ends the session after this step ("quit", "viewer
+    closed", "link lost: ..."), or None while it goes on."""
+    if keys.quit_requested:
+        return "quit"
+    if env.unwrapped.viewer_closed:  # type: ignore[attr-defined]
+        return "viewer closed"
+    if endpoint is not None and endpoint.quiet_s > link_timeout:
+        return f"link lost: no packet from the master for {endpoint.quiet_s:.1f} s"
+    return None
+
+
 def _margins(info: dict[str, Any]) -> tuple[float, float]:
     """The channel's passivity margins now (J), the lowest of each side's ports."""
     ports = info["master"]["channel_ports"]
@@ -230,6 +268,7 @@ def run_teleop(
     camera: str | None = None,
     dataset: str | None = None,
     device_kwargs: dict[str, Any] | None = None,
+    link_timeout: float = LINK_TIMEOUT_S,
     status: Callable[[str], None] = print,
 ) -> TeleopReport:
     """One real-time session driving ``arm`` of ``env_id`` for at most ``seconds`` of
@@ -239,9 +278,12 @@ def run_teleop(
     ``loss`` simulated on top. The viewer shows ``camera`` (default: the task's, or the
     overview for the mouse, whose handle starts on the driven arm's tool). With ``dataset``
     (a Minari dataset id) the session is recorded as one episode of it: see
-    :func:`_with_master_action` for the actions it records."""
+    :func:`_with_master_action` for the actions it records. The ways it ends are in the
+    module's docstring; ``link_timeout`` (s) is how long the master process may be silent."""
     if not seconds > 0.0:
         raise ValueError(f"seconds must be > 0, got {seconds}")
+    if not link_timeout > 0.0:
+        raise ValueError(f"link_timeout must be > 0 s, got {link_timeout}")
     # the env as a simulation would make it (the dataset's), and the session's additions
     simulated: dict[str, Any] = {"action_mode": "haptic", "haptic_arm": arm, "controller": controller, "frame_skip": SESSION_FRAME_SKIP,
                  "delay": delay, "bandwidth": bandwidth, "loss": loss, "passivity": passivity}  # fmt: skip
@@ -253,9 +295,9 @@ def run_teleop(
         render_mode="human" if viewer else None, render_overlays=viewer,
         render_camera=camera if camera is not None or device != "mouse" else MOUSE_CAMERA,
     )  # fmt: skip
+    session_keys = SessionKeys(person)
     try:
-        if person is not None and hasattr(person, "on_key"):
-            env.unwrapped.viewer_key_callback = person.on_key  # type: ignore[attr-defined]
+        env.unwrapped.viewer_key_callback = session_keys.on_key  # type: ignore[attr-defined]
         other = other_arm_operator(env, arm)
         observation, info = env.reset(seed=seed)
         if recorder is not None:
@@ -271,6 +313,7 @@ def run_teleop(
             )
         if device is not None and key_help(device):
             status(f"{device} keys:\n{key_help(device)}")
+        status("Q in the viewer or Ctrl-C here ends the session")
         if hasattr(other, "reset"):
             other.reset()
         if endpoint is not None:
@@ -301,13 +344,16 @@ def run_teleop(
                         master = info["master"]
                         status(
                             f"t {done_steps * dt:6.1f} s  delay: command {1e3 * master['command_age_s']:4.0f} ms, "
-                            f"feedback {1e3 * master['feedback_age_s']:4.0f} ms  TDPA margin: master {margins[0]:.3g} J, "
+                            f"feedback {1e3 * master['feedback_age_s']:4.0f} ms, round trip "
+                            f"{1e3 * (master['command_age_s'] + master['feedback_age_s']):4.0f} ms  "
+                            f"TDPA margin: master {margins[0]:.3g} J, "
                             f"replica {margins[1]:.3g} J  clutch {'on' if master['grasp_pressed'] else 'off'}"
                             + (f"  link {1e3 * endpoint.age_s:.1f} ms{' STALE' if endpoint.stale else ''}" if endpoint is not None else "")
                             + (f"  behind by {1e3 * lag:.0f} ms" if lag > 0.0 else "")
                         )
-                    if env.unwrapped.viewer_closed:  # type: ignore[attr-defined]
-                        outcome = "viewer closed"
+                    ended = _ended_by_person_or_link(env, session_keys, endpoint, link_timeout)
+                    if ended is not None:
+                        outcome = ended
                         if recorder is not None:
                             recorder.truncate()
                         break

@@ -2,10 +2,14 @@
 
 Each device meets :class:`telecoop_envs.teleop.person_at_device.MasterSource` (``read()``
 once per simulation tick, ``send_feedback(wrench)`` where it has motors, ``renders_force``)
-and has ``connect()`` and ``close()``. Pass one as ``HapticConfig(person=device)`` in
-haptic mode, or by name with :func:`make_device`:
+and has ``connect()`` and ``close()``; a device with motors may have ``safe_stop()`` (its
+own safe state: forces off, brakes on where it has them) and ``resume()``, which the
+master's station calls when the replica goes silent and comes back. Pass one as
+``HapticConfig(person=device)`` in haptic mode, or by name with :func:`make_device`:
 
-- ``keyboard``: keys in MuJoCo's viewer move a virtual handle (:mod:`telecoop.devices.keyboard`);
+- ``keyboard``: keys in MuJoCo's viewer move a virtual handle (:mod:`telecoop.devices.keyboard`;
+  at the master's station, the same keys typed into its terminal:
+  :mod:`telecoop.devices.terminal_keys`);
 - ``mouse``: a handle in MuJoCo's viewer, dragged with the mouse (:mod:`telecoop.devices.mouse`);
 - ``spacemouse``: a 3Dconnexion SpaceMouse through pyspacemouse, a 6-DoF rate device
   (:mod:`telecoop.devices.spacemouse`);

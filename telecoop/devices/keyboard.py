@@ -14,6 +14,7 @@ End                 stop the handle
 Enter               clutch (grasp) on / off: on, the replica follows
 Insert              tool on / off
 Home                stop and return the handle to the device's centre
+Q                   end the session (q at the master station's terminal)
 ==================  =====================================================
 
 The handle has no motors (``renders_force`` is False): the person reads the feedback off

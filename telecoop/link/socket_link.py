@@ -271,6 +271,12 @@ class LinkEndpoint:
         return self.received == 0 or time.monotonic() - self._last_valid > self.watchdog_s
 
     @property
+    def quiet_s(self) -> float:
+        """How long since the last valid packet arrived (s, this machine's clock; since the
+        endpoint was made, before the first)."""
+        return time.monotonic() - self._last_valid
+
+    @property
     def age_s(self) -> float:
         """How old the held sample is (s; NaN before the first)."""
         return time.time() - self.held_sent_at

@@ -317,6 +317,29 @@ def test_a_teleop_session_across_the_link_reports_the_socket_and_the_move() -> N
     assert moved[0] == pytest.approx(60.0, abs=2.0) and "3.0 s simulated" in summary
 
 
+def test_a_session_whose_master_goes_silent_ends_as_link_lost_with_its_report() -> None:
+    """The master process runs 2 s and exits; with ``--link-timeout 1`` the session (given
+    60 s) ends about 1 s later: its report, "link lost", exit code 3."""
+    from click.testing import CliRunner
+
+    from telecoop.cli import main
+
+    port = free_port()
+    station = subprocess.Popen([sys.executable, "-c", STATION_SCRIPT, f"tcp://127.0.0.1:{port}", "2.0"], stdout=subprocess.PIPE, text=True)
+    try:
+        command = ["teleop", "TeleCoop/DrillWood-v1", "--link", f"tcp://127.0.0.1:{port}", "--seconds", "60", "--no-viewer",
+                   "--link-timeout", "1"]  # fmt: skip
+        result = CliRunner().invoke(main, command)
+        station.communicate(timeout=60)
+    finally:
+        station.kill()
+    assert result.exit_code == 3, result.output
+    summary = result.output.strip().splitlines()[-1]
+    assert "link lost: no packet from the master for 1." in summary
+    simulated = float(summary.split(" s simulated")[0])
+    assert 2.0 < simulated < 10.0  # s: it ran while the master did, and not to its 60 s
+
+
 def test_key_folders_made_by_telecoop_keys_authenticate_the_link(tmp_path: pathlib.Path) -> None:
     """``telecoop keys`` writes each side's pair; with the public keys exchanged, the
     folders' keys open an encrypted link; a missing key is named."""

@@ -173,9 +173,9 @@ def test_a_teleop_session_reports_the_measured_delay_and_its_pace() -> None:
 def test_keys_typed_into_the_real_viewer_drive_the_replica(display_env: dict[str, str]) -> None:
     """Under Xvfb, ``telecoop teleop --device keyboard`` opens MuJoCo's viewer; xdotool
     types Enter (clutch on) and Up twice into its window, and the replica's set-point moves
-    along +x only."""
+    along +x only; then Q ends the session (given 30 s) with its report."""
     env = display_env
-    command = [sys.executable, "-m", "telecoop", "teleop", "TeleCoop/DrillWood-v0", "--device", "keyboard", "--seconds", "8"]
+    command = [sys.executable, "-m", "telecoop", "teleop", "TeleCoop/DrillWood-v0", "--device", "keyboard", "--seconds", "30"]
     session = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     window = ""
     deadline = time.monotonic() + 120.0
@@ -187,9 +187,12 @@ def test_keys_typed_into_the_real_viewer_drive_the_replica(display_env: dict[str
     for key in ("Return", "Up", "Up"):
         subprocess.run(["xdotool", "key", "--window", window, key], env=env, check=True)
         time.sleep(0.1)
+    time.sleep(6.0)  # wall s: the handle moves at 2 cm/s
+    subprocess.run(["xdotool", "key", "--window", window, "q"], env=env, check=True)
     stdout, stderr = session.communicate(timeout=180)
     assert session.returncode == 0, stderr[-2000:]
     summary = stdout.strip().splitlines()[-1]
+    assert summary.endswith("quit") and float(summary.split(" s simulated")[0]) < 25.0, summary
     moved = [float(v) for v in summary.split("set-point moved [")[1].split("]")[0].split(",")]
     assert moved[0] > 20.0 and abs(moved[1]) < 5.0 and abs(moved[2]) < 5.0, summary  # mm
 
@@ -410,8 +413,9 @@ def test_a_session_says_where_its_set_point_is_at_a_limit_and_shows_the_keys_fro
 
     lines: list[str] = []
     report = run_teleop("TeleCoop/DrillWood-v1", device="keyboard", viewer=False, seconds=0.05, status=lines.append)
-    assert "toward -x, +y, +z" in lines[0] and "Page Up / Page Down" in lines[1] and lines[2].startswith("t    0.0 s")
-    assert "behind" not in lines[2] and report.exit_code == 0
+    assert "toward -x, +y, +z" in lines[0] and "Page Up / Page Down" in lines[1] and "Q in the viewer" in lines[2]
+    assert lines[3].startswith("t    0.0 s")
+    assert "behind" not in lines[3] and report.exit_code == 0
     box = WorkspaceBounds(low=(0.0, 0.0, 0.0), high=(1.0, 1.0, 1.0))
     assert directions_at_limit(np.array([0.5, 0.0005, 1.0]), box) == ["-y", "+z"]
 
