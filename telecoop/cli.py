@@ -92,7 +92,10 @@ def docs(root: pathlib.Path, write: bool) -> None:
 @click.option("--video", type=click.Path(dir_okay=False, path_type=pathlib.Path), default=None, help="write an MP4 of the episode")
 @click.option("--viewer", is_flag=True, help="show the episode in MuJoCo's viewer at real-time pace (needs a display)")
 @click.option("--max-steps", type=click.IntRange(min=1), default=None, help="end the episode after this many steps")
-@click.option("--camera", default=None, help="a named camera (overview, left/tool, right/tool, the task's own); default: the task's")
+@click.option(
+    "--camera", default=None,
+    help="a named camera (overview, left/tool, right/tool, left/follow, right/follow, the task's own); default: the task's",
+)  # fmt: skip
 @click.option("--overlays", is_flag=True, help="draw the set-points and the measured (red) and commanded (blue) forces")
 def demo(
     env_id: str,
@@ -269,7 +272,7 @@ def record(
 @click.option("--passivity", type=click.Choice(["none", "tdpa", "tdpa_er"]), default="none", show_default=True)
 @click.option("--seconds", type=click.FloatRange(min=0.0, min_open=True), default=60.0, show_default=True, help="session length")
 @click.option("--viewer/--no-viewer", default=True, help="show MuJoCo's viewer (needs a display)")
-@click.option("--camera", default=None, help="the viewer's camera [default: the task's; the overview for the mouse]")
+@click.option("--camera", default=None, help="the viewer's camera [default: <arm>/follow, which keeps the driven tool in view]")
 @click.option("--dataset", default=None, help="record the session as this Minari dataset (needs the datasets extra)")
 @click.option(
     "--link-timeout", type=click.FloatRange(min=0.0, min_open=True), default=5.0, show_default=True,

@@ -58,7 +58,6 @@ EXIT_CODES = {"diverged": 2, "link lost": 3, "interrupted": 130}
 # camera frames on Q, which does no harm as the window closes.
 QUIT_KEY = 81
 LINK_TIMEOUT_S = 5.0  # s without a packet from the master process that ends a session
-MOUSE_CAMERA = "overview"  # every task's; it shows both arms' tools, where the mouse's handle starts
 
 
 class SessionKeys:
@@ -275,8 +274,8 @@ def run_teleop(
     simulated time (or until the episode ends): a person at ``device`` here, or a master
     process (``telecoop.station``) across the socket ``link`` (``tcp://host:port``, this
     side binds; CURVE keys from the folder ``keys``), with ``delay``, ``bandwidth`` and
-    ``loss`` simulated on top. The viewer shows ``camera`` (default: the task's, or the
-    overview for the mouse, whose handle starts on the driven arm's tool). With ``dataset``
+    ``loss`` simulated on top. The viewer shows ``camera`` (default: ``<arm>/follow``,
+    which keeps the driven tool, and the mouse's handle that starts on it, in the middle). With ``dataset``
     (a Minari dataset id) the session is recorded as one episode of it: see
     :func:`_with_master_action` for the actions it records. The ways it ends are in the
     module's docstring; ``link_timeout`` (s) is how long the master process may be silent."""
@@ -293,7 +292,7 @@ def run_teleop(
     env = gym.make(
         env_id, **simulated, haptic_config=config, max_episode_steps=max_steps,
         render_mode="human" if viewer else None, render_overlays=viewer,
-        render_camera=camera if camera is not None or device != "mouse" else MOUSE_CAMERA,
+        render_camera=camera or f"{arm}/follow",
     )  # fmt: skip
     session_keys = SessionKeys(person)
     try:

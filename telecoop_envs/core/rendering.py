@@ -4,8 +4,11 @@
 render offscreen with ``mujoco.Renderer`` (depth in metres from the camera); ``human``
 opens MuJoCo's passive viewer on the first frame (it needs a display). The camera is one
 of the scene's named cameras (:func:`camera_names`): ``overview``, ``left/tool`` and
-``right/tool`` everywhere, plus the task's own (``workpiece`` in the drilling envs,
-``object`` in the carrying envs); each task names the one that frames its work.
+``right/tool`` (on each tool, looking at its tip), ``left/follow`` and ``right/follow``
+(in front of each arm and to its outer side, keeping its tool in the middle of the
+image: a person's session shows the driven arm's) everywhere, plus the task's own
+(``workpiece`` in the drilling envs, ``object`` in the carrying envs); each task names
+the one that frames its work.
 
 The people next to the robots are drawn in every rendered frame (not in the physics):
 each co-worker's hand (a skin-coloured sphere) with an arrow for the force it applies

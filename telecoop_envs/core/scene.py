@@ -39,6 +39,7 @@ ARM_NAMES = ("left", "right")
 TIMESTEP = 0.001  # s: the 1 kHz control and physics rate of the real Panda
 TABLE_TOP_HEIGHT = 0.75  # m, top surface of assets/table.xml
 BASE_POSITIONS = {"left": (0.0, 0.4, TABLE_TOP_HEIGHT), "right": (0.0, -0.4, TABLE_TOP_HEIGHT)}  # m
+FOLLOW_CAMERA_POSITIONS = {"left": (1.4, 1.2, 1.5), "right": (1.4, -1.2, 1.5)}  # m, world: each arm's <arm>/follow camera
 
 # Franka Hand (data sheet): 0-40 mm travel per finger, 70 N continuous grasp force.
 FINGER_TRAVEL = 0.04  # m per finger
@@ -155,6 +156,9 @@ def _add_arm(spec: mujoco.MjSpec, name: str, tool: str, visual_meshes: bool) -> 
     eye = (0.22, 0.0, 0.3 * tip[2])
     xyaxes = look_at_xyaxes(eye, tip, up=(0.0, 0.0, -1.0))
     spec.body(prefix + tool_body).add_camera(name=f"{prefix}tool", pos=list(eye), xyaxes=xyaxes, fovy=50.0)
+    # A camera in front of the arm and to its outer side that keeps the tool in the middle
+    # of the image: the driven tool in a person's session, never behind its own arm.
+    add_tracking_camera(spec, f"{prefix}follow", FOLLOW_CAMERA_POSITIONS[name], prefix + tool_body)
     if has_hand:
         # The URDF's mimic tag already couples the two fingers (MuJoCo imports it as a
         # joint equality); one position servo drives finger 1.

@@ -145,7 +145,7 @@ import gymnasium as gym, numpy as np, telecoop_envs
 from telecoop_envs.core.rendering import camera_names
 env = gym.make("TeleCoop/DrillWood-v0", render_mode="rgb_array", render_width=160, render_height=120)
 names = camera_names(env.unwrapped.model)
-assert {"overview", "left/tool", "right/tool", "workpiece"} <= set(names), names
+assert {"overview", "left/tool", "right/tool", "left/follow", "right/follow", "workpiece"} <= set(names), names
 env.close()
 images = {}
 for name in names:
