@@ -39,7 +39,7 @@ import numpy as np
 from controllers.so3 import rotvec_to_matrix
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.view import operator_view
-from telecoop.devices import key_help, make_device
+from telecoop.devices import key_help, key_rows, make_device
 from telecoop_envs.core.scene import ARM_NAMES
 from telecoop_envs.tasks.drilling import DrillingFacts
 from telecoop_envs.teleop.haptic_coupling import FEEDBACK_SIZE, HAPTIC_ARM_ACTION_SIZE, HapticConfig
@@ -167,6 +167,15 @@ def directions_at_limit(setpoint: np.ndarray, workspace: WorkspaceBounds) -> lis
         for sign, at in (("-", setpoint[i] - low[i]), ("+", high[i] - setpoint[i]))
         if at < LIMIT_TOLERANCE
     ]
+
+
+def _viewer_keys(device: str | None) -> tuple[str, str]:
+    """The keys a session's viewer shows in its corner, as its two columns (the keys, what
+    they do): the device's table (:func:`telecoop.devices.key_rows`) and Q."""
+    rows = [] if device is None else key_rows(device)
+    if not any(keys == "Q" for keys, _ in rows):
+        rows.append(("Q", "end the session"))
+    return "\n".join(keys for keys, _ in rows), "\n".join(action for _, action in rows)
 
 
 def _ended_by_person_or_link(env: gym.Env, keys: SessionKeys, endpoint: Any, link_timeout: float) -> str | None:
@@ -313,6 +322,7 @@ def run_teleop(
         if device is not None and key_help(device):
             status(f"{device} keys:\n{key_help(device)}")
         status("Q in the viewer or Ctrl-C here ends the session")
+        env.unwrapped.viewer_text = _viewer_keys(device)  # type: ignore[attr-defined]
         if hasattr(other, "reset"):
             other.reset()
         if endpoint is not None:

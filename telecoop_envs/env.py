@@ -283,11 +283,15 @@ class TeleCoopEnv(gym.Env[Observation, np.ndarray]):
                 overlays=self._overlays if render_overlays else None,
                 coworkers=lambda: self.coworker_visuals(),
                 key_callback=self._on_viewer_key,
+                text=lambda: self.viewer_text,
             )
         )
         # what a key press in the viewer does (GLFW key code -> None), e.g. a keyboard
         # device's on_key; set before the first render
         self.viewer_key_callback: Callable[[int], None] | None = None
+        # text drawn in the viewer's top-left corner (human mode), its two columns, e.g. a
+        # session's keys and what they do
+        self.viewer_text: tuple[str, str] | None = None
 
     # ------------------------------------------------------------------ builders
     def _check_options(self, *, controller: str, frame_skip: int, reset_noise_scale: float, render_mode: str | None) -> None:

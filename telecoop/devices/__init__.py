@@ -57,6 +57,24 @@ def key_help(name: str) -> str | None:
     return "\n".join(lines[borders[0] + 1 : borders[1]]) if len(borders) >= 2 else None
 
 
+def key_rows(name: str) -> list[tuple[str, str]]:
+    """The key table of device ``name`` as (keys, what they do) rows, a row continued on the
+    next line joined to it; empty for a device without one."""
+    lines = (inspect.getdoc(inspect.getmodule(DEVICES[name])) or "").splitlines() if name in DEVICES else []
+    borders = [i for i, line in enumerate(lines) if line.startswith("==")]
+    if len(borders) < 2:
+        return []
+    column = len(lines[borders[0]]) - len(lines[borders[0]].split(maxsplit=1)[1])
+    rows: list[tuple[str, str]] = []
+    for line in lines[borders[0] + 1 : borders[1]]:
+        keys, action = line[:column].strip(), line[column:].strip()
+        if keys or not rows:
+            rows.append((keys, action))
+        else:
+            rows[-1] = (rows[-1][0], f"{rows[-1][1]} {action}")
+    return rows
+
+
 def make_device(name: str, **kwargs: Any) -> Any:
     """The device called ``name`` (of :data:`DEVICES`), made with ``kwargs`` and connected."""
     if name not in DEVICES:
@@ -75,5 +93,6 @@ __all__ = [
     "ScriptedDevice",
     "SpaceMouseDevice",
     "key_help",
+    "key_rows",
     "make_device",
 ]

@@ -154,6 +154,7 @@ class SceneRenderer:
         overlays: Callable[[], Sequence[ArmOverlay]] | None = None,
         coworkers: Callable[[], Sequence[CoworkerVisual]] | None = None,
         key_callback: Callable[[int], None] | None = None,
+        text: Callable[[], tuple[str, str] | None] | None = None,
     ) -> None:
         if mode not in RENDER_MODES:
             raise ValueError(f"unknown render_mode {mode!r}; choose one of {RENDER_MODES}")
@@ -167,8 +168,10 @@ class SceneRenderer:
         self._overlays = overlays
         self._coworkers = coworkers
         self._key_callback = key_callback  # the viewer's key presses (GLFW codes), human mode
+        self._text = text  # the viewer's top-left text, its two columns, human mode (None: none)
         self._renderer: mujoco.Renderer | None = None
         self._viewer: Any = None  # mujoco.viewer.Handle in render_mode="human"
+        self._shown_text: tuple[str, str] | None = None
 
     def render(self) -> np.ndarray | None:
         """An (height, width, 3) uint8 image, an (height, width) float32 depth map (m), or
@@ -196,11 +199,11 @@ class SceneRenderer:
 
     def _show_in_viewer(self) -> None:
         if self._viewer is None:
-            import mujoco.viewer
+            from mujoco import viewer as passive_viewer  # (import mujoco.viewer would shadow mujoco here)
 
             before = set(threading.enumerate())
             try:
-                viewer = mujoco.viewer.launch_passive(
+                viewer = passive_viewer.launch_passive(
                     self.model, self.data, show_left_ui=False, show_right_ui=False, key_callback=self._key_callback
                 )
             except Exception as exc:  # no display, no GL: say so instead of failing inside GLFW
@@ -220,6 +223,13 @@ class SceneRenderer:
             with self._viewer.lock():
                 self._viewer.user_scn.ngeom = 0
                 self._draw_extras(self._viewer.user_scn)
+        text = None if self._text is None else self._text()
+        if text != self._shown_text:
+            if text is not None:
+                self._viewer.set_texts((mujoco.mjtFontScale.mjFONTSCALE_100, mujoco.mjtGridPos.mjGRID_TOPLEFT, *text))
+            else:
+                self._viewer.clear_texts()
+            self._shown_text = text
         self._viewer.sync()
 
     @property

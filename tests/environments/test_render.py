@@ -236,3 +236,38 @@ def test_a_viewer_left_open_exits_cleanly() -> None:
         server.wait(timeout=10)
     assert result.returncode == 0, (result.returncode, result.stderr[-2000:])
     assert "shown, not closed" in result.stdout
+
+
+def test_the_viewer_shows_the_text_it_is_given_and_sends_it_only_when_it_changes() -> None:
+    """``viewer_text`` (a session's keys) goes to MuJoCo's viewer as its two text columns,
+    once per change; None clears it. A stand-in for the viewer's handle records the calls."""
+    import gymnasium as gym
+
+    from telecoop_envs.core.rendering import SceneRenderer
+
+    env = gym.make("TeleCoop/ViaPointReach-v1")
+    model, data = env.unwrapped.model, env.unwrapped.data  # type: ignore[attr-defined]
+    shown: list[object] = []
+    text: list[tuple[str, str] | None] = [("Q", "end the session")]
+
+    class Viewer:
+        user_scn = None
+
+        def set_texts(self, texts: tuple[object, ...]) -> None:
+            shown.append(texts[2:])
+
+        def clear_texts(self) -> None:
+            shown.append(None)
+
+        def sync(self) -> None:
+            pass
+
+    renderer = SceneRenderer(model, data, mode="human", camera="overview", width=64, height=48, text=lambda: text[0])
+    renderer._viewer = Viewer()
+    renderer.render()
+    renderer.render()
+    text[0] = None
+    renderer.render()
+    assert shown == [("Q", "end the session"), None]
+    renderer._viewer = None
+    env.close()
