@@ -3,6 +3,7 @@
     python -m benchmarks.rl_card_run --env TeleCoop/ViaPointReach-v1 --algo ppo \
         [--controller fic] [--seed 0] [--timesteps 1000000] [--episodes 10] \
         [--runs runs/rl_card] [--out results/rl_card_runs]
+    python -m benchmarks.rl_card_run --env TeleCoop/ViaPointReach-v1 --baseline scripted [--controller fic]
 
 The card at a real budget is about a hundred core-hours on this suite's 2-core reference
 machine (PPO trains at about 140 env steps/s on one core, SAC at about 25), so it is made
@@ -18,6 +19,9 @@ The record, ``<out>/<task>-<controller>-<algo>-seed<k>.json``, holds the config,
 time, the learning curve, what training did to the robot (:func:`safety_by_stage`: the
 training episodes' divergences and peak forces in :data:`SAFETY_STAGES` stages of the
 budget) and every report episode. The models stay in ``--runs`` (git-ignored).
+``--baseline random|scripted`` plays that operator on the same report seeds instead
+(``<out>/<task>-<controller>-<operator>.json``): what a run is read against. The report
+gathers every record into one table (``python -m benchmarks.report``).
 """
 
 from __future__ import annotations
@@ -81,7 +85,6 @@ def run(env_id: str, algo: str, controller: str, seed: int, timesteps: int, epis
     start = time.perf_counter()
     train(config, folder, progress=False)
     wall_s = time.perf_counter() - start
-    report = [run_episode(env_id, {}, str(folder), controller, 0.0, REPORT_SEED + e) for e in range(episodes)]
     training_episodes = json.loads((folder / "training_episodes.json").read_text())
     training = {"episodes": len(training_episodes), "diverged": sum(e["diverged"] for e in training_episodes)}
     return {
@@ -91,16 +94,29 @@ def run(env_id: str, algo: str, controller: str, seed: int, timesteps: int, epis
         "curve": json.loads((folder / "evaluations.json").read_text()),
         "training": {**training, "by_stage": safety_by_stage(training_episodes, timesteps)},
         "report_seeds": f"{REPORT_SEED}-{REPORT_SEED + episodes - 1}",
-        "report": [
-            {"seed": r.seed, "return": r.episode_return, "success": r.success, "diverged": r.diverged, "metrics": r.metrics} for r in report
-        ],
+        "report": report_episodes(env_id, str(folder), controller, episodes),
     }
+
+
+BASELINES = ("random", "scripted")
+
+
+def report_episodes(env_id: str, operator: str, controller: str, episodes: int) -> list[dict[str, Any]]:
+    """``operator`` (a run folder or a :data:`BASELINES` name) on the report seeds
+    3000... under ``controller``, no delay: each episode's seed, return, success,
+    divergence and task metrics."""
+    played = [run_episode(env_id, {}, operator, controller, 0.0, REPORT_SEED + e) for e in range(episodes)]
+    return [
+        {"seed": r.seed, "return": r.episode_return, "success": r.success, "diverged": r.diverged, "metrics": r.metrics} for r in played
+    ]
 
 
 def main(argv: list[str] | None = None) -> pathlib.Path:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", required=True, choices=sorted(telecoop_envs.ENVIRONMENTS))
-    parser.add_argument("--algo", required=True, choices=ALGORITHMS)
+    what = parser.add_mutually_exclusive_group(required=True)
+    what.add_argument("--algo", choices=ALGORITHMS, help="train this algorithm from scratch")
+    what.add_argument("--baseline", choices=BASELINES, help="play this operator on the report seeds instead")
     parser.add_argument("--controller", default="fic", choices=sorted(CONTROLLERS))
     parser.add_argument("--seed", type=int, default=0, help="the training seed")
     parser.add_argument("--timesteps", type=int, default=1_000_000, help="env steps of training")
@@ -110,15 +126,25 @@ def main(argv: list[str] | None = None) -> pathlib.Path:
     args = parser.parse_args(argv)
     if args.timesteps < CURVE_POINTS or args.episodes < 1:
         parser.error(f"--timesteps must be >= {CURVE_POINTS} and --episodes >= 1")
-    record = run(args.env, args.algo, args.controller, args.seed, args.timesteps, args.episodes, args.runs)
-    command = (
-        f"python -m benchmarks.rl_card_run --env {args.env} --algo {args.algo} --controller {args.controller} "
-        f"--seed {args.seed} --timesteps {args.timesteps} --episodes {args.episodes}"
-    )
-    path = write_json(args.out, run_name(args.env, args.controller, args.algo, args.seed), record, command)
+    if args.baseline is not None:
+        report = report_episodes(args.env, args.baseline, args.controller, args.episodes)
+        command = (
+            f"python -m benchmarks.rl_card_run --env {args.env} --baseline {args.baseline} --controller {args.controller} "
+            f"--episodes {args.episodes}"
+        )
+        payload = {"env_id": args.env, "operator": args.baseline, "controller": args.controller,
+                   "report_seeds": f"{REPORT_SEED}-{REPORT_SEED + args.episodes - 1}", "report": report}  # fmt: skip
+        name = f"{args.env.split('/')[-1].lower()}-{args.controller}-{args.baseline}"
+        record, path = payload, write_json(args.out, name, payload, command)
+    else:
+        record = run(args.env, args.algo, args.controller, args.seed, args.timesteps, args.episodes, args.runs)
+        command = (
+            f"python -m benchmarks.rl_card_run --env {args.env} --algo {args.algo} --controller {args.controller} "
+            f"--seed {args.seed} --timesteps {args.timesteps} --episodes {args.episodes}"
+        )
+        path = write_json(args.out, run_name(args.env, args.controller, args.algo, args.seed), record, command)
     successes = sum(r["success"] for r in record["report"])
-    print(f"{path}: {successes}/{args.episodes} report successes, mean return "
-          f"{np.mean([r['return'] for r in record['report']]):.2f}, {record['wall_s']:.0f} s")  # fmt: skip
+    print(f"{path}: {successes}/{args.episodes} report successes, mean return {np.mean([r['return'] for r in record['report']]):.2f}")
     return path
 
 

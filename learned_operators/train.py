@@ -13,7 +13,8 @@ at the end, which the policy needs), ``best_model.zip`` with ``best_vecnormalize
 (the best of the evaluations at the start and every ``eval_freq`` steps, each on the
 same selection seeds 1000..., with the normalisation of that moment; the tables report on 3000...), ``evaluations.json``,
 ``training_episodes.json`` (each training episode's divergence and peak forces:
-:func:`~learned_operators.callbacks.training_safety`), ``pretraining.json`` (with ``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
+:func:`~learned_operators.callbacks.training_safety`), ``pretraining.json`` (with
+``demonstrations``: how well the behaviour clone fits) and ``tb/`` (TensorBoard, in
 the train extra). The run is one pipeline, each step in its own module: the config
 (:mod:`~learned_operators.config`) -> the training envs (:mod:`~learned_operators.training_envs`)
 -> demonstrations cloned into the model, if any (:mod:`~learned_operators.demonstrations`)

@@ -6,6 +6,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
+from benchmarks.intervals import mean_interval, proportion_interval
 from benchmarks.names import controller_label, rl_card_image
 from benchmarks.report.cells import Section, Table, any_cell, count_cell, fmt, interval_cell, markdown_table, metric_table
 
@@ -291,6 +292,41 @@ def rl_card_by_env(record: dict[str, Any], results_link: str) -> str:
         table = markdown_table(Table(_RL_CARD_COLUMNS, _rl_card_rows(entry)))
         parts += [f"### {env_id}", "", f"{budget}.", "", table, "", f"![learning curve]({results_link}/{rl_card_image(env_id)})", ""]
     return "\n".join(parts).rstrip("\n")
+
+
+RL_CARD_RUNS_COLUMNS = [
+    "env", "controller", "operator", "env steps", "return, report seeds [95 %]", "success [95 %]",
+    "best selection return (at env steps)", "training episodes diverged", "peak flange / commanded force in training (N)",
+    "wall time (h)",
+]  # fmt: skip
+
+
+def _run_row(record: dict[str, Any]) -> list[str]:
+    """One record of ``benchmarks.rl_card_run``: a training run's or a baseline's row."""
+    report = record["report"]
+    returns = mean_interval([episode["return"] for episode in report])
+    success = proportion_interval(sum(episode["success"] for episode in report), len(report))
+    if "config" not in record:  # a baseline: no training
+        return [record["env_id"].split("/")[-1], record["controller"], record["operator"], "-",
+                interval_cell(returns, None, 1), count_cell(success, None), "-", "-", "-", "-"]  # fmt: skip
+    config, training = record["config"], record["training"]
+    best = max(record["curve"], key=lambda point: (point["success_rate"], point["mean_return"]))
+    peaks = [stage for stage in training["by_stage"] if stage["episodes"]]
+    flange = max(stage["peak_flange_force_n"]["max"] for stage in peaks) if peaks else float("nan")
+    commanded = max(stage["peak_commanded_force_n"]["max"] for stage in peaks) if peaks else float("nan")
+    name = f"{config['algo']} seed {config['seed']}"
+    return [
+        config["env_id"].split("/")[-1], config["env_kwargs"]["controller"], name, f"{config['hyperparams']['n_timesteps']:,}",
+        interval_cell(returns, None, 1), count_cell(success, None), f"{fmt(best['mean_return'], 1)} ({best['timesteps']:,})",
+        f"{training['diverged']} of {training['episodes']}", f"{fmt(flange, 1)} / {fmt(commanded, 1)}", fmt(record["wall_s"] / 3600.0, 2),
+    ]  # fmt: skip
+
+
+def rl_card_runs_table(records: Sequence[dict[str, Any]]) -> Table:
+    """The RL card's runs at a real budget and their baselines (``benchmarks.rl_card_run``),
+    by env, controller and operator: a row each."""
+    rows = sorted((_run_row(record) for record in records), key=lambda row: (row[0], row[1], row[2] not in ("random", "scripted"), row[2]))
+    return Table(RL_CARD_RUNS_COLUMNS, rows)
 
 
 def rl_card_section(record: dict[str, Any]) -> Section:

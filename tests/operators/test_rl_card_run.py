@@ -56,3 +56,27 @@ def test_a_card_run_records_its_curve_its_training_safety_and_its_report_episode
     assert all(stage["peak_commanded_force_n"]["max"] > 0 for stage in record["training"]["by_stage"] if stage["episodes"])
     assert [episode["seed"] for episode in record["report"]] == [3000, 3001] and record["report_seeds"] == "3000-3001"
     assert "--controller ic --seed 4 --timesteps 400" in record["command"]
+
+
+def test_a_baseline_is_recorded_on_the_report_seeds_and_the_report_tabulates_it_before_the_runs(tmp_path: pathlib.Path) -> None:
+    from benchmarks.report.other_benchmarks import rl_card_runs_table
+
+    path = rl_card_run.main(["--env", "TeleCoop/ViaPointReach-v1", "--baseline", "scripted", "--episodes", "1", "--out", str(tmp_path)])
+    baseline = json.loads(path.read_text())
+    assert path.name == "viapointreach-v1-fic-scripted.json" and baseline["report"][0]["seed"] == 3000
+    stage = {"episodes": 3, "diverged": 0, "peak_flange_force_n": {"median": 1.0, "max": 2.5}, "peak_commanded_force_n": None}
+    stage["peak_commanded_force_n"] = {"median": 3.0, "max": 7.25}
+    run = {
+        "config": {"env_id": "TeleCoop/ViaPointReach-v1", "algo": "ppo", "seed": 1, "env_kwargs": {"controller": "fic"},
+                   "hyperparams": {"n_timesteps": 1_000_000}},
+        "wall_s": 7200.0, "training": {"episodes": 5000, "diverged": 2, "by_stage": [stage]},
+        "curve": [{"timesteps": 0, "success_rate": 0.0, "mean_return": -80.0},
+                  {"timesteps": 50_000, "success_rate": 0.2, "mean_return": -60.0},
+                  {"timesteps": 100_000, "success_rate": 0.0, "mean_return": -40.0}],
+        "report": [{"return": -50.0, "success": True}, {"return": -70.0, "success": False}],
+    }  # fmt: skip
+    table = rl_card_runs_table([run, baseline])
+    (first, second) = table.rows
+    assert first[2] == "scripted" and second[2] == "ppo seed 1" and second[3] == "1,000,000"
+    assert second[5].startswith("1/2") and second[6] == "-60.0 (50,000)"  # the best by success first, then return
+    assert second[7] == "2 of 5000" and second[8] == "2.5 / 7.2" and second[9] == "2.00"
