@@ -19,9 +19,11 @@ import numpy as np
 
 import telecoop_envs  # noqa: F401 (registers the envs)
 from telecoop.devices import MouseDevice
-from telecoop.teleop import MOUSE_CAMERA, other_arm_operator
+from telecoop.teleop import other_arm_operator
 from telecoop_envs.teleop.haptic_coupling import HapticConfig
 from telecoop_envs.teleop.master_handle import HANDLE_BODY
+
+CAMERA = "overview"  # fixed, so the drag's pixels map to one plane for the whole drag (a session's follow camera turns)
 
 DRAG_PX = 30
 
@@ -35,7 +37,7 @@ def main() -> None:
     device.connect()
     env = gym.make(
         "TeleCoop/DrillWood-v0", action_mode="haptic", haptic_config=HapticConfig(person=device), frame_skip=10,
-        render_mode="human", render_camera=MOUSE_CAMERA,
+        render_mode="human", render_camera=CAMERA,
     )  # fmt: skip
     u = env.unwrapped
     u.viewer_key_callback = device.on_key  # type: ignore[attr-defined]
@@ -52,7 +54,7 @@ def main() -> None:
     viewer = u._renderer._viewer  # type: ignore[attr-defined]
     window = xdotool("search", "--name", "MuJoCo").split()[0]
     width, height = (int(v) for v in xdotool("getwindowgeometry", window).split("Geometry: ")[1].split()[0].split("x"))
-    camera = u.model.camera(MOUSE_CAMERA).id  # type: ignore[attr-defined]
+    camera = u.model.camera(CAMERA).id  # type: ignore[attr-defined]
     home = u.data.mocap_pos[0].copy()  # type: ignore[attr-defined]
     in_camera = u.data.cam_xmat[camera].reshape(3, 3).T @ (home - u.data.cam_xpos[camera])  # type: ignore[attr-defined]
     half_height = np.tan(np.radians(u.model.cam_fovy[camera]) / 2)  # type: ignore[attr-defined]
