@@ -19,6 +19,8 @@ The record, ``<out>/<task>-<controller>-<algo>-seed<k>.json``, holds the config,
 time, the learning curve, what training did to the robot (:func:`safety_by_stage`: the
 training episodes' divergences and peak forces in :data:`SAFETY_STAGES` stages of the
 budget) and every report episode. The models stay in ``--runs`` (git-ignored).
+``--variant`` trains one of an ablation's changes to the card's run (:data:`VARIANTS`;
+its records go to ``--out results/rl_ablation`` by convention).
 ``--baseline random|scripted`` plays that operator on the same report seeds instead
 (``<out>/<task>-<controller>-<operator>.json``): what a run is read against. The report
 gathers every record into one table (``python -m benchmarks.report``).
@@ -47,18 +49,31 @@ CARD_TABLE = "rl-card"  # the hyperparameter tables of the card's from-scratch r
 CURVE_POINTS = 20  # selection evaluations after the one at the start
 CURVE_EPISODES = 5  # selection episodes per evaluation
 SAFETY_STAGES = 10  # stages of the budget the training episodes' safety is summarised over
+# What an ablation changes in a card run (what standard SB3 PPO and SAC need here): the
+# training's hyperparameters and env kwargs on top of the card's. The report episodes
+# always play the registered env, so every variant is scored on the same task.
+VARIANTS: dict[str, dict[str, dict[str, Any]]] = {
+    "card": {},
+    "held-5": {"hyperparams": {"decision_interval": 5}},  # each decision held 5 env steps (0.5 s)
+    "sparse": {"env_kwargs": {"reward_type": "sparse"}},  # the success events only
+    "unnormalised": {"hyperparams": {"normalize": False}},  # no VecNormalize of observations and rewards
+}
 
 
-def run_name(env_id: str, controller: str, algo: str, seed: int) -> str:
-    """The record's file stem, e.g. ``viapointreach-v1-fic-ppo-seed0``."""
-    return f"{env_id.split('/')[-1].lower()}-{controller}-{algo}-seed{seed}"
+def run_name(env_id: str, controller: str, algo: str, seed: int, variant: str = "card") -> str:
+    """The record's file stem, e.g. ``viapointreach-v1-fic-ppo-seed0`` (``-held-5`` appended
+    for a variant other than the card's)."""
+    return f"{env_id.split('/')[-1].lower()}-{controller}-{algo}-seed{seed}" + ("" if variant == "card" else f"-{variant}")
 
 
-def card_config(env_id: str, algo: str, controller: str, seed: int, timesteps: int) -> TrainConfig:
-    """The card's from-scratch run of ``algo`` on ``env_id`` under ``controller``."""
-    hyperparams = {**default_hyperparams(CARD_TABLE, algo), "n_timesteps": timesteps}
+def card_config(env_id: str, algo: str, controller: str, seed: int, timesteps: int, variant: str = "card") -> TrainConfig:
+    """The card's from-scratch run of ``algo`` on ``env_id`` under ``controller``, changed
+    as :data:`VARIANTS` says for ``variant``."""
+    change = VARIANTS[variant]
+    hyperparams = {**default_hyperparams(CARD_TABLE, algo), "n_timesteps": timesteps, **change.get("hyperparams", {})}
+    env_kwargs = {"controller": controller, **change.get("env_kwargs", {})}
     every = max(1, timesteps // CURVE_POINTS)
-    return TrainConfig(env_id, algo, {"controller": controller}, hyperparams, seed=seed, eval_freq=every, eval_episodes=CURVE_EPISODES)
+    return TrainConfig(env_id, algo, env_kwargs, hyperparams, seed=seed, eval_freq=every, eval_episodes=CURVE_EPISODES)
 
 
 def safety_by_stage(episodes: list[dict[str, Any]], timesteps: int, stages: int = SAFETY_STAGES) -> list[dict[str, Any]]:
@@ -78,10 +93,13 @@ def safety_by_stage(episodes: list[dict[str, Any]], timesteps: int, stages: int 
     return out
 
 
-def run(env_id: str, algo: str, controller: str, seed: int, timesteps: int, episodes: int, runs: pathlib.Path) -> dict[str, Any]:
-    """Train the card's run into ``runs`` and report its best checkpoint (see the module doc)."""
-    config = card_config(env_id, algo, controller, seed, timesteps)
-    folder = runs / run_name(env_id, controller, algo, seed)
+def run(
+    env_id: str, algo: str, controller: str, seed: int, timesteps: int, episodes: int, runs: pathlib.Path, variant: str = "card"
+) -> dict[str, Any]:
+    """Train the card's run (or its ``variant``) into ``runs`` and report its best checkpoint
+    (see the module doc)."""
+    config = card_config(env_id, algo, controller, seed, timesteps, variant)
+    folder = runs / run_name(env_id, controller, algo, seed, variant)
     start = time.perf_counter()
     train(config, folder, progress=False)
     wall_s = time.perf_counter() - start
@@ -89,6 +107,7 @@ def run(env_id: str, algo: str, controller: str, seed: int, timesteps: int, epis
     training = {"episodes": len(training_episodes), "diverged": sum(e["diverged"] for e in training_episodes)}
     return {
         "config": dataclasses.asdict(config),
+        "variant": variant,
         "wall_s": wall_s,
         "env_steps_per_s": timesteps / wall_s,
         "curve": json.loads((folder / "evaluations.json").read_text()),
@@ -119,6 +138,7 @@ def main(argv: list[str] | None = None) -> pathlib.Path:
     what.add_argument("--baseline", choices=BASELINES, help="play this operator on the report seeds instead")
     parser.add_argument("--controller", default="fic", choices=sorted(CONTROLLERS))
     parser.add_argument("--seed", type=int, default=0, help="the training seed")
+    parser.add_argument("--variant", choices=sorted(VARIANTS), default="card", help="an ablation's change to the card's run")
     parser.add_argument("--timesteps", type=int, default=1_000_000, help="env steps of training")
     parser.add_argument("--episodes", type=int, default=10, help="report episodes (seeds 3000...)")
     parser.add_argument("--runs", type=pathlib.Path, default=pathlib.Path("runs/rl_card"), help="where the models go")
@@ -137,12 +157,13 @@ def main(argv: list[str] | None = None) -> pathlib.Path:
         name = f"{args.env.split('/')[-1].lower()}-{args.controller}-{args.baseline}"
         record, path = payload, write_json(args.out, name, payload, command)
     else:
-        record = run(args.env, args.algo, args.controller, args.seed, args.timesteps, args.episodes, args.runs)
+        record = run(args.env, args.algo, args.controller, args.seed, args.timesteps, args.episodes, args.runs, args.variant)
         command = (
             f"python -m benchmarks.rl_card_run --env {args.env} --algo {args.algo} --controller {args.controller} "
             f"--seed {args.seed} --timesteps {args.timesteps} --episodes {args.episodes}"
+            + ("" if args.variant == "card" else f" --variant {args.variant}")
         )
-        path = write_json(args.out, run_name(args.env, args.controller, args.algo, args.seed), record, command)
+        path = write_json(args.out, run_name(args.env, args.controller, args.algo, args.seed, args.variant), record, command)
     successes = sum(r["success"] for r in record["report"])
     print(f"{path}: {successes}/{args.episodes} report successes, mean return {np.mean([r['return'] for r in record['report']]):.2f}")
     return path

@@ -314,7 +314,8 @@ def _run_row(record: dict[str, Any]) -> list[str]:
     peaks = [stage for stage in training["by_stage"] if stage["episodes"]]
     flange = max(stage["peak_flange_force_n"]["max"] for stage in peaks) if peaks else float("nan")
     commanded = max(stage["peak_commanded_force_n"]["max"] for stage in peaks) if peaks else float("nan")
-    name = f"{config['algo']} seed {config['seed']}"
+    variant = record.get("variant", "card")
+    name = f"{config['algo']} seed {config['seed']}" + ("" if variant == "card" else f" ({variant})")
     return [
         config["env_id"].split("/")[-1], config["env_kwargs"]["controller"], name, f"{config['hyperparams']['n_timesteps']:,}",
         interval_cell(returns, None, 1), count_cell(success, None), f"{fmt(best['mean_return'], 1)} ({best['timesteps']:,})",
@@ -327,6 +328,36 @@ def rl_card_runs_table(records: Sequence[dict[str, Any]]) -> Table:
     by env, controller and operator: a row each."""
     rows = sorted((_run_row(record) for record in records), key=lambda row: (row[0], row[1], row[2] not in ("random", "scripted"), row[2]))
     return Table(RL_CARD_RUNS_COLUMNS, rows)
+
+
+RL_ABLATION_COLUMNS = [
+    "env", "algo", "variant", "env steps", "seeds", "return, report seeds [95 % over seeds]", "success, pooled [95 %]",
+    "best selection return, mean over seeds", "env steps/s",
+]  # fmt: skip
+
+
+def rl_ablation_table(records: Sequence[dict[str, Any]]) -> Table:
+    """An ablation of the card's runs (``benchmarks.rl_card_run --variant``): per env,
+    algorithm, variant and budget, the report return over the training seeds (each seed
+    the mean of its report episodes), the success pooled over every report episode, the
+    best selection return along the curve and the training speed."""
+    groups: dict[tuple[str, str, str, int], list[dict[str, Any]]] = {}
+    for record in records:
+        config = record["config"]
+        key = (config["env_id"].split("/")[-1], config["algo"], record.get("variant", "card"), int(config["hyperparams"]["n_timesteps"]))
+        groups.setdefault(key, []).append(record)
+    rows = []
+    for (env, algo, variant, steps), runs in sorted(groups.items(), key=lambda item: (*item[0][:2], item[0][2] != "card", item[0])):
+        per_seed = [sum(e["return"] for e in r["report"]) / len(r["report"]) for r in runs]
+        episodes = [e for r in runs for e in r["report"]]
+        success = proportion_interval(sum(e["success"] for e in episodes), len(episodes))
+        best = [max(point["mean_return"] for point in r["curve"]) for r in runs]
+        rows.append([
+            env, algo, variant, f"{steps:,}", ", ".join(str(r["config"]["seed"]) for r in runs),
+            interval_cell(mean_interval(per_seed), None, 1), count_cell(success, None),
+            fmt(sum(best) / len(best), 1), fmt(sum(r["env_steps_per_s"] for r in runs) / len(runs), 0),
+        ])  # fmt: skip
+    return Table(RL_ABLATION_COLUMNS, rows)
 
 
 def rl_card_section(record: dict[str, Any]) -> Section:

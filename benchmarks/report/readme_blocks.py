@@ -11,7 +11,7 @@ from typing import Any
 from benchmarks.report.cells import Table, markdown_table
 from benchmarks.report.documents import build, load_results
 from benchmarks.report.headline import headline
-from benchmarks.report.other_benchmarks import reproducibility_table, rl_card_by_env, rl_card_runs_table, rl_card_table
+from benchmarks.report.other_benchmarks import reproducibility_table, rl_ablation_table, rl_card_by_env, rl_card_runs_table, rl_card_table
 from run_tools.generated_blocks import replace_block
 
 
@@ -25,6 +25,8 @@ RL_CARD_BEGIN, RL_CARD_END = _markers("rl-card")
 RL_CARD_BY_ENV_BEGIN, RL_CARD_BY_ENV_END = _markers("rl-card-by-env")
 RL_CARD_RUNS_BEGIN, RL_CARD_RUNS_END = _markers("rl-card-runs")
 RL_CARD_RUNS_FOLDER = "rl_card_runs"  # in the results folder: benchmarks.rl_card_run's records
+RL_ABLATION_BEGIN, RL_ABLATION_END = _markers("rl-ablation")
+RL_ABLATION_FOLDER = "rl_ablation"  # in the results folder: benchmarks.rl_card_run --variant's records
 # The documents that may hold generated blocks, relative to the README's folder: the README
 # (it must hold the headline) and the docs beside it.
 DOCUMENTS = (
@@ -54,14 +56,17 @@ def _block_bodies(results_dir: pathlib.Path, document: pathlib.Path, table: Tabl
     link = pathlib.Path(os.path.relpath(results_dir, document.parent)).as_posix()
     reproducibility, card = _record(results_dir, "reproducibility.json"), _record(results_dir, "rl_card.json")
     reproducibility_body = None if reproducibility is None else f"\n{markdown_table(reproducibility_table(reproducibility))}\n"
-    runs = [json.loads(path.read_text()) for path in sorted((results_dir / RL_CARD_RUNS_FOLDER).glob("*.json"))]
+    runs, ablation = ([json.loads(path.read_text()) for path in sorted((results_dir / folder).glob("*.json"))]
+                      for folder in (RL_CARD_RUNS_FOLDER, RL_ABLATION_FOLDER))  # fmt: skip
     runs_body = f"\n{markdown_table(rl_card_runs_table(runs))}\n" if runs else None
+    ablation_body = f"\n{markdown_table(rl_ablation_table(ablation))}\n" if ablation else None
     return [
         (HEADLINE_BEGIN, HEADLINE_END, headline_block(table, f"{link}/report.md")),
         (REPRODUCIBILITY_BEGIN, REPRODUCIBILITY_END, reproducibility_body),
         (RL_CARD_BEGIN, RL_CARD_END, None if card is None else f"\n{markdown_table(rl_card_table(card))}\n"),
         (RL_CARD_BY_ENV_BEGIN, RL_CARD_BY_ENV_END, None if card is None else f"\n{rl_card_by_env(card, link)}\n"),
         (RL_CARD_RUNS_BEGIN, RL_CARD_RUNS_END, runs_body),
+        (RL_ABLATION_BEGIN, RL_ABLATION_END, ablation_body),
     ]
 
 

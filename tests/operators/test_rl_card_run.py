@@ -80,3 +80,25 @@ def test_a_baseline_is_recorded_on_the_report_seeds_and_the_report_tabulates_it_
     assert first[2] == "scripted" and second[2] == "ppo seed 1" and second[3] == "1,000,000"
     assert second[5].startswith("1/2") and second[6] == "-60.0 (50,000)"  # the best by success first, then return
     assert second[7] == "2 of 5000" and second[8] == "2.5 / 7.2" and second[9] == "2.00"
+
+
+def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_variant() -> None:
+    from benchmarks.report.other_benchmarks import rl_ablation_table
+
+    card = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000)
+    held = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "held-5")
+    sparse = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "sparse")
+    assert held.hyperparams == {**card.hyperparams, "decision_interval": 5} and held.env_kwargs == card.env_kwargs
+    assert sparse.env_kwargs == {"controller": "fic", "reward_type": "sparse"} and sparse.hyperparams == card.hyperparams
+    assert rl_card_run.run_name("TeleCoop/ViaPointReach-v1", "fic", "ppo", 1, "sparse") == "viapointreach-v1-fic-ppo-seed1-sparse"
+
+    def record(variant: str, seed: int, returns: list[float]) -> dict[str, object]:
+        config = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", seed, 100_000, variant)
+        return {"config": {"env_id": config.env_id, "algo": "ppo", "seed": seed, "hyperparams": config.hyperparams},
+                "variant": variant, "env_steps_per_s": 100.0, "curve": [{"mean_return": -80.0}, {"mean_return": -50.0 - seed}],
+                "report": [{"return": r, "success": r > -30.0} for r in returns]}  # fmt: skip
+
+    table = rl_ablation_table([record("sparse", 0, [-90.0]), record("card", 0, [-40.0, -20.0]), record("card", 1, [-50.0, -50.0])])
+    (card_row, sparse_row) = table.rows
+    assert card_row[2] == "card" and card_row[4] == "0, 1" and card_row[5].startswith("-40.0")  # seed means -30 and -50
+    assert card_row[6].startswith("1/4") and card_row[7] == "-50.5" and sparse_row[2] == "sparse"
