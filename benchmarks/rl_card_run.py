@@ -67,12 +67,16 @@ def run_name(env_id: str, controller: str, algo: str, seed: int, variant: str = 
 
 
 def card_config(env_id: str, algo: str, controller: str, seed: int, timesteps: int, variant: str = "card") -> TrainConfig:
-    """The card's from-scratch run of ``algo`` on ``env_id`` under ``controller``, changed
-    as :data:`VARIANTS` says for ``variant``."""
+    """The card's from-scratch run of ``algo`` on ``env_id`` under ``controller`` for
+    ``timesteps`` env steps, changed as :data:`VARIANTS` says for ``variant``. SB3 counts
+    decisions: with each held ``decision_interval`` env steps, the run makes
+    ``timesteps // decision_interval`` of them, so every variant gets the same env steps."""
     change = VARIANTS[variant]
-    hyperparams = {**default_hyperparams(CARD_TABLE, algo), "n_timesteps": timesteps, **change.get("hyperparams", {})}
+    hyperparams = {**default_hyperparams(CARD_TABLE, algo), **change.get("hyperparams", {})}
+    decisions = max(1, timesteps // int(hyperparams.get("decision_interval", 1)))
+    hyperparams["n_timesteps"] = decisions
     env_kwargs = {"controller": controller, **change.get("env_kwargs", {})}
-    every = max(1, timesteps // CURVE_POINTS)
+    every = max(1, decisions // CURVE_POINTS)
     return TrainConfig(env_id, algo, env_kwargs, hyperparams, seed=seed, eval_freq=every, eval_episodes=CURVE_EPISODES)
 
 
@@ -105,13 +109,17 @@ def run(
     wall_s = time.perf_counter() - start
     training_episodes = json.loads((folder / "training_episodes.json").read_text())
     training = {"episodes": len(training_episodes), "diverged": sum(e["diverged"] for e in training_episodes)}
+    interval = config.decision_interval
     return {
         "config": dataclasses.asdict(config),
         "variant": variant,
+        "env_steps": timesteps,
         "wall_s": wall_s,
         "env_steps_per_s": timesteps / wall_s,
+        # the curve's and the stages' steps are SB3's (decisions): env steps are decision_interval times as many
+        "decision_interval": interval,
         "curve": json.loads((folder / "evaluations.json").read_text()),
-        "training": {**training, "by_stage": safety_by_stage(training_episodes, timesteps)},
+        "training": {**training, "by_stage": safety_by_stage(training_episodes, int(config.hyperparams["n_timesteps"]))},
         "report_seeds": f"{REPORT_SEED}-{REPORT_SEED + episodes - 1}",
         "report": report_episodes(env_id, str(folder), controller, episodes),
     }

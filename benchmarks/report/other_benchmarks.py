@@ -301,6 +301,11 @@ RL_CARD_RUNS_COLUMNS = [
 ]  # fmt: skip
 
 
+def _env_steps(record: dict[str, Any]) -> int:
+    """A card run's budget in env steps (SB3's ``n_timesteps`` counts decisions)."""
+    return int(record.get("env_steps", record["config"]["hyperparams"]["n_timesteps"]))
+
+
 def _run_row(record: dict[str, Any]) -> list[str]:
     """One record of ``benchmarks.rl_card_run``: a training run's or a baseline's row."""
     report = record["report"]
@@ -310,6 +315,7 @@ def _run_row(record: dict[str, Any]) -> list[str]:
         return [record["env_id"].split("/")[-1], record["controller"], record["operator"], "-",
                 interval_cell(returns, None, 1), count_cell(success, None), "-", "-", "-", "-"]  # fmt: skip
     config, training = record["config"], record["training"]
+    interval = record.get("decision_interval", 1)  # the curve counts decisions
     best = max(record["curve"], key=lambda point: (point["success_rate"], point["mean_return"]))
     peaks = [stage for stage in training["by_stage"] if stage["episodes"]]
     flange = max(stage["peak_flange_force_n"]["max"] for stage in peaks) if peaks else float("nan")
@@ -317,8 +323,8 @@ def _run_row(record: dict[str, Any]) -> list[str]:
     variant = record.get("variant", "card")
     name = f"{config['algo']} seed {config['seed']}" + ("" if variant == "card" else f" ({variant})")
     return [
-        config["env_id"].split("/")[-1], config["env_kwargs"]["controller"], name, f"{config['hyperparams']['n_timesteps']:,}",
-        interval_cell(returns, None, 1), count_cell(success, None), f"{fmt(best['mean_return'], 1)} ({best['timesteps']:,})",
+        config["env_id"].split("/")[-1], config["env_kwargs"]["controller"], name, f"{_env_steps(record):,}",
+        interval_cell(returns, None, 1), count_cell(success, None), f"{fmt(best['mean_return'], 1)} ({interval * best['timesteps']:,})",
         f"{training['diverged']} of {training['episodes']}", f"{fmt(flange, 1)} / {fmt(commanded, 1)}", fmt(record["wall_s"] / 3600.0, 2),
     ]  # fmt: skip
 
@@ -344,7 +350,7 @@ def rl_ablation_table(records: Sequence[dict[str, Any]]) -> Table:
     groups: dict[tuple[str, str, str, int], list[dict[str, Any]]] = {}
     for record in records:
         config = record["config"]
-        key = (config["env_id"].split("/")[-1], config["algo"], record.get("variant", "card"), int(config["hyperparams"]["n_timesteps"]))
+        key = (config["env_id"].split("/")[-1], config["algo"], record.get("variant", "card"), _env_steps(record))
         groups.setdefault(key, []).append(record)
     rows = []
     for (env, algo, variant, steps), runs in sorted(groups.items(), key=lambda item: (*item[0][:2], item[0][2] != "card", item[0])):

@@ -88,7 +88,8 @@ def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_vari
     card = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000)
     held = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "held-5")
     sparse = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "sparse")
-    assert held.hyperparams == {**card.hyperparams, "decision_interval": 5} and held.env_kwargs == card.env_kwargs
+    assert held.hyperparams == {**card.hyperparams, "decision_interval": 5, "n_timesteps": 20_000}  # decisions of 5 env steps
+    assert held.env_kwargs == card.env_kwargs and held.eval_freq == card.eval_freq // 5
     assert sparse.env_kwargs == {"controller": "fic", "reward_type": "sparse"} and sparse.hyperparams == card.hyperparams
     assert rl_card_run.run_name("TeleCoop/ViaPointReach-v1", "fic", "ppo", 1, "sparse") == "viapointreach-v1-fic-ppo-seed1-sparse"
 
