@@ -33,9 +33,12 @@ bench: $(STAMP)
 	$(BIN)/python -m benchmarks.fic_vs_ic $(ARGS)
 	$(if $(findstring --quick,$(ARGS)),,$(BIN)/python -m benchmarks.report)
 
-# One pytest-xdist worker per core; TEST_WORKERS=0 runs them in this process
+# Every test: one pytest-xdist worker per core (TEST_WORKERS=0: in this process), then the
+# tests that pace themselves by the wall clock (viewer, network) alone, on an idle machine
+# (pytest's exit code 5, no test selected by ARGS, is not a failure)
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup $(ARGS)
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup -m "not viewer and not network" $(ARGS) || [ $$? -eq 5 ]
+	$(BIN)/python -m pytest -q -m "viewer or network" $(ARGS) || [ $$? -eq 5 ]
 
 # The edit-run loop: every test but those marked slow, viewer, training or network
 # (tests/conftest.py), a few minutes on 2 cores; make test and CI still run them all.

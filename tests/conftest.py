@@ -4,10 +4,11 @@ Markers (setup.cfg): ``slow``, ``viewer`` (given here to every test that uses
 :func:`display_env`), ``training``, ``network`` and ``ray``; ``make test-fast`` leaves
 out all but ``ray``.
 
-``make test`` runs the tests on one pytest-xdist worker per core (``--dist loadgroup``).
-The tests that pace themselves by the wall clock (``viewer``, ``network``) share one
-group, so no two of them run at once, and so do the ones that start a local Ray
-(``ray``), so that no two local clusters start side by side.
+``make test`` runs the tests on one pytest-xdist worker per core (``--dist loadgroup``),
+the ones that start a local Ray (``ray``) in one group, so that no two local clusters
+start side by side; then the tests that pace themselves by the wall clock (``viewer``,
+``network``) on their own, in one process: beside a busy worker their real-time loops
+fell behind (a loopback path 15 mm off, a station silent past a 1 s link timeout).
 
 Under CI (the ``CI`` environment variable set, as ``.ci/run`` does) a skipped test is a
 failure: CI installs every optional dependency (the train extra, the OSMesa renderer), so
@@ -56,7 +57,7 @@ def display_env() -> Iterator[dict[str, str]]:
         server.wait(timeout=10)
 
 
-WORKER_GROUPS = {"viewer": "wall_clock", "network": "wall_clock", "ray": "ray"}  # marker -> pytest-xdist group
+WORKER_GROUPS = {"ray": "ray"}  # marker -> pytest-xdist group
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

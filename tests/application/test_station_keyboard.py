@@ -83,7 +83,7 @@ def test_a_person_at_the_stations_keyboard_drives_the_replica_and_q_ends_the_sta
     typist.start()
     try:
         command = ["teleop", "TeleCoop/DrillWood-v1", "--link", f"tcp://127.0.0.1:{port}", "--seconds", "60", "--no-viewer",
-                   "--link-timeout", "1"]  # fmt: skip
+                   "--link-timeout", "3"]  # fmt: skip
         result = CliRunner().invoke(main, command)
         typist.join()
         stdout, stderr = station.communicate(timeout=60)
