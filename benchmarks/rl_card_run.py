@@ -60,10 +60,15 @@ VARIANTS: dict[str, dict[str, dict[str, Any]]] = {
 }
 
 
+def _stem(env_id: str, controller: str) -> str:
+    """What every record's file name starts with, e.g. ``viapointreach-v1-fic``."""
+    return f"{env_id.split('/')[-1].lower()}-{controller}"
+
+
 def run_name(env_id: str, controller: str, algo: str, seed: int, variant: str = "card") -> str:
     """The record's file stem, e.g. ``viapointreach-v1-fic-ppo-seed0`` (``-held-5`` appended
     for a variant other than the card's)."""
-    return f"{env_id.split('/')[-1].lower()}-{controller}-{algo}-seed{seed}" + ("" if variant == "card" else f"-{variant}")
+    return f"{_stem(env_id, controller)}-{algo}-seed{seed}" + ("" if variant == "card" else f"-{variant}")
 
 
 def card_config(env_id: str, algo: str, controller: str, seed: int, timesteps: int, variant: str = "card") -> TrainConfig:
@@ -162,7 +167,7 @@ def main(argv: list[str] | None = None) -> pathlib.Path:
         )
         payload = {"env_id": args.env, "operator": args.baseline, "controller": args.controller,
                    "report_seeds": f"{REPORT_SEED}-{REPORT_SEED + args.episodes - 1}", "report": report}  # fmt: skip
-        name = f"{args.env.split('/')[-1].lower()}-{args.controller}-{args.baseline}"
+        name = f"{_stem(args.env, args.controller)}-{args.baseline}"
         record, path = payload, write_json(args.out, name, payload, command)
     else:
         record = run(args.env, args.algo, args.controller, args.seed, args.timesteps, args.episodes, args.runs, args.variant)

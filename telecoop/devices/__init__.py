@@ -47,26 +47,33 @@ DEVICES: dict[str, Callable[..., Any]] = {
 }
 
 
-def key_help(name: str) -> str | None:
-    """The key table of device ``name`` (the rows between the borders of the table in its
-    module's docstring: the keyboard's and the mouse's), or None for a device without one."""
+def _key_table(name: str) -> tuple[str, list[str]] | None:
+    """The key table in device ``name``'s module docstring: its top border and its rows
+    (the lines between the borders), or None for a device without one."""
     if name not in DEVICES:
         raise ValueError(f"unknown device {name!r}; choose one of {sorted(DEVICES)}")
     lines = (inspect.getdoc(inspect.getmodule(DEVICES[name])) or "").splitlines()
     borders = [i for i, line in enumerate(lines) if line.startswith("==")]
-    return "\n".join(lines[borders[0] + 1 : borders[1]]) if len(borders) >= 2 else None
+    return (lines[borders[0]], lines[borders[0] + 1 : borders[1]]) if len(borders) >= 2 else None
+
+
+def key_help(name: str) -> str | None:
+    """The key table of device ``name`` as its docstring lays it out (the keyboard's and
+    the mouse's), or None for a device without one."""
+    table = _key_table(name)
+    return None if table is None else "\n".join(table[1])
 
 
 def key_rows(name: str) -> list[tuple[str, str]]:
     """The key table of device ``name`` as (keys, what they do) rows, a row continued on the
     next line joined to it; empty for a device without one."""
-    lines = (inspect.getdoc(inspect.getmodule(DEVICES[name])) or "").splitlines() if name in DEVICES else []
-    borders = [i for i, line in enumerate(lines) if line.startswith("==")]
-    if len(borders) < 2:
+    table = _key_table(name)
+    if table is None:
         return []
-    column = len(lines[borders[0]]) - len(lines[borders[0]].split(maxsplit=1)[1])
+    border, lines = table
+    column = len(border) - len(border.split(maxsplit=1)[1])  # where the second column starts
     rows: list[tuple[str, str]] = []
-    for line in lines[borders[0] + 1 : borders[1]]:
+    for line in lines:
         keys, action = line[:column].strip(), line[column:].strip()
         if keys or not rows:
             rows.append((keys, action))

@@ -64,8 +64,8 @@ def test_a_baseline_is_recorded_on_the_report_seeds_and_the_report_tabulates_it_
     path = rl_card_run.main(["--env", "TeleCoop/ViaPointReach-v1", "--baseline", "scripted", "--episodes", "1", "--out", str(tmp_path)])
     baseline = json.loads(path.read_text())
     assert path.name == "viapointreach-v1-fic-scripted.json" and baseline["report"][0]["seed"] == 3000
-    stage = {"episodes": 3, "diverged": 0, "peak_flange_force_n": {"median": 1.0, "max": 2.5}, "peak_commanded_force_n": None}
-    stage["peak_commanded_force_n"] = {"median": 3.0, "max": 7.25}
+    stage = {"episodes": 3, "diverged": 0, "peak_flange_force_n": {"median": 1.0, "max": 2.5},
+             "peak_commanded_force_n": {"median": 3.0, "max": 7.25}}  # fmt: skip
     run = {
         "config": {"env_id": "TeleCoop/ViaPointReach-v1", "algo": "ppo", "seed": 1, "env_kwargs": {"controller": "fic"},
                    "hyperparams": {"n_timesteps": 1_000_000}},
