@@ -57,6 +57,16 @@ VARIANTS: dict[str, dict[str, dict[str, Any]]] = {
     "held-5": {"hyperparams": {"decision_interval": 5}},  # each decision held 5 env steps (0.5 s)
     "sparse": {"env_kwargs": {"reward_type": "sparse"}},  # the success events only
     "unnormalised": {"hyperparams": {"normalize": False}},  # no VecNormalize of observations and rewards
+    # SAC only: the goal-conditioned task (telecoop_envs.goal_conditioned) on its sparse goal
+    # reward, with hindsight experience replay relabelling 4 goals per transition from the
+    # episode's future (Andrychowicz et al. 2017's best strategy, SB3's defaults)
+    "her": {
+        "hyperparams": {
+            "goal_reward": "sparse",
+            "replay_buffer_class": "HerReplayBuffer",
+            "replay_buffer_kwargs": {"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+        }
+    },
 }
 
 

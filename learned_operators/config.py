@@ -13,6 +13,7 @@ import tomllib
 
 import telecoop_envs
 from scripted_operators.registry import OPERATORS_BY_NAME
+from telecoop_envs.goal_conditioned import GOAL_REWARDS
 from telecoop_envs.threaded_vector_env import threads_pay_off
 
 ALGORITHMS = ("ppo", "sac")
@@ -31,7 +32,10 @@ RUN_KEYS = (
     "privileged_critic",
     "decision_interval",
     "demonstrations",
+    "goal_reward",
 )
+# The SB3 replay buffers a config may name (``replay_buffer_class``, a string in JSON).
+REPLAY_BUFFERS = ("HerReplayBuffer",)
 
 
 @dataclass(frozen=True)
@@ -153,7 +157,12 @@ class TrainConfig:
             ``privileged_critic``: the critic also sees the env's
             ``privileged_observation()`` (e.g. the next random targets), the actor does
             not (:mod:`learned_operators.privileged_critic`); ``decision_interval``: env
-            steps per decision of the policy, its action held in between (default 1).
+            steps per decision of the policy, its action held in between (default 1);
+            ``goal_reward`` ("sparse" or "dense"; absent: none): the policy sees the
+            task's goal-conditioned observation and learns on that goal reward
+            (:mod:`telecoop_envs.goal_conditioned`), for hindsight experience replay
+            (``replay_buffer_class = "HerReplayBuffer"``, SAC; its
+            ``replay_buffer_kwargs`` as SB3 takes them).
         seed: seeds the envs (``seed + i`` for env i) and the algorithm.
         eval_freq: env steps between evaluations (the best checkpoint is kept).
         eval_episodes: episodes per evaluation (the selection seeds 1000...).
@@ -213,6 +222,29 @@ class TrainConfig:
             raise ValueError(f"privileged_critic must be true or false, got {privileged!r}")
         if privileged and self.algo != "ppo":
             raise ValueError("privileged_critic gives PPO's state-value critic the privileged observation: PPO only")
+        goal = self.hyperparams.get("goal_reward")
+        if goal is not None:
+            if goal not in GOAL_REWARDS:
+                raise ValueError(f"unknown goal_reward {goal!r}; choose one of {GOAL_REWARDS}")
+            if scale or privileged or "demonstrations" in self.hyperparams:
+                raise ValueError(
+                    "goal_reward relabels the goal the policy sees: a residual's scripted base, a privileged critic and "
+                    "demonstrations read the task's own goal, so none of them goes with it"
+                )
+        buffer = self.hyperparams.get("replay_buffer_class")
+        if buffer is not None:
+            if self.algo == "ppo" or buffer not in REPLAY_BUFFERS:
+                raise ValueError(
+                    f"replay_buffer_class is an off-policy algorithm's, one of {REPLAY_BUFFERS}; got {buffer!r} for {self.algo}"
+                )
+            if goal is None:
+                raise ValueError("HerReplayBuffer relabels goals: it needs goal_reward")
+            decisions = telecoop_envs.ENVIRONMENTS[self.env_id][1] // int(self.hyperparams.get("decision_interval", 1))
+            if int(self.hyperparams.get("learning_starts", 100)) <= decisions:  # SAC's default learning_starts: 100
+                raise ValueError(
+                    f"HerReplayBuffer relabels with goals of finished episodes: learning_starts must exceed an episode's "
+                    f"{decisions} decisions"
+                )
         if "demonstrations" in self.hyperparams:
             DemonstrationConfig.from_dict(self.hyperparams["demonstrations"])
             if self.algo != "ppo":
@@ -276,6 +308,10 @@ class TrainConfig:
         return int(self.hyperparams.get("decision_interval", 1))
 
     @property
+    def goal_reward(self) -> str | None:
+        return self.hyperparams.get("goal_reward")
+
+    @property
     def demonstrations(self) -> DemonstrationConfig | None:
         """The demonstrations the policy is cloned on before RL, or None."""
         value = self.hyperparams.get("demonstrations")
@@ -290,13 +326,20 @@ class TrainConfig:
             "residual_operator": self.residual_operator,
             "privileged": self.privileged_critic,
             "decision_interval": self.decision_interval,
+            "goal_reward": self.goal_reward,
         }
 
     @property
     def shapes_policy_input(self) -> bool:
         """Whether the policy's input or action differs from the env's (selection,
-        residual, privileged entries or held decisions: :class:`~learned_operators.policy_input.PolicyInput`)."""
-        return bool(self.exclude_observations) or self.residual_scale > 0.0 or self.privileged_critic or self.decision_interval > 1
+        residual, privileged entries, held decisions or a goal: :class:`~learned_operators.policy_input.PolicyInput`)."""
+        return (
+            bool(self.exclude_observations)
+            or self.residual_scale > 0.0
+            or self.privileged_critic
+            or self.decision_interval > 1
+            or self.goal_reward is not None
+        )
 
     @property
     def algorithm_kwargs(self) -> dict[str, Any]:

@@ -26,6 +26,10 @@ Two choices of a training run, saved in its config and applied the same way in t
 - ``privileged``: the policy's observation ends with the env's ``privileged_observation()``
   for a privileged critic (:mod:`learned_operators.privileged_critic`); in training the
   wrapper fills them in, when the policy acts they are zeros (its actor never reads them).
+- ``goal_reward``: the policy sees the task's goal-conditioned observation (a Dict of the
+  selected fields but the goal's, the achieved and the desired goal:
+  :mod:`telecoop_envs.goal_conditioned`) and trains on that goal reward, a function of
+  the two goals alone, so that hindsight experience replay can relabel its goals.
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ import numpy as np
 from scripted_operators.registry import named_operator, scripted_operator
 from scripted_operators.view import operator_view
 from telecoop_envs.core.observations import Observation, ObservationLayout
+from telecoop_envs.goal_conditioned import GoalSplit, goal_spec_of
 from telecoop_envs.teleop.operator_view import Operator
 
 
@@ -70,6 +75,8 @@ class PolicyInput:
         privileged: whether the observation ends with the env's privileged observation
             (ValueError for an env that has none).
         decision_interval: env steps per policy decision (>= 1).
+        goal_reward: "sparse" or "dense" for a goal-conditioned policy (ValueError for a
+            task without a goal); None: a flat observation and the env's reward.
     """
 
     def __init__(
@@ -82,6 +89,7 @@ class PolicyInput:
         residual_operator: str | None = None,
         privileged: bool = False,
         decision_interval: int = 1,
+        goal_reward: str | None = None,
     ) -> None:
         view = operator_view(env)
         if view.observation_layout.mode != "flat":
@@ -93,6 +101,12 @@ class PolicyInput:
         self.decision_interval = decision_interval
         self._observed = 0
         self.indices = selected_indices(view.observation_layout, exclude)
+        self.goal_reward = goal_reward
+        self.goal: GoalSplit | None = None
+        if goal_reward is not None:
+            spec = goal_spec_of(env)
+            self.goal = GoalSplit(spec, view.observation_layout, kept=self.indices)
+            spec.compute_reward(np.zeros(spec.goal_size), np.zeros(spec.goal_size), goal_reward)  # an unknown reward fails here
         self.privileged_size = len(env.unwrapped.privileged_observation()) if privileged else 0  # type: ignore[attr-defined]
         if privileged and self.privileged_size == 0:
             raise ValueError(f"{env_id} has no privileged observation for a privileged critic")
@@ -122,7 +136,9 @@ class PolicyInput:
         return len(self.indices)
 
     @property
-    def observation_space(self) -> gym.spaces.Box:
+    def observation_space(self) -> gym.spaces.Box | gym.spaces.Dict:
+        if self.goal is not None:
+            return self.goal.space()
         return gym.spaces.Box(-np.inf, np.inf, shape=(self.actor_observation_dim + self.privileged_size,), dtype=np.float64)
 
     def reset(self) -> None:
@@ -134,14 +150,40 @@ class PolicyInput:
     def observe(self, observation: Observation, privileged: np.ndarray | None = None) -> np.ndarray:
         """The policy's observation of the env's ``observation``, followed by the
         ``privileged`` entries (zeros where None) when the run has them; with a residual,
-        the scripted operator's action for it is taken now (it acts once per observation)."""
-        self._observed += 1
-        if self.scripted is not None:
-            self._base = np.asarray(self.scripted.act(observation), dtype=np.float32)
+        the scripted operator's action for it is taken now (it acts once per observation).
+        A goal-conditioned policy's is :meth:`observe_goal`'s."""
+        if self.goal is not None:
+            raise ValueError("a goal-conditioned policy sees a Dict observation: observe_goal")
+        self._count(observation)
         selected = np.asarray(observation)[self.indices]
         if self.privileged_size == 0:
             return selected
         return np.concatenate([selected, np.zeros(self.privileged_size) if privileged is None else privileged])
+
+    def observe_goal(self, observation: Observation) -> dict[str, np.ndarray]:
+        """A goal-conditioned policy's observation of the env's ``observation``: the
+        selected fields but the desired goal's, the achieved goal and the desired goal."""
+        if self.goal is None:
+            raise ValueError("observe_goal is a goal-conditioned policy's (goal_reward)")
+        self._count(observation)
+        return self.goal.split(np.asarray(observation))
+
+    def policy_observation(self, observation: Observation, privileged: np.ndarray | None = None) -> np.ndarray | dict[str, np.ndarray]:
+        """What the policy sees of ``observation``: :meth:`observe_goal`'s with a goal,
+        else :meth:`observe`'s."""
+        return self.observe(observation, privileged) if self.goal is None else self.observe_goal(observation)
+
+    def _count(self, observation: Observation) -> None:
+        """One more observation of the episode; a residual's scripted operator acts on it."""
+        self._observed += 1
+        if self.scripted is not None:
+            self._base = np.asarray(self.scripted.act(observation), dtype=np.float32)
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any = None) -> np.ndarray:
+        """The goal reward of goals of shape (..., goal_size) (a run with ``goal_reward``)."""
+        if self.goal is None or self.goal_reward is None:
+            raise ValueError("compute_reward is a goal-conditioned policy's (goal_reward)")
+        return self.goal.spec.compute_reward(achieved_goal, desired_goal, self.goal_reward)
 
     @property
     def decides(self) -> bool:
@@ -169,7 +211,10 @@ class PolicyInput:
 
 class PolicyInputWrapper(gym.Wrapper):
     """The env as the policy sees it during training (:class:`PolicyInput`, whose keyword
-    arguments it takes): one step of the wrapper is one decision of the policy."""
+    arguments it takes): one step of the wrapper is one decision of the policy. With a
+    goal, its reward is the goal reward of the decision's last observation (the env's
+    summed reward in ``info["task_reward"]``), and ``compute_reward`` is the goal
+    reward's, as hindsight experience replay calls it."""
 
     def __init__(self, env: gym.Env, env_id: str, **policy_input: Any) -> None:
         super().__init__(env)
@@ -178,16 +223,19 @@ class PolicyInputWrapper(gym.Wrapper):
         self.action_space = self.policy_input.action_space
         self.actor_observation_dim = self.policy_input.actor_observation_dim
 
-    def _observe(self, observation: Observation) -> np.ndarray:
-        privileged = self.env.unwrapped.privileged_observation() if self.policy_input.privileged_size else None  # type: ignore[attr-defined]
-        return self.policy_input.observe(observation, privileged)
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        return self.policy_input.compute_reward(achieved_goal, desired_goal, info)
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def _observe(self, observation: Observation) -> np.ndarray | dict[str, np.ndarray]:
+        privileged = self.env.unwrapped.privileged_observation() if self.policy_input.privileged_size else None  # type: ignore[attr-defined]
+        return self.policy_input.policy_observation(observation, privileged)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         observation, info = self.env.reset(seed=seed, options=options)
         self.policy_input.reset()
         return self._observe(observation), info
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+    def step(self, action: np.ndarray) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         """One decision: ``decision_interval`` env steps (fewer at the episode's end), the
         rewards summed."""
         total = 0.0
@@ -197,4 +245,7 @@ class PolicyInputWrapper(gym.Wrapper):
             seen = self._observe(observation)
             if terminated or truncated:
                 break
+        if isinstance(seen, dict):
+            goal_reward = float(self.compute_reward(seen["achieved_goal"], seen["desired_goal"], info))
+            return seen, goal_reward, terminated, truncated, {**info, "task_reward": total}
         return seen, total, terminated, truncated, info

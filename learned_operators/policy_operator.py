@@ -9,7 +9,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from learned_operators.algorithm import algorithm_class
+from learned_operators.algorithm import load_model
 from learned_operators.config import TrainConfig
 from learned_operators.policy_input import PolicyInput
 from telecoop_envs.core.observations import Observation
@@ -40,6 +40,13 @@ def _spaces_only(model: Any) -> Any:
         observation_space, action_space = model.observation_space, model.action_space
 
     return DummyVecEnv([SpacesOnly])
+
+
+def _shapes(space: gym.Space) -> Any:
+    """A space's shape, or a Dict space's shapes by key."""
+    if isinstance(space, gym.spaces.Dict):
+        return {key: sub.shape for key, sub in space.spaces.items()}
+    return space.shape
 
 
 class PolicyOperator:
@@ -77,7 +84,7 @@ class PolicyOperator:
         checkpoint, statistics = folder / "best_model.zip", folder / "best_vecnormalize.pkl"
         if not checkpoint.is_file():
             checkpoint, statistics = folder / "final_model.zip", folder / "vecnormalize.pkl"
-        model = algorithm_class(config.algo).load(str(checkpoint), device="cpu")
+        model = load_model(config, checkpoint)
         normalizer = None
         if statistics.is_file():
             from stable_baselines3.common.vec_env import VecNormalize
@@ -110,8 +117,8 @@ class PolicyOperator:
                       "action_space": env.action_space}  # fmt: skip
             for kind, theirs in spaces.items():
                 ours = getattr(model, kind)
-                if theirs.shape != ours.shape:
-                    raise ValueError(f"it was trained with an {kind} of shape {ours.shape}; this env has {theirs.shape}")
+                if _shapes(theirs) != _shapes(ours):
+                    raise ValueError(f"it was trained with an {kind} of shape {_shapes(ours)}; this env has {_shapes(theirs)}")
         return cls(model, policy_input, normalizer, config, deterministic)
 
     def reset(self) -> None:
@@ -121,12 +128,12 @@ class PolicyOperator:
     def act(self, observation: Observation) -> np.ndarray:
         if self.policy_input is None:
             return self._decide(np.asarray(observation))
-        seen = self.policy_input.observe(observation)
+        seen = self.policy_input.policy_observation(observation)
         if self.policy_input.decides:
             self._held = self._decide(seen)
         return self.policy_input.action(self._held)
 
-    def _decide(self, observation: np.ndarray) -> np.ndarray:
+    def _decide(self, observation: np.ndarray | dict[str, np.ndarray]) -> np.ndarray:
         if self.normalizer is not None:
             observation = self.normalizer.normalize_obs(observation)
         action, _ = self.model.predict(observation, deterministic=self.deterministic)

@@ -6,13 +6,15 @@ co-workers) and ``teleop`` (channel, actions, haptic master, operator link), the
 :mod:`telecoop_envs.env` (the base env and its 1 kHz loop) and ``tasks`` (one env per
 file). Importing this package registers the environments (string entry points, so
 ``gymnasium.make`` and ``gymnasium.make_vec`` work; ``make_vec`` steps the envs in threads
-by default, :class:`ThreadedVectorEnv`)::
+by default, :class:`ThreadedVectorEnv`). A task with a goal (ViaPointReach) is also a
+goal-conditioned env for hindsight experience replay, :class:`GoalConditioned`::
 
     import gymnasium as gym
-    import telecoop_envs  # noqa: F401
+    import telecoop_envs  # registers the environments
 
     env = gym.make("TeleCoop/ViaPointReach-v0", controller="ic")
     envs = gym.make_vec("TeleCoop/ViaPointReach-v0", num_envs=4)
+    goal_env = telecoop_envs.GoalConditioned(gym.make("TeleCoop/ViaPointReach-v1"), reward="sparse")
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from __future__ import annotations
 import gymnasium as gym
 
 from telecoop_envs.env import TeleCoopEnv, unwrap
+from telecoop_envs.goal_conditioned import GoalConditioned
 from telecoop_envs.tasks import DrillingEnv, ViaPointReachEnv
 from telecoop_envs.threaded_vector_env import ThreadedVectorEnv, vector_entry_point
 
@@ -64,4 +67,4 @@ for _env_id, (_entry_point, _steps, _kwargs) in ENVIRONMENTS.items():
             kwargs=_kwargs,
         )  # fmt: skip
 
-__all__ = ["ENVIRONMENTS", "DrillingEnv", "TeleCoopEnv", "ThreadedVectorEnv", "ViaPointReachEnv", "env_family", "unwrap"]
+__all__ = ["ENVIRONMENTS", "DrillingEnv", "GoalConditioned", "TeleCoopEnv", "ThreadedVectorEnv", "ViaPointReachEnv", "env_family", "unwrap"]

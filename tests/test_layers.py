@@ -7,7 +7,7 @@ a room beside or above it):
   results files, figures) < ``controllers`` < ``telecoop_envs`` < ``scripted_operators``
   < ``learned_operators`` < ``benchmarks`` < ``telecoop`` (the application);
 - inside ``telecoop_envs``: ``core`` (the ground floor) < ``physics`` and ``teleop``
-  (which do not import each other) < the base env (``env``, ``threaded_vector_env``) <
+  (which do not import each other) < the base env (``env``, ``threaded_vector_env``, ``goal_conditioned``) <
   ``tasks`` < the package (``__init__``, which registers the ids) < ``env_docs`` (the
   generated docs of the registered envs).
 
@@ -40,6 +40,7 @@ ENV_FLOORS = {
     "teleop": 1,
     "env": 2,
     "threaded_vector_env": 2,
+    "goal_conditioned": 2,
     "tasks": 3,
     "__init__": 4,
     "env_docs": 5,

@@ -25,6 +25,7 @@ from controllers.so3 import orientation_error, rotvec_to_matrix
 from controllers.validation import checked_positive
 from telecoop_envs.core.observations import ObservationField
 from telecoop_envs.env import TeleCoopEnv
+from telecoop_envs.goal_conditioned import PoseGoalSpec
 
 # Targets are drawn in a box inside the workspace (world frame offsets from the arm base,
 # m). With the hand pointing down, points lower than ~20 cm above the table close to the
@@ -96,6 +97,12 @@ class ViaPointReachEnv(TeleCoopEnv):
         and rotation vector, 12 floats), drawn one period in advance, then the TCPs'
         distances and angles to the current and the upcoming targets (8 floats). No
         operator sees them; a training critic may (learned_operators, ``privileged_critic``).
+
+    Goal
+        ``goal_spec()``: per arm the TCP pose reaching for the target pose, met within 1 cm
+        and ``success_rotation_tolerance``; ``telecoop_envs.GoalConditioned(env)`` is the
+        task as a goal-conditioned env (Dict observations, ``compute_reward``) for
+        hindsight experience replay.
 
     Starting State
         The home posture plus uniform joint noise of ``reset_noise_scale``; the first
@@ -254,6 +261,21 @@ class ViaPointReachEnv(TeleCoopEnv):
         self._next_switch = state.next_switch
         self._target_reached, self._reached_now = state.target_reached, False
         self._targets_ended, self._targets_reached = state.targets_ended, state.targets_reached
+
+    def goal_spec(self) -> PoseGoalSpec:
+        """The task's goal (:mod:`telecoop_envs.goal_conditioned`): each arm's TCP pose
+        (``tcp_pos``, ``tcp_rot``) reaching for its target's (``target_pos``,
+        ``target_rot``), met within 1 cm and ``success_rotation_tolerance``, its dense
+        reward the task's distance terms."""
+        names = [arm.name for arm in self.arms]
+        return PoseGoalSpec(
+            achieved_fields=tuple((f"{n}/tcp_pos", f"{n}/tcp_rot") for n in names),
+            desired_fields=tuple((f"{n}/target_pos", f"{n}/target_rot") for n in names),
+            position_tolerance=SUCCESS_POSITION_TOLERANCE,
+            rotation_tolerance=self.success_rotation_tolerance,
+            position_weight=self.position_cost_weight,
+            rotation_weight=self.rotation_cost_weight,
+        )
 
     def operator_facts(self) -> ViaPointReachFacts:
         centre = np.mean(TARGET_BOX_FROM_BASE, axis=0)

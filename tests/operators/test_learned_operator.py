@@ -194,3 +194,50 @@ def test_every_documented_experiment_config_loads() -> None:
     for path in configs:
         config = TrainConfig.load(path)
         assert config.env_id in telecoop_envs.ENVIRONMENTS and f"`{path.name}`" in listed, path.name
+
+
+def _her(timesteps: int = 300) -> TrainConfig:
+    """SAC with hindsight experience replay on ViaPointReach's goal, a few hundred steps."""
+    hyperparams = {**default_hyperparams("rl-card", "sac"), "n_timesteps": timesteps, "learning_starts": 250, "batch_size": 32,
+                   "goal_reward": "sparse", "replay_buffer_class": "HerReplayBuffer",
+                   "replay_buffer_kwargs": {"n_sampled_goal": 4, "goal_selection_strategy": "future"}}  # fmt: skip
+    return TrainConfig("TeleCoop/ViaPointReach-v1", "sac", {"controller": "fic"}, hyperparams, seed=0, eval_freq=300, eval_episodes=1)
+
+
+@pytest.mark.slow
+@pytest.mark.training
+@needs_sb3
+def test_a_goal_conditioned_run_trains_on_relabelled_goals_and_acts_on_the_plain_env(tmp_path: pathlib.Path) -> None:
+    config = _her()
+    env = training_env(config, 0)
+    assert isinstance(env.observation_space, gym.spaces.Dict) and env.observation_space["desired_goal"].shape == (12,)
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    assert reward == -1.0 and info["task_reward"] < 0.0  # the goal reward, the task's kept in info
+    run = train(config, tmp_path, progress=False)
+    model = algorithm_class("sac").load(str(run / "final_model.zip"), env=training_env(config, 0), device="cpu")
+    assert type(model.replay_buffer).__name__ == "HerReplayBuffer"
+    plain = gym.make("TeleCoop/ViaPointReach-v1")
+    operator, again = PolicyOperator.load(run, plain), PolicyOperator.load(run, plain)
+    observation, _ = plain.reset(seed=0)
+    a, b = operator.act(observation), again.act(observation)
+    assert a.shape == plain.action_space.shape and np.array_equal(a, b)
+    assert json.loads((run / "evaluations.json").read_text())[-1]["timesteps"] == 300
+    plain.close()
+
+
+def test_goal_conditioning_is_refused_where_it_means_nothing() -> None:
+    her = _her().hyperparams
+    with pytest.raises(ValueError, match="unknown goal_reward 'shaped'"):
+        TrainConfig("TeleCoop/ViaPointReach-v1", "sac", {}, {**her, "goal_reward": "shaped"})
+    with pytest.raises(ValueError, match="none of them goes with it"):
+        TrainConfig("TeleCoop/ViaPointReach-v1", "sac", {}, {**her, "residual_scale": 0.04})
+    with pytest.raises(ValueError, match="it needs goal_reward"):
+        TrainConfig("TeleCoop/ViaPointReach-v1", "sac", {}, {k: v for k, v in her.items() if k != "goal_reward"})
+    with pytest.raises(ValueError, match="learning_starts must exceed an episode's 200 decisions"):
+        TrainConfig("TeleCoop/ViaPointReach-v1", "sac", {}, {**her, "learning_starts": 200})
+    with pytest.raises(ValueError, match="off-policy"):
+        TrainConfig("TeleCoop/ViaPointReach-v1", "ppo", {}, {"goal_reward": "sparse", "replay_buffer_class": "HerReplayBuffer"})
+    config = TrainConfig("TeleCoop/DrillWood-v1", "sac", {}, {"goal_reward": "sparse"})
+    with pytest.raises(ValueError, match="has no goal"):
+        training_env(config, 0)
