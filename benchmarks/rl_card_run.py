@@ -23,7 +23,8 @@ budget) and every report episode. The models stay in ``--runs`` (git-ignored).
 its records go to ``--out results/rl_ablation`` by convention).
 ``--baseline random|scripted`` plays that operator on the same report seeds instead
 (``<out>/<task>-<controller>-<operator>.json``): what a run is read against. The report
-gathers every record into one table (``python -m benchmarks.report``).
+gathers every record into one table (``python -m benchmarks.report``); after each record,
+the folder's learning curves are redrawn into ``<out>.png`` (:mod:`benchmarks.rl_card_curves`).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ from typing import Any
 import numpy as np
 
 import telecoop_envs
+from benchmarks import rl_card_curves
 from controllers.registry import CONTROLLERS
 from learned_operators.config import ALGORITHMS, TrainConfig, default_hyperparams
 from learned_operators.evaluate import run_episode
@@ -187,6 +189,7 @@ def main(argv: list[str] | None = None) -> pathlib.Path:
             + ("" if args.variant == "card" else f" --variant {args.variant}")
         )
         path = write_json(args.out, run_name(args.env, args.controller, args.algo, args.seed, args.variant), record, command)
+    rl_card_curves.plot(rl_card_curves.load_records(args.out), args.out.with_suffix(".png"))
     successes = sum(r["success"] for r in record["report"])
     print(f"{path}: {successes}/{args.episodes} report successes, mean return {np.mean([r['return'] for r in record['report']]):.2f}")
     return path

@@ -297,7 +297,7 @@ def rl_card_by_env(record: dict[str, Any], results_link: str) -> str:
 RL_CARD_RUNS_COLUMNS = [
     "env", "controller", "operator", "env steps", "return, report seeds [95 %]", "success [95 %]",
     "best selection return (at env steps)", "training episodes diverged", "peak flange / commanded force in training (N)",
-    "wall time (h)",
+    "wall time (h)", "env steps/s (one core)",
 ]  # fmt: skip
 
 
@@ -313,7 +313,7 @@ def _run_row(record: dict[str, Any]) -> list[str]:
     success = proportion_interval(sum(episode["success"] for episode in report), len(report))
     if "config" not in record:  # a baseline: no training
         return [record["env_id"].split("/")[-1], record["controller"], record["operator"], "-",
-                interval_cell(returns, None, 1), count_cell(success, None), "-", "-", "-", "-"]  # fmt: skip
+                interval_cell(returns, None, 1), count_cell(success, None), "-", "-", "-", "-", "-"]  # fmt: skip
     config, training = record["config"], record["training"]
     interval = record.get("decision_interval", 1)  # the curve counts decisions
     best = max(record["curve"], key=lambda point: (point["success_rate"], point["mean_return"]))
@@ -326,6 +326,7 @@ def _run_row(record: dict[str, Any]) -> list[str]:
         config["env_id"].split("/")[-1], config["env_kwargs"]["controller"], name, f"{_env_steps(record):,}",
         interval_cell(returns, None, 1), count_cell(success, None), f"{fmt(best['mean_return'], 1)} ({interval * best['timesteps']:,})",
         f"{training['diverged']} of {training['episodes']}", f"{fmt(flange, 1)} / {fmt(commanded, 1)}", fmt(record["wall_s"] / 3600.0, 2),
+        fmt(_env_steps(record) / record["wall_s"], 0),
     ]  # fmt: skip
 
 

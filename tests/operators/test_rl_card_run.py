@@ -79,7 +79,7 @@ def test_a_baseline_is_recorded_on_the_report_seeds_and_the_report_tabulates_it_
     (first, second) = table.rows
     assert first[2] == "scripted" and second[2] == "ppo seed 1" and second[3] == "1,000,000"
     assert second[5].startswith("1/2") and second[6] == "-60.0 (50,000)"  # the best by success first, then return
-    assert second[7] == "2 of 5000" and second[8] == "2.5 / 7.2" and second[9] == "2.00"
+    assert second[7] == "2 of 5000" and second[8] == "2.5 / 7.2" and second[9] == "2.00" and second[10] == "139"
 
 
 def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_variant() -> None:
@@ -91,6 +91,10 @@ def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_vari
     assert held.hyperparams == {**card.hyperparams, "decision_interval": 5, "n_timesteps": 20_000}  # decisions of 5 env steps
     assert held.env_kwargs == card.env_kwargs and held.eval_freq == card.eval_freq // 5
     assert sparse.env_kwargs == {"controller": "fic", "reward_type": "sparse"} and sparse.hyperparams == card.hyperparams
+    her = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "sac", "fic", 0, 30_000, "her")
+    assert her.goal_reward == "sparse" and her.hyperparams["replay_buffer_class"] == "HerReplayBuffer" and her.env_kwargs == card.env_kwargs
+    with pytest.raises(ValueError, match="off-policy"):
+        rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 30_000, "her")
     assert rl_card_run.run_name("TeleCoop/ViaPointReach-v1", "fic", "ppo", 1, "sparse") == "viapointreach-v1-fic-ppo-seed1-sparse"
 
     def record(variant: str, seed: int, returns: list[float]) -> dict[str, object]:
@@ -103,3 +107,29 @@ def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_vari
     (card_row, sparse_row) = table.rows
     assert card_row[2] == "card" and card_row[4] == "0, 1" and card_row[5].startswith("-40.0")  # seed means -30 and -50
     assert card_row[6].startswith("1/4") and card_row[7] == "-50.5" and sparse_row[2] == "sparse"
+
+
+def _card_record(env_id: str, seed: int, returns: list[float], controller: str = "fic", variant: str = "card") -> dict:
+    curve = [{"timesteps": 5 * k, "success_rate": 0.0, "mean_return": r} for k, r in enumerate(returns)]
+    config = {"env_id": env_id, "algo": "ppo", "seed": seed, "env_kwargs": {"controller": controller}, "hyperparams": {}}
+    return {"config": config, "variant": variant, "decision_interval": 2, "curve": curve}
+
+
+def test_the_learning_curves_average_each_lines_seeds_over_env_steps_with_the_baselines_as_levels(tmp_path: pathlib.Path) -> None:
+    from benchmarks import rl_card_curves
+
+    reach, drill = "TeleCoop/ViaPointReach-v1", "TeleCoop/DrillWood-v1"
+    records = [
+        _card_record(reach, 0, [-80.0, -70.0, -60.0]), _card_record(reach, 1, [-80.0, -50.0, -40.0]),
+        _card_record(reach, 0, [-80.0, -75.0, -75.0], controller="ic"), _card_record(drill, 0, [1.0, 2.0, 3.0]),
+        {"env_id": reach, "operator": "scripted", "controller": "fic", "report": [{"return": -20.0}, {"return": -30.0}]},
+    ]  # fmt: skip
+    groups = rl_card_curves.curve_groups(records)
+    assert sorted(groups) == [drill, reach] and sorted(groups[reach]) == [("ppo", "fic", "card"), ("ppo", "ic", "card")]
+    steps, mean, low, high = rl_card_curves.seed_curve(groups[reach][("ppo", "fic", "card")])
+    np.testing.assert_array_equal(steps, [0.0, 10.0, 20.0])  # decisions of 2 env steps each
+    np.testing.assert_array_equal(mean, [-80.0, -60.0, -50.0])
+    assert low[1] == -70.0 and high[1] == -50.0  # the band stays within the seeds' values
+    assert rl_card_curves.baseline_returns(records, reach) == {"scripted": -25.0}
+    assert rl_card_curves.plot(records, tmp_path / "curves.png") == tmp_path / "curves.png" and (tmp_path / "curves.png").stat().st_size
+    assert rl_card_curves.plot(records[-1:], tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
