@@ -52,10 +52,14 @@ CURVE_POINTS = 20  # selection evaluations after the one at the start
 CURVE_EPISODES = 5  # selection episodes per evaluation
 SAFETY_STAGES = 10  # stages of the budget the training episodes' safety is summarised over
 # What an ablation changes in a card run (what standard SB3 PPO and SAC need here): the
-# training's hyperparameters and env kwargs on top of the card's. The report episodes
-# always play the registered env, so every variant is scored on the same task.
+# training's hyperparameters and env kwargs on top of the card's. The report episodes play
+# the registered env, so every variant is scored on the same task and reward, with the
+# variant's "action_kwargs" only: the env kwargs that change what an action means.
 VARIANTS: dict[str, dict[str, dict[str, Any]]] = {
     "card": {},
+    # each action moves the set-points by up to max_position_step / max_rotation_step from
+    # where they are, instead of placing them in the workspace box
+    "delta": {"env_kwargs": {"target_mode": "delta"}, "action_kwargs": {"target_mode": "delta"}},
     "held-5": {"hyperparams": {"decision_interval": 5}},  # each decision held 5 env steps (0.5 s)
     "sparse": {"env_kwargs": {"reward_type": "sparse"}},  # the success events only
     "unnormalised": {"hyperparams": {"normalize": False}},  # no VecNormalize of observations and rewards
@@ -120,6 +124,7 @@ def run(
     """Train the card's run (or its ``variant``) into ``runs`` and report its best checkpoint
     (see the module doc)."""
     config = card_config(env_id, algo, controller, seed, timesteps, variant)
+    action_kwargs = VARIANTS[variant].get("action_kwargs", {})
     folder = runs / run_name(env_id, controller, algo, seed, variant)
     start = time.perf_counter()
     train(config, folder, progress=False)
@@ -138,18 +143,22 @@ def run(
         "curve": json.loads((folder / "evaluations.json").read_text()),
         "training": {**training, "by_stage": safety_by_stage(training_episodes, int(config.hyperparams["n_timesteps"]))},
         "report_seeds": f"{REPORT_SEED}-{REPORT_SEED + episodes - 1}",
-        "report": report_episodes(env_id, str(folder), controller, episodes),
+        "report_env_kwargs": {"controller": controller, **action_kwargs},
+        "report": report_episodes(env_id, str(folder), controller, episodes, action_kwargs),
     }
 
 
 BASELINES = ("random", "scripted")
 
 
-def report_episodes(env_id: str, operator: str, controller: str, episodes: int) -> list[dict[str, Any]]:
+def report_episodes(
+    env_id: str, operator: str, controller: str, episodes: int, action_kwargs: dict[str, Any] | None = None
+) -> list[dict[str, Any]]:
     """``operator`` (a run folder or a :data:`BASELINES` name) on the report seeds
-    3000... under ``controller``, no delay: each episode's seed, return, success,
-    divergence and task metrics."""
-    played = [run_episode(env_id, {}, operator, controller, 0.0, REPORT_SEED + e) for e in range(episodes)]
+    3000... under ``controller``, no delay, the env made with ``action_kwargs`` (what the
+    operator's actions mean): each episode's seed, return, success, divergence and task
+    metrics."""
+    played = [run_episode(env_id, action_kwargs or {}, operator, controller, 0.0, REPORT_SEED + e) for e in range(episodes)]
     return [
         {"seed": r.seed, "return": r.episode_return, "success": r.success, "diverged": r.diverged, "metrics": r.metrics} for r in played
     ]

@@ -91,6 +91,11 @@ def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_vari
     assert held.hyperparams == {**card.hyperparams, "decision_interval": 5, "n_timesteps": 20_000}  # decisions of 5 env steps
     assert held.env_kwargs == card.env_kwargs and held.eval_freq == card.eval_freq // 5
     assert sparse.env_kwargs == {"controller": "fic", "reward_type": "sparse"} and sparse.hyperparams == card.hyperparams
+    delta = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "delta")
+    assert delta.env_kwargs == {"controller": "fic", "target_mode": "delta"} and delta.hyperparams == card.hyperparams
+    for name, change in rl_card_run.VARIANTS.items():  # a report keeps what the actions mean, nothing else of the training env
+        assert change.get("action_kwargs", {}).items() <= change.get("env_kwargs", {}).items(), name
+    assert "reward_type" not in rl_card_run.VARIANTS["sparse"].get("action_kwargs", {})
     her = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "sac", "fic", 0, 30_000, "her")
     assert her.goal_reward == "sparse" and her.hyperparams["replay_buffer_class"] == "HerReplayBuffer" and her.env_kwargs == card.env_kwargs
     with pytest.raises(ValueError, match="off-policy"):
