@@ -138,3 +138,28 @@ def test_the_learning_curves_average_each_lines_seeds_over_env_steps_with_the_ba
     assert rl_card_curves.baseline_returns(records, reach) == {"scripted": -25.0}
     assert rl_card_curves.plot(records, tmp_path / "curves.png") == tmp_path / "curves.png" and (tmp_path / "curves.png").stat().st_size
     assert rl_card_curves.plot(records[-1:], tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
+
+
+def test_the_cards_plan_lists_each_missing_record_once_and_prices_its_training_at_the_measured_speed() -> None:
+    from benchmarks import rl_card_plan
+
+    plan = rl_card_plan.card_plan()
+    assert len(plan) == len(set(plan)) == 22 + 21 + 12 + 12  # baselines for 11 env-controller pairs; PPO, SAC, PPO under IC and OSC
+    reach = "TeleCoop/ViaPointReach-v1"
+    run = {"config": {"env_id": reach, "algo": "ppo", "seed": 0, "env_kwargs": {"controller": "fic"},
+                      "hyperparams": {"n_timesteps": 1_000_000}}, "env_steps": 1_000_000, "env_steps_per_s": 100.0}  # fmt: skip
+    short = {**run, "env_steps": 100_000}  # another budget: not the card's run
+    variant = {**run, "variant": "held-5"}
+    baseline = {"env_id": reach, "controller": "fic", "operator": "scripted"}
+    todo = rl_card_plan.missing([run, short, variant, baseline])
+    assert len(todo) == len(plan) - 2
+    assert (
+        rl_card_plan.PlannedRun(reach, "fic", "ppo", 1, 1_000_000) in todo
+        and rl_card_plan.PlannedRun(reach, "fic", "ppo", 0, 1_000_000) not in todo
+    )
+    ppo_left = sum(r.algo == "ppo" for r in todo)
+    sac_left = sum(r.algo == "sac" for r in todo)
+    expected = (ppo_left * 1_000_000 / 100.0 + sac_left * 300_000 / rl_card_plan.NOMINAL_STEPS_PER_S["sac"]) / 3600.0
+    assert rl_card_plan.core_hours(todo, [run]) == pytest.approx(expected)
+    assert todo[0].command == f"python -m benchmarks.rl_card_run --env {reach} --controller fic --baseline random"
+    assert "--algo ppo --seed 1 --timesteps 1000000" in rl_card_plan.PlannedRun(reach, "fic", "ppo", 1, 1_000_000).command
