@@ -7,8 +7,9 @@ one line per algorithm, controller and variant: the selection return along train
 mean over :data:`benchmarks.rl_card_run.CURVE_EPISODES` episodes on seeds 1000...) against
 env steps, averaged over the training seeds with its 95 % band over them
 (:func:`benchmarks.intervals.trace_band`; one seed: its curve alone). The random and
-scripted baselines' mean returns on the report seeds 3000... are the horizontal lines (other
-seeds than the curves', so a level to read against, not a paired comparison).
+scripted baselines' mean returns on the report seeds 3000..., under each controller a line
+trains under, are the horizontal lines in its colour (other seeds than the curves', so a
+level to read against, not a paired comparison).
 ``benchmarks.rl_card_run`` redraws the figure of its folder after every record it writes.
 """
 
@@ -59,17 +60,10 @@ def seed_curve(runs: Sequence[dict[str, Any]]) -> tuple[np.ndarray, np.ndarray, 
     return steps, np.asarray(mean), np.asarray(low), np.asarray(high)
 
 
-def baseline_returns(records: Sequence[dict[str, Any]], env_id: str) -> dict[str, float]:
-    """The baselines' mean report returns on ``env_id`` by operator (controller in the label
-    where there are several)."""
-    found = [r for r in records if "config" not in r and r["env_id"] == env_id]
-    several = len({r["controller"] for r in found}) > 1
-    return {
-        (f"{r['operator']} ({controller_label(r['controller'])})" if several else r["operator"]): float(
-            np.mean([e["return"] for e in r["report"]])
-        )
-        for r in found
-    }
+def baseline_returns(records: Sequence[dict[str, Any]], env_id: str, controller: str) -> dict[str, float]:
+    """The baselines' mean report returns on ``env_id`` under ``controller``, by operator."""
+    found = [r for r in records if "config" not in r and r["env_id"] == env_id and r["controller"] == controller]
+    return {r["operator"]: float(np.mean([e["return"] for e in r["report"]])) for r in found}
 
 
 def plot(records: Sequence[dict[str, Any]], path: pathlib.Path) -> pathlib.Path | None:
@@ -91,8 +85,10 @@ def plot(records: Sequence[dict[str, Any]], path: pathlib.Path) -> pathlib.Path 
             ax.plot(steps, mean, color=colour, ls=style, lw=1.4, label=f"{label} ({seeds})")
             if len(runs) > 1:
                 ax.fill_between(steps, low, high, color=colour, alpha=0.15, lw=0)
-        for name, level in sorted(baseline_returns(records, env_id).items()):
-            ax.axhline(level, color="grey", ls=BASELINE_STYLES.get(name.split()[0], "-."), lw=1.0, label=f"{name}, report seeds")
+        for controller in sorted({key[1] for key in lines}):  # the levels of the controllers trained under
+            for name, level in sorted(baseline_returns(records, env_id, controller).items()):
+                ax.axhline(level, color=CONTROLLER_COLOURS.get(controller, "grey"), ls=BASELINE_STYLES.get(name, "-."), lw=0.9,
+                           alpha=0.7, label=f"{name}, {controller_label(controller)}, report seeds")  # fmt: skip
         ax.set_title(env_id.split("/")[-1])
         ax.set_xlabel("env steps")
         ax.set_ylabel("selection return (5 episodes)")

@@ -135,7 +135,8 @@ def test_the_learning_curves_average_each_lines_seeds_over_env_steps_with_the_ba
     np.testing.assert_array_equal(steps, [0.0, 10.0, 20.0])  # decisions of 2 env steps each
     np.testing.assert_array_equal(mean, [-80.0, -60.0, -50.0])
     assert low[1] == -70.0 and high[1] == -50.0  # the band stays within the seeds' values
-    assert rl_card_curves.baseline_returns(records, reach) == {"scripted": -25.0}
+    assert rl_card_curves.baseline_returns(records, reach, "fic") == {"scripted": -25.0}
+    assert rl_card_curves.baseline_returns(records, reach, "ic") == {}
     assert rl_card_curves.plot(records, tmp_path / "curves.png") == tmp_path / "curves.png" and (tmp_path / "curves.png").stat().st_size
     assert rl_card_curves.plot(records[-1:], tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
 
