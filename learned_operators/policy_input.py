@@ -44,7 +44,7 @@ import numpy as np
 from scripted_operators.registry import named_operator, scripted_operator
 from scripted_operators.view import operator_view
 from telecoop_envs.core.observations import Observation, ObservationLayout
-from telecoop_envs.goal_conditioned import GoalSplit, goal_spec_of
+from telecoop_envs.goal_conditioned import GOAL_REWARDS, GoalSplit, goal_spec_of
 from telecoop_envs.teleop.operator_view import Operator
 
 
@@ -104,9 +104,9 @@ class PolicyInput:
         self.goal_reward = goal_reward
         self.goal: GoalSplit | None = None
         if goal_reward is not None:
-            spec = goal_spec_of(env)
-            self.goal = GoalSplit(spec, view.observation_layout, kept=self.indices)
-            spec.compute_reward(np.zeros(spec.goal_size), np.zeros(spec.goal_size), goal_reward)  # an unknown reward fails here
+            if goal_reward not in GOAL_REWARDS:
+                raise ValueError(f"unknown goal reward {goal_reward!r}; choose one of {GOAL_REWARDS}")
+            self.goal = GoalSplit(goal_spec_of(env), view.observation_layout, kept=self.indices)
         self.privileged_size = len(env.unwrapped.privileged_observation()) if privileged else 0  # type: ignore[attr-defined]
         if privileged and self.privileged_size == 0:
             raise ValueError(f"{env_id} has no privileged observation for a privileged critic")
