@@ -12,6 +12,7 @@ from benchmarks.report.cells import Table, markdown_table
 from benchmarks.report.documents import build, load_results
 from benchmarks.report.headline import headline
 from benchmarks.report.other_benchmarks import reproducibility_table, rl_ablation_table, rl_card_by_env, rl_card_runs_table, rl_card_table
+from benchmarks.rl_card_curves import load_records
 from run_tools.generated_blocks import replace_block
 
 
@@ -56,8 +57,7 @@ def _block_bodies(results_dir: pathlib.Path, document: pathlib.Path, table: Tabl
     link = pathlib.Path(os.path.relpath(results_dir, document.parent)).as_posix()
     reproducibility, card = _record(results_dir, "reproducibility.json"), _record(results_dir, "rl_card.json")
     reproducibility_body = None if reproducibility is None else f"\n{markdown_table(reproducibility_table(reproducibility))}\n"
-    runs, ablation = ([json.loads(path.read_text()) for path in sorted((results_dir / folder).glob("*.json"))]
-                      for folder in (RL_CARD_RUNS_FOLDER, RL_ABLATION_FOLDER))  # fmt: skip
+    runs, ablation = (load_records(results_dir / folder) for folder in (RL_CARD_RUNS_FOLDER, RL_ABLATION_FOLDER))
     runs_body = f"\n{markdown_table(rl_card_runs_table(runs))}\n" if runs else None
     ablation_body = f"\n{markdown_table(rl_ablation_table(ablation))}\n" if ablation else None
     return [
