@@ -63,6 +63,11 @@ VARIANTS: dict[str, dict[str, dict[str, Any]]] = {
     "held-5": {"hyperparams": {"decision_interval": 5}},  # each decision held 5 env steps (0.5 s)
     "sparse": {"env_kwargs": {"reward_type": "sparse"}},  # the success events only
     "unnormalised": {"hyperparams": {"normalize": False}},  # no VecNormalize of observations and rewards
+    # PPO only: tanh-squashed actions (SB3 squashes only with gSDE, Raffin et al. 2022's
+    # state-dependent exploration, resampled every 4 decisions as rl-zoo3 does), so a mean
+    # cannot drift past the action bounds, where a clipped Gaussian's gradient keeps pushing
+    # it (Fujita and Maeda 2018), as it does the card's PPO (python -m benchmarks.reach_miss)
+    "squashed": {"hyperparams": {"use_sde": True, "sde_sample_freq": 4, "policy_kwargs": {"squash_output": True}}},
     # SAC only: the goal-conditioned task (telecoop_envs.goal_conditioned) on its sparse goal
     # reward, with hindsight experience replay relabelling 4 goals per transition from the
     # episode's future (Andrychowicz et al. 2017's best strategy, SB3's defaults)

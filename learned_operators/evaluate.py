@@ -58,8 +58,12 @@ from run_tools.results_file import write_json
 from scripted_operators.registry import OPERATORS_BY_NAME
 
 
-def _mean_target_error_mm(infos: list[dict[str, Any]]) -> float:
-    return 1e3 * float(np.mean([np.mean(i["target_error_pos"]) for i in infos]))
+Metric = Callable[[list[dict[str, Any]]], float]
+
+
+def _mean_over_steps_mm(key: str) -> Metric:
+    """The per-arm distance ``info[key]`` (m), in mm, averaged over the arms and the steps."""
+    return lambda infos: 1e3 * float(np.mean([np.mean(i[key]) for i in infos]))
 
 
 def _hole_error_mm(infos: list[dict[str, Any]]) -> float:
@@ -72,7 +76,6 @@ def _mean_thrust(infos: list[dict[str, Any]]) -> float:
     return float(np.mean(thrust)) if thrust else float("nan")
 
 
-Metric = Callable[[list[dict[str, Any]]], float]
 _DRILLING: dict[str, Metric] = {
     "hole_error_mm": _hole_error_mm,
     "hole_depth_mm": lambda infos: 1e3 * float(infos[-1]["hole_depth"]),
@@ -91,7 +94,10 @@ _CARRYING: dict[str, Metric] = {
 }
 # Per env family (every version): metric name -> its value from the episode's infos (one per step).
 TASK_METRICS: dict[str, dict[str, Metric]] = {
-    "TeleCoop/ViaPointReach": {"target_error_mm": _mean_target_error_mm},
+    "TeleCoop/ViaPointReach": {
+        "target_error_mm": _mean_over_steps_mm("target_error_pos"),  # the TCPs' to their targets
+        "setpoint_error_mm": _mean_over_steps_mm("setpoint_error_pos"),  # the set-points' to the targets
+    },
     "TeleCoop/DrillWood": _DRILLING,
     "TeleCoop/DrillPLA": _DRILLING,
     "TeleCoop/DrillCarton": _DRILLING,

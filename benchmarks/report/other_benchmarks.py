@@ -377,6 +377,28 @@ def rl_card_section(record: dict[str, Any]) -> Section:
     return Section(title, record["_name"], record, [rl_card_table(record)], images=images)
 
 
+def reach_miss_table(record: dict[str, Any]) -> Table:
+    """Why operators miss ViaPointReach's targets (``benchmarks.reach_miss``): per operator its
+    return and success, where its set-points and its TCPs are from the targets (mm, mean over
+    the steps and at the last step before each switch), and its actions at the bounds."""
+    header = [
+        "operator", "return", "success", "set-point to target (mm): mean / before switch",
+        "TCP to target (mm): mean / before switch", "position / rotation actions at the bounds",
+    ]  # fmt: skip
+    rows = [
+        [
+            r["operator"],
+            f"{r['mean_return']:.1f}",
+            f"{r['successes']}/{r['episodes']}",
+            f"{r['setpoint_error_mm']:.0f} / {r['setpoint_error_before_switch_mm']:.0f}",
+            f"{r['tcp_error_mm']:.0f} / {r['tcp_error_before_switch_mm']:.0f}",
+            f"{100 * r['position_actions_at_bound']:.0f} % / {100 * r['rotation_actions_at_bound']:.0f} %",
+        ]
+        for r in record["operators"]
+    ]
+    return Table(header, rows)
+
+
 # Every other benchmark's tables, after the main job's.
 MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
     "fair_baselines": fair_baselines_tables,
@@ -413,6 +435,7 @@ MORE_SECTIONS: dict[str, Callable[[dict[str, Any]], Section]] = {
         _evaluation_tables,
         "evaluation_humanhelddrill.png",
     ),
+    "reach_miss": _named("Why operators miss ViaPointReach's targets: their set-points, or the arm", lambda r: [reach_miss_table(r)]),
     "reach_learning_probes": _named("What a learner faces on ViaPointReach (probes of the scripted operator)", _reach_probes_tables),
     "rl_card": rl_card_section,
     "speed": speed_tables,

@@ -11,7 +11,14 @@ from typing import Any
 from benchmarks.report.cells import Table, markdown_table
 from benchmarks.report.documents import build, load_results
 from benchmarks.report.headline import headline
-from benchmarks.report.other_benchmarks import reproducibility_table, rl_ablation_table, rl_card_by_env, rl_card_runs_table, rl_card_table
+from benchmarks.report.other_benchmarks import (
+    reach_miss_table,
+    reproducibility_table,
+    rl_ablation_table,
+    rl_card_by_env,
+    rl_card_runs_table,
+    rl_card_table,
+)
 from benchmarks.rl_card_curves import load_records
 from run_tools.generated_blocks import replace_block
 
@@ -28,6 +35,7 @@ RL_CARD_RUNS_BEGIN, RL_CARD_RUNS_END = _markers("rl-card-runs")
 RL_CARD_RUNS_FOLDER = "rl_card_runs"  # in the results folder: benchmarks.rl_card_run's records
 RL_ABLATION_BEGIN, RL_ABLATION_END = _markers("rl-ablation")
 RL_ABLATION_FOLDER = "rl_ablation"  # in the results folder: benchmarks.rl_card_run --variant's records
+REACH_MISS_BEGIN, REACH_MISS_END = _markers("reach-miss")
 # The documents that may hold generated blocks, relative to the README's folder: the README
 # (it must hold the headline) and the docs beside it.
 DOCUMENTS = (
@@ -60,6 +68,8 @@ def _block_bodies(results_dir: pathlib.Path, document: pathlib.Path, table: Tabl
     runs, ablation = (load_records(results_dir / folder) for folder in (RL_CARD_RUNS_FOLDER, RL_ABLATION_FOLDER))
     runs_body = f"\n{markdown_table(rl_card_runs_table(runs))}\n" if runs else None
     ablation_body = f"\n{markdown_table(rl_ablation_table(ablation))}\n" if ablation else None
+    miss = _record(results_dir, "reach_miss.json")
+    miss_body = None if miss is None else f"\n{markdown_table(reach_miss_table(miss))}\n"
     return [
         (HEADLINE_BEGIN, HEADLINE_END, headline_block(table, f"{link}/report.md")),
         (REPRODUCIBILITY_BEGIN, REPRODUCIBILITY_END, reproducibility_body),
@@ -67,6 +77,7 @@ def _block_bodies(results_dir: pathlib.Path, document: pathlib.Path, table: Tabl
         (RL_CARD_BY_ENV_BEGIN, RL_CARD_BY_ENV_END, None if card is None else f"\n{rl_card_by_env(card, link)}\n"),
         (RL_CARD_RUNS_BEGIN, RL_CARD_RUNS_END, runs_body),
         (RL_ABLATION_BEGIN, RL_ABLATION_END, ablation_body),
+        (REACH_MISS_BEGIN, REACH_MISS_END, miss_body),
     ]
 
 

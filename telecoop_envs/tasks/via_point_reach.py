@@ -90,7 +90,16 @@ class ViaPointReachEnv(TeleCoopEnv):
     Rewards
         ``reward_position`` (``-position_cost_weight`` per m of TCP distance to the target,
         summed over the arms) plus ``reward_rotation`` (``-rotation_cost_weight`` per rad
-        of TCP angle to the target), both in ``info``.
+        of TCP angle to the target) plus, in v1, ``reward_success`` (``success_bonus`` on
+        the step both arms first reach the current target, else 0; the whole reward with
+        ``reward_type="sparse"``), each in ``info``.
+
+    Info
+        Per arm: ``target_error_pos`` (m) and ``target_error_rot`` (rad), the TCP's
+        distance and angle to its target; ``setpoint_error_pos`` (m), the distance from the
+        set-point its controller holds or heads to (behind the channel) to the target, so
+        a miss reads as the operator's (a set-point off the target) or the arm's (a TCP
+        short of a set-point on it). ``targets_ended``, ``targets_reached``.
 
     Privileged Observation
         ``privileged_observation()``: the targets after the next switch (per arm position
@@ -308,6 +317,7 @@ class ViaPointReachEnv(TeleCoopEnv):
         return {
             "target_error_pos": position,
             "target_error_rot": angle,
+            "setpoint_error_pos": np.array([np.linalg.norm(self.link.setpoint(i)[0] - self.target_position[i]) for i in range(self.n_arms)]),
             "targets_ended": self._targets_ended,
             "targets_reached": self._targets_reached,
             "is_success": self._is_success(),

@@ -1,0 +1,133 @@
+"""Why an operator misses ViaPointReach's targets: its set-points, or the arm behind them.
+
+    python -m benchmarks.reach_miss [--operators scripted random RUN_FOLDER ...] [--episodes 10]
+                                    [--env TeleCoop/ViaPointReach-v1] [--controller fic] [--env-kwargs JSON]
+
+Per operator (``scripted``, ``random``, a shipped policy or a training run folder), on the
+report seeds: the distance from the set-point each arm's controller holds or heads to
+(behind the channel, ``info["setpoint_error_pos"]``) to the target, and the TCP's
+(``info["target_error_pos"]``), in mm, averaged over the steps and the arms and at the last
+step before each target switch; and the fraction of the operator's position and rotation
+action entries at the action bounds (|a| = 1, where an absolute via-point sits on a face of
+the workspace box or at the largest tilt). A TCP short of a set-point on the target is the
+arm's miss (the controller's); a set-point off the target is the operator's. Writes
+``results/reach_miss.json`` with the command.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import telecoop_envs
+from benchmarks.report.cells import markdown_table
+from benchmarks.report.other_benchmarks import reach_miss_table
+from learned_operators.operators import make_operator
+from learned_operators.seeds import REPORT_SEED
+from run_tools.results_file import write_json
+from telecoop_envs.teleop.via_point_actions import ARM_ACTION_SIZE
+
+POSITION_ENTRIES = slice(0, 3)  # of one arm's via-point action: [px, py, pz, rx, ry, rz, tool]
+ROTATION_ENTRIES = slice(3, 6)
+AT_BOUND = 1.0 - 1e-6  # |a| at or above this counts as on the bound
+
+
+@dataclass(frozen=True)
+class ReachMiss:
+    """One operator's misses over its episodes: distances in mm, fractions in [0, 1]."""
+
+    operator: str
+    episodes: int
+    mean_return: float
+    successes: int
+    setpoint_error_mm: float  # set-point to target, mean over steps and arms
+    tcp_error_mm: float  # TCP to target, the same
+    setpoint_error_before_switch_mm: float  # at the last step before each switch
+    tcp_error_before_switch_mm: float
+    position_actions_at_bound: float
+    rotation_actions_at_bound: float
+
+
+def measure(env_id: str, controller: str, operator: str, episodes: int, env_kwargs: dict[str, Any] | None = None) -> ReachMiss:
+    """Play ``operator`` on ``episodes`` report seeds of ``env_id`` (a ViaPointReach version
+    in the via-point action mode; made with ``env_kwargs``, e.g. the ``target_mode`` its
+    actions mean) under ``controller`` and measure its misses."""
+    if telecoop_envs.env_family(env_id) != "TeleCoop/ViaPointReach":
+        raise ValueError(f"{env_id} is not a ViaPointReach version: only that task has targets to miss")
+    setpoint, tcp, setpoint_end, tcp_end, actions = [], [], [], [], []
+    returns, successes = [], 0
+    for e in range(episodes):
+        seed = REPORT_SEED + e
+        env = gym.make(env_id, **{**(env_kwargs or {}), "controller": controller})
+        mode = getattr(env.unwrapped, "action_mode", None)
+        if mode != "via_point":
+            raise ValueError(f"{env_id} is in the {mode!r} action mode; this reads via-point actions")
+        policy = make_operator(operator, env_id, env, seed)
+        observation, info = env.reset(seed=seed)
+        if hasattr(policy, "reset"):
+            policy.reset()
+        total, done, previous = 0.0, False, None
+        while not done:
+            action = np.asarray(policy.act(observation), dtype=np.float64)
+            actions.append(action.reshape(-1, ARM_ACTION_SIZE))
+            observation, reward, terminated, truncated, info = env.step(action)
+            total += float(reward)
+            done = terminated or truncated
+            setpoint.append(info["setpoint_error_pos"])
+            tcp.append(info["target_error_pos"])
+            if previous is not None and info["targets_ended"] > previous["targets_ended"]:
+                setpoint_end.append(previous["setpoint_error_pos"])
+                tcp_end.append(previous["target_error_pos"])
+            previous = info
+        env.close()
+        returns.append(total)
+        successes += bool(info["is_success"])
+    stacked = np.stack(actions)  # (steps, arms, 7)
+    return ReachMiss(
+        operator=operator,
+        episodes=episodes,
+        mean_return=float(np.mean(returns)),
+        successes=successes,
+        setpoint_error_mm=1e3 * float(np.mean(setpoint)),
+        tcp_error_mm=1e3 * float(np.mean(tcp)),
+        setpoint_error_before_switch_mm=1e3 * float(np.mean(setpoint_end)),
+        tcp_error_before_switch_mm=1e3 * float(np.mean(tcp_end)),
+        position_actions_at_bound=float(np.mean(np.abs(stacked[..., POSITION_ENTRIES]) >= AT_BOUND)),
+        rotation_actions_at_bound=float(np.mean(np.abs(stacked[..., ROTATION_ENTRIES]) >= AT_BOUND)),
+    )
+
+
+def main(argv: list[str] | None = None) -> pathlib.Path:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--env", default="TeleCoop/ViaPointReach-v1")
+    parser.add_argument("--controller", default="fic")
+    parser.add_argument("--operators", nargs="+", default=["scripted", "random"], help="scripted, random, a policy or run folder")
+    parser.add_argument("--episodes", type=int, default=10, help="report seeds per operator")
+    parser.add_argument(
+        "--env-kwargs", type=json.loads, default={}, help='more gym.make arguments as JSON, e.g. \'{"target_mode": "delta"}\''
+    )
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("results"))
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error("--episodes must be at least 1")
+    rows = [measure(args.env, args.controller, name, args.episodes, args.env_kwargs) for name in args.operators]
+    payload: dict[str, Any] = {
+        "env_id": args.env, "controller": args.controller, "env_kwargs": args.env_kwargs, "operators": [asdict(r) for r in rows]
+    }  # fmt: skip
+    print(markdown_table(reach_miss_table(payload)))
+    command = (
+        f"python -m benchmarks.reach_miss --env {args.env} --controller {args.controller} "
+        f"--operators {' '.join(args.operators)} --episodes {args.episodes}"
+        + (f" --env-kwargs '{json.dumps(args.env_kwargs)}'" if args.env_kwargs else "")
+    )
+    return write_json(args.out, "reach_miss", payload, command)
+
+
+if __name__ == "__main__":
+    main()
