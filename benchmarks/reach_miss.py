@@ -1,9 +1,10 @@
 """Why an operator misses ViaPointReach's targets: its set-points, or the arm behind them.
 
     python -m benchmarks.reach_miss [--operators scripted random RUN_FOLDER ...] [--episodes 10]
-                                    [--env TeleCoop/ViaPointReach-v1] [--controller fic] [--env-kwargs JSON]
+                                    [--env TeleCoop/ViaPointReach-v1] [--controllers fic ic] [--env-kwargs JSON]
 
-Per operator (``scripted``, ``random``, a shipped policy or a training run folder), on the
+Per operator (``scripted``, ``random``, a name of ``scripted_operators.registry.OPERATORS_BY_NAME``
+such as ``pointing_reach``, a shipped policy or a training run folder) and controller, on the
 report seeds: the distance from the set-point each arm's controller holds or heads to
 (behind the channel, ``info["setpoint_error_pos"]``) to the target, and the TCP's
 (``info["target_error_pos"]``), in mm, averaged over the steps and the arms and at the last
@@ -43,6 +44,7 @@ class ReachMiss:
     """One operator's misses over its episodes: distances in mm, fractions in [0, 1]."""
 
     operator: str
+    controller: str
     episodes: int
     mean_return: float
     successes: int
@@ -91,6 +93,7 @@ def measure(env_id: str, controller: str, operator: str, episodes: int, env_kwar
     stacked = np.stack(actions)  # (steps, arms, 7)
     return ReachMiss(
         operator=operator,
+        controller=controller,
         episodes=episodes,
         mean_return=float(np.mean(returns)),
         successes=successes,
@@ -106,7 +109,7 @@ def measure(env_id: str, controller: str, operator: str, episodes: int, env_kwar
 def main(argv: list[str] | None = None) -> pathlib.Path:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--env", default="TeleCoop/ViaPointReach-v1")
-    parser.add_argument("--controller", default="fic")
+    parser.add_argument("--controllers", nargs="+", default=["fic"], help="every operator plays under each")
     parser.add_argument("--operators", nargs="+", default=["scripted", "random"], help="scripted, random, a policy or run folder")
     parser.add_argument("--episodes", type=int, default=10, help="report seeds per operator")
     parser.add_argument(
@@ -116,13 +119,11 @@ def main(argv: list[str] | None = None) -> pathlib.Path:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be at least 1")
-    rows = [measure(args.env, args.controller, name, args.episodes, args.env_kwargs) for name in args.operators]
-    payload: dict[str, Any] = {
-        "env_id": args.env, "controller": args.controller, "env_kwargs": args.env_kwargs, "operators": [asdict(r) for r in rows]
-    }  # fmt: skip
+    rows = [measure(args.env, c, name, args.episodes, args.env_kwargs) for c in args.controllers for name in args.operators]
+    payload: dict[str, Any] = {"env_id": args.env, "env_kwargs": args.env_kwargs, "operators": [asdict(r) for r in rows]}
     print(markdown_table(reach_miss_table(payload)))
     command = (
-        f"python -m benchmarks.reach_miss --env {args.env} --controller {args.controller} "
+        f"python -m benchmarks.reach_miss --env {args.env} --controllers {' '.join(args.controllers)} "
         f"--operators {' '.join(args.operators)} --episodes {args.episodes}"
         + (f" --env-kwargs '{json.dumps(args.env_kwargs)}'" if args.env_kwargs else "")
     )

@@ -6,7 +6,7 @@ from scripted_operators.drilling_operator import DrillingCommand, DrillingOperat
 from scripted_operators.guided_drill_operator import GuidedDrillOperator, SlowDescentGuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.placing_carry_operator import PlacingCarryOperator
-from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
+from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, PointingReachOperator, ViaPointReachOperator
 
 __all__ = [
     "AnticipatingReachOperator",
@@ -19,6 +19,7 @@ __all__ = [
     "GuidedDrillOperator",
     "HapticDrillingOperator",
     "PlacingCarryOperator",
+    "PointingReachOperator",
     "RegressingCrossoverDrillingOperator",
     "SlowDescentGuidedDrillOperator",
     "ViaPointReachOperator",

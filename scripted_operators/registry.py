@@ -14,7 +14,7 @@ from scripted_operators.drilling_operator import DrillingOperator
 from scripted_operators.guided_drill_operator import GuidedDrillOperator, SlowDescentGuidedDrillOperator
 from scripted_operators.haptic_drilling_operator import HapticDrillingOperator
 from scripted_operators.placing_carry_operator import PlacingCarryOperator
-from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, ViaPointReachOperator
+from scripted_operators.via_point_reach_operator import AnticipatingReachOperator, PointingReachOperator, ViaPointReachOperator
 from scripted_operators.view import operator_view
 from telecoop_envs.teleop.operator_view import Operator
 
@@ -71,6 +71,7 @@ def scripted_operator(env_id: str, env: gym.Env) -> Operator:
 OPERATORS_BY_NAME: dict[str, Callable[..., Operator]] = {
     "via_point_reach": ViaPointReachOperator,
     "anticipating_reach": AnticipatingReachOperator,
+    "pointing_reach": PointingReachOperator,
     "drilling": DrillingOperator,
     "guided_drill": GuidedDrillOperator,
     "slow_descent_guided_drill": SlowDescentGuidedDrillOperator,

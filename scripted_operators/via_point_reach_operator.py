@@ -81,3 +81,32 @@ class AnticipatingReachOperator(ViaPointReachOperator):
         if self._layout.get(observation, "time_to_switch")[0] < self.lead_time:
             position = (1.0 - self.blend) * position + self.blend * self._box_centres
         return position, rotation
+
+
+class PointingReachOperator(ViaPointReachOperator):
+    """The scripted operator that points rather than places: it asks for the point ``past``
+    metres beyond each target along the line from the TCP through it (clipped to the
+    workspace box by the action map), with the target's orientation. A probe of what a
+    policy whose set-points sit on the box's faces gets (``benchmarks.reach_miss``): each
+    action is the goal of a speed-limited via-point path (``trajectory_limits``), so a goal
+    past the target moves the reference toward it as fast as a goal on it does, until the
+    reference gets there and carries on.
+
+    Args:
+        env: a ViaPointReach env.
+        past: how far beyond the target to ask, m (>= 0; 0 is the plain scripted operator).
+    """
+
+    def __init__(self, env: gym.Env, past: float = 0.3) -> None:
+        super().__init__(env)
+        if not (np.isfinite(past) and past >= 0.0):
+            raise ValueError(f"past must be finite and >= 0 m, got {past}")
+        self.past = float(past)
+
+    def goal(self, observation: Observation) -> tuple[np.ndarray, np.ndarray]:
+        position, rotation = super().goal(observation)
+        tcp = np.stack([self._layout.get(observation, f"{arm}/tcp_pos") for arm in self._arms])
+        offset = position - tcp
+        distance = np.linalg.norm(offset, axis=1, keepdims=True)
+        direction = np.divide(offset, distance, out=np.zeros_like(offset), where=distance > 1e-9)
+        return position + self.past * direction, rotation

@@ -378,16 +378,17 @@ def rl_card_section(record: dict[str, Any]) -> Section:
 
 
 def reach_miss_table(record: dict[str, Any]) -> Table:
-    """Why operators miss ViaPointReach's targets (``benchmarks.reach_miss``): per operator its
-    return and success, where its set-points and its TCPs are from the targets (mm, mean over
+    """Why operators miss ViaPointReach's targets (``benchmarks.reach_miss``): per operator and
+    controller its return and success, where its set-points and its TCPs are from the targets (mm, mean over
     the steps and at the last step before each switch), and its actions at the bounds."""
     header = [
-        "operator", "return", "success", "set-point to target (mm): mean / before switch",
+        "operator", "controller", "return", "success", "set-point to target (mm): mean / before switch",
         "TCP to target (mm): mean / before switch", "position / rotation actions at the bounds",
     ]  # fmt: skip
     rows = [
         [
             r["operator"],
+            r["controller"],
             f"{r['mean_return']:.1f}",
             f"{r['successes']}/{r['episodes']}",
             f"{r['setpoint_error_mm']:.0f} / {r['setpoint_error_before_switch_mm']:.0f}",

@@ -10,8 +10,8 @@ from benchmarks import reach_miss
 
 
 def test_the_scripted_operators_set_points_sit_on_the_targets_and_randoms_do_not(tmp_path) -> None:
-    path = reach_miss.main(["--operators", "scripted", "random", "--episodes", "1", "--out", str(tmp_path)])
-    scripted, random = (reach_miss.ReachMiss(**row) for row in json.loads(path.read_text())["operators"])
+    path = reach_miss.main(["--operators", "scripted", "random", "pointing_reach", "--episodes", "1", "--out", str(tmp_path)])
+    scripted, random, pointing = (reach_miss.ReachMiss(**row) for row in json.loads(path.read_text())["operators"])
     # the scripted operator places each set-point on its target, and the TCP arrives before the switch
     assert scripted.setpoint_error_before_switch_mm < 1.0
     assert scripted.tcp_error_before_switch_mm < 10.0 < scripted.tcp_error_mm
@@ -19,6 +19,8 @@ def test_the_scripted_operators_set_points_sit_on_the_targets_and_randoms_do_not
     # uniform random set-points land anywhere in the workspace box, tens of cm from a target
     assert random.setpoint_error_mm > 100.0 and random.tcp_error_before_switch_mm > 50.0
     assert (scripted.successes, random.successes) == (1, 0)
+    # the pointing operator asks for points 0.3 m past its targets (less where the box clips them)
+    assert 150.0 < pointing.setpoint_error_before_switch_mm <= 300.0 + 1e-6
     assert "python -m benchmarks.reach_miss" in json.loads(path.read_text())["command"]
 
 

@@ -1,4 +1,4 @@
-"""The anticipating reach operator and the learning probes' measurements."""
+"""The anticipating and pointing reach operators and the learning probes' measurements."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 
 import telecoop_envs  # noqa: F401  (registers the environments)
 from benchmarks.reach_learning_probes import HOLD_START, cost_exponent, held_offset_trace
-from scripted_operators import AnticipatingReachOperator, ViaPointReachOperator
+from scripted_operators import AnticipatingReachOperator, PointingReachOperator, ViaPointReachOperator
 from telecoop_envs import ViaPointReachEnv, unwrap
 
 ENV = "TeleCoop/ViaPointReach-v0"
@@ -32,6 +32,27 @@ def test_the_anticipating_operator_heads_for_the_box_centre_only_before_a_switch
             AnticipatingReachOperator(env, **kwargs)
     env.close()
     twin.close()
+
+
+def test_the_pointing_operator_asks_for_the_point_past_each_target_on_the_line_from_the_tcp() -> None:
+    env = gym.make("TeleCoop/ViaPointReach-v1")
+    pointing, plain = PointingReachOperator(env, past=0.2), ViaPointReachOperator(env)
+    u = unwrap(env, ViaPointReachEnv)
+    obs, _ = env.reset(seed=2)
+    for _ in range(5):
+        position, rotation = pointing.goal(obs)
+        target, target_rotation = plain.goal(obs)
+        tcp = np.stack([u.observation_layout.get(obs, f"{a.name}/tcp_pos") for a in u.arms])
+        beyond = position - target
+        np.testing.assert_allclose(np.linalg.norm(beyond, axis=1), 0.2)  # 0.2 m past the target
+        toward = (target - tcp) / np.linalg.norm(target - tcp, axis=1, keepdims=True)
+        np.testing.assert_allclose(beyond / 0.2, toward, atol=1e-12)  # on the line from the TCP through it
+        np.testing.assert_array_equal(rotation, target_rotation)
+        obs, *_ = env.step(pointing.act(obs))
+    np.testing.assert_array_equal(PointingReachOperator(env, past=0.0).act(obs), plain.act(obs))
+    for past in (-0.1, float("inf")):
+        with pytest.raises(ValueError, match="past"):
+            PointingReachOperator(env, past=past)
 
 
 def test_a_held_via_point_offset_moves_the_arm_more_the_longer_it_is_held() -> None:
