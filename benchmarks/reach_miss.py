@@ -18,6 +18,7 @@ arm's miss (the controller's); a set-point off the target is the operator's. Wri
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import pathlib
 from dataclasses import asdict, dataclass
@@ -29,6 +30,7 @@ import numpy as np
 import telecoop_envs
 from benchmarks.report.cells import markdown_table
 from benchmarks.report.other_benchmarks import reach_miss_table
+from learned_operators.episodes import play
 from learned_operators.operators import make_operator
 from learned_operators.seeds import REPORT_SEED
 from run_tools.results_file import write_json
@@ -56,13 +58,31 @@ class ReachMiss:
     rotation_actions_at_bound: float
 
 
+class _RecordingOperator:
+    """An operator that keeps each action it gives (reshaped per arm) in ``actions``."""
+
+    def __init__(self, operator: Any, actions: list[np.ndarray]) -> None:
+        self.operator, self.actions = operator, actions
+
+    def reset(self) -> None:
+        if hasattr(self.operator, "reset"):
+            self.operator.reset()
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        action = np.asarray(self.operator.act(observation), dtype=np.float64)
+        self.actions.append(action.reshape(-1, ARM_ACTION_SIZE))
+        return action
+
+
 def measure(env_id: str, controller: str, operator: str, episodes: int, env_kwargs: dict[str, Any] | None = None) -> ReachMiss:
     """Play ``operator`` on ``episodes`` report seeds of ``env_id`` (a ViaPointReach version
     in the via-point action mode; made with ``env_kwargs``, e.g. the ``target_mode`` its
     actions mean) under ``controller`` and measure its misses."""
     if telecoop_envs.env_family(env_id) != "TeleCoop/ViaPointReach":
         raise ValueError(f"{env_id} is not a ViaPointReach version: only that task has targets to miss")
-    setpoint, tcp, setpoint_end, tcp_end, actions = [], [], [], [], []
+    infos: list[dict[str, Any]] = []  # every step's, over the episodes
+    ends: list[dict[str, Any]] = []  # the last step's before each switch
+    actions: list[np.ndarray] = []  # (arms, 7) per step
     returns, successes = [], 0
     for e in range(episodes):
         seed = REPORT_SEED + e
@@ -70,26 +90,15 @@ def measure(env_id: str, controller: str, operator: str, episodes: int, env_kwar
         mode = getattr(env.unwrapped, "action_mode", None)
         if mode != "via_point":
             raise ValueError(f"{env_id} is in the {mode!r} action mode; this reads via-point actions")
-        policy = make_operator(operator, env_id, env, seed)
-        observation, info = env.reset(seed=seed)
-        if hasattr(policy, "reset"):
-            policy.reset()
-        total, done, previous = 0.0, False, None
-        while not done:
-            action = np.asarray(policy.act(observation), dtype=np.float64)
-            actions.append(action.reshape(-1, ARM_ACTION_SIZE))
-            observation, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            done = terminated or truncated
-            setpoint.append(info["setpoint_error_pos"])
-            tcp.append(info["target_error_pos"])
-            if previous is not None and info["targets_ended"] > previous["targets_ended"]:
-                setpoint_end.append(previous["setpoint_error_pos"])
-                tcp_end.append(previous["target_error_pos"])
-            previous = info
+        recorder = _RecordingOperator(make_operator(operator, env_id, env, seed), actions)
+        total, episode = play(env, recorder, seed)
         env.close()
+        ends += [before for before, after in itertools.pairwise(episode) if after["targets_ended"] > before["targets_ended"]]
+        infos += episode
         returns.append(total)
-        successes += bool(info["is_success"])
+        successes += bool(episode[-1]["is_success"])
+    setpoint, tcp = (np.array([i["setpoint_error_pos"] for i in infos]), np.array([i["target_error_pos"] for i in infos]))
+    setpoint_end, tcp_end = (np.array([i["setpoint_error_pos"] for i in ends]), np.array([i["target_error_pos"] for i in ends]))
     stacked = np.stack(actions)  # (steps, arms, 7)
     return ReachMiss(
         operator=operator,
