@@ -57,7 +57,6 @@ from run_tools.parallel import Parallelism, add_parallel_arguments, map_cells, p
 from run_tools.results_file import write_json
 from scripted_operators.registry import OPERATORS_BY_NAME
 
-
 Metric = Callable[[list[dict[str, Any]]], float]
 
 

@@ -297,6 +297,11 @@ class ViaPointReachEnv(TeleCoopEnv):
         """Per-arm distance (m) and angle (rad) from the TCP to the task target."""
         return self.pose_errors(self.target_position, self.target_rotation)
 
+    def setpoint_errors(self) -> np.ndarray:
+        """Per-arm distance (m) from the set-point its controller holds or heads to (behind
+        the channel) to the task target."""
+        return np.array([np.linalg.norm(self.link.setpoint(i)[0] - self.target_position[i]) for i in range(self.n_arms)])
+
     def get_reward(self) -> tuple[float, dict[str, float]]:
         position, angle = self.target_errors()
         terms = {
@@ -317,7 +322,7 @@ class ViaPointReachEnv(TeleCoopEnv):
         return {
             "target_error_pos": position,
             "target_error_rot": angle,
-            "setpoint_error_pos": np.array([np.linalg.norm(self.link.setpoint(i)[0] - self.target_position[i]) for i in range(self.n_arms)]),
+            "setpoint_error_pos": self.setpoint_errors(),
             "targets_ended": self._targets_ended,
             "targets_reached": self._targets_reached,
             "is_success": self._is_success(),
