@@ -31,9 +31,11 @@ import telecoop_envs
 from benchmarks.report.cells import markdown_table
 from benchmarks.report.other_benchmarks import reach_miss_table
 from learned_operators.episodes import play
+from learned_operators.evaluate import TASK_METRICS
 from learned_operators.operators import make_operator
 from learned_operators.seeds import REPORT_SEED
 from run_tools.results_file import write_json
+from scripted_operators.view import operator_view
 from telecoop_envs.teleop.via_point_actions import ARM_ACTION_SIZE
 
 POSITION_ENTRIES = slice(0, 3)  # of one arm's via-point action: [px, py, pz, rx, ry, rz, tool]
@@ -87,7 +89,7 @@ def measure(env_id: str, controller: str, operator: str, episodes: int, env_kwar
     for e in range(episodes):
         seed = REPORT_SEED + e
         env = gym.make(env_id, **{**(env_kwargs or {}), "controller": controller})
-        mode = getattr(env.unwrapped, "action_mode", None)
+        mode = operator_view(env).action_mode
         if mode != "via_point":
             raise ValueError(f"{env_id} is in the {mode!r} action mode; this reads via-point actions")
         recorder = _RecordingOperator(make_operator(operator, env_id, env, seed), actions)
@@ -97,8 +99,7 @@ def measure(env_id: str, controller: str, operator: str, episodes: int, env_kwar
         infos += episode
         returns.append(total)
         successes += bool(episode[-1]["is_success"])
-    setpoint, tcp = (np.array([i["setpoint_error_pos"] for i in infos]), np.array([i["target_error_pos"] for i in infos]))
-    setpoint_end, tcp_end = (np.array([i["setpoint_error_pos"] for i in ends]), np.array([i["target_error_pos"] for i in ends]))
+    metrics = TASK_METRICS["TeleCoop/ViaPointReach"]  # the evaluation's own: mm, averaged over arms and steps
     stacked = np.stack(actions)  # (steps, arms, 7)
     return ReachMiss(
         operator=operator,
@@ -106,10 +107,10 @@ def measure(env_id: str, controller: str, operator: str, episodes: int, env_kwar
         episodes=episodes,
         mean_return=float(np.mean(returns)),
         successes=successes,
-        setpoint_error_mm=1e3 * float(np.mean(setpoint)),
-        tcp_error_mm=1e3 * float(np.mean(tcp)),
-        setpoint_error_before_switch_mm=1e3 * float(np.mean(setpoint_end)),
-        tcp_error_before_switch_mm=1e3 * float(np.mean(tcp_end)),
+        setpoint_error_mm=metrics["setpoint_error_mm"](infos),
+        tcp_error_mm=metrics["target_error_mm"](infos),
+        setpoint_error_before_switch_mm=metrics["setpoint_error_mm"](ends),
+        tcp_error_before_switch_mm=metrics["target_error_mm"](ends),
         position_actions_at_bound=float(np.mean(np.abs(stacked[..., POSITION_ENTRIES]) >= AT_BOUND)),
         rotation_actions_at_bound=float(np.mean(np.abs(stacked[..., ROTATION_ENTRIES]) >= AT_BOUND)),
     )
