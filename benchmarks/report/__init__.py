@@ -3,9 +3,9 @@
 Every benchmark writes ``results/<name>.json`` with the command that reproduces it and
 the machine it ran on; this package reads them and lays out, for each benchmark of the
 main job, its tables with the paper's number beside ours, its plot, its command and when
-and where it ran, then an index of every other result file. The headline table (one row
-per experiment) also goes into the README between the ``report-headline`` markers, so
-the README quotes the report instead of keeping numbers of its own
+and where it ran, then an index of every other result file and the commit each file ran
+at. The headline table (one row per experiment) also goes into the README between the
+``report-headline`` markers, so the README quotes the report instead of keeping numbers of its own
 (``tests/test_report.py`` fails when they drift).
 
     python -m benchmarks.report [--results results] [--readme README.md | --no-readme] [--check]
@@ -19,6 +19,7 @@ One job per module: :mod:`~benchmarks.report.cells` (tables, sections, how a val
 becomes a cell), :mod:`~benchmarks.report.main_job` and
 :mod:`~benchmarks.report.other_benchmarks` (each benchmark's section),
 :mod:`~benchmarks.report.headline` (the headline measures),
+:mod:`~benchmarks.report.provenance` (which commit each result ran at),
 :mod:`~benchmarks.report.documents` (Markdown and HTML) and
 :mod:`~benchmarks.report.readme_blocks` (the generated blocks of the README and the envs'
 doc, and writing the report).

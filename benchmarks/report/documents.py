@@ -13,6 +13,7 @@ from benchmarks.report.cells import Results, Section, Table, html_table, markdow
 from benchmarks.report.headline import headline
 from benchmarks.report.main_job import SECTIONS
 from benchmarks.report.other_benchmarks import MORE_SECTIONS, tank_tables
+from benchmarks.report.provenance import provenance_summary, provenance_table, result_commits
 
 
 def _machine_line(record: dict[str, Any]) -> str:
@@ -24,6 +25,15 @@ def _machine_line(record: dict[str, Any]) -> str:
         )
         line += f"; {m['cpu_model']}; BLAS {blas or 'not recorded'}"
     return line
+
+
+PROVENANCE_TITLE = "Which commit each result ran at"
+
+
+def _provenance(results_dir: pathlib.Path) -> tuple[str, Table]:
+    """The report's last section: a sentence and the table (:mod:`benchmarks.report.provenance`)."""
+    records = result_commits(results_dir)
+    return provenance_summary(records, results_dir), provenance_table(records, results_dir)
 
 
 def to_markdown(
@@ -53,6 +63,8 @@ def to_markdown(
         out += ["## Not run", "", "No result file for: " + ", ".join(f"`{m}`" for m in missing) + ".", ""]
     out += ["## Other results", "", "| file | command | ran |", "|---|---|---|"]
     out += [f"| [{name}.json]({name}.json) | `{r.get('command', '?')}` | {r.get('date', '?')} |" for name, r in others]
+    summary, table = _provenance(results_dir)
+    out += ["", f"## {PROVENANCE_TITLE}", "", summary, "", markdown_table(table)]
     return "\n".join(out) + "\n"
 
 
@@ -79,7 +91,9 @@ def to_html(
     if missing:
         parts.append("<h2>Not run</h2><p>No result file for: " + ", ".join(esc(m) for m in missing) + ".</p>")
     rows = [[f"{name}.json", r.get("command", "?"), r.get("date", "?")] for name, r in others]
-    parts += ["<h2>Other results</h2>", html_table(Table(["file", "command", "ran"], rows)), "</body></html>"]
+    parts += ["<h2>Other results</h2>", html_table(Table(["file", "command", "ran"], rows))]
+    summary, table = _provenance(results_dir)
+    parts += [f"<h2>{PROVENANCE_TITLE}</h2>", f"<p>{esc(summary)}</p>", html_table(table), "</body></html>"]
     return "\n".join(parts) + "\n"
 
 
