@@ -63,6 +63,11 @@ VARIANTS: dict[str, dict[str, dict[str, Any]]] = {
     "held-5": {"hyperparams": {"decision_interval": 5}},  # each decision held 5 env steps (0.5 s)
     "sparse": {"env_kwargs": {"reward_type": "sparse"}},  # the success events only
     "unnormalised": {"hyperparams": {"normalize": False}},  # no VecNormalize of observations and rewards
+    # ViaPointReach: reward_placing, potential-based shaping on the set-points' distance cost
+    # to the targets (the env's placing_weight), 10 times the TCPs' weights, so a placement
+    # 0.3 m nearer its target earns 3 per arm on the step it is made (python -m
+    # benchmarks.reach_miss: the card's PPO points at its targets rather than placing on them)
+    "placing": {"env_kwargs": {"placing_weight": 10.0}},
     # PPO only: tanh-squashed actions (SB3 squashes only with gSDE, Raffin et al. 2022's
     # state-dependent exploration, resampled every 4 decisions as rl-zoo3 does), so a mean
     # cannot drift past the action bounds, where a clipped Gaussian's gradient keeps pushing

@@ -11,7 +11,12 @@ Reward per step, the sum of the terms reported in ``info``:
 - ``reward_rotation = -rotation_cost_weight * sum over arms of angle(R_target R_TCP^T)``
   (rad); the default 0.1 per rad makes 0.1 rad (5.7 deg) cost as much as 1 cm;
 - ``reward_success = success_bonus`` on the step both arms first reach the current target
-  (v1; the sparse reward is this term alone).
+  (v1; the sparse reward is this term alone);
+- with ``placing_weight > 0`` (dense v1 only; 0 by default), ``reward_placing``: the rise
+  over the step of the potential ``-placing_weight`` times the position and rotation cost
+  above read at the set-points instead of the TCPs, potential-based shaping (Ng, Harada
+  and Russell 1999) that pays for placing a set-point on its target as soon as it is
+  placed, before the arm arrives.
 """
 
 from __future__ import annotations
@@ -92,14 +97,24 @@ class ViaPointReachEnv(TeleCoopEnv):
         summed over the arms) plus ``reward_rotation`` (``-rotation_cost_weight`` per rad
         of TCP angle to the target) plus, in v1, ``reward_success`` (``success_bonus`` on
         the step both arms first reach the current target, else 0; the whole reward with
-        ``reward_type="sparse"``), each in ``info``.
+        ``reward_type="sparse"``), each in ``info``. With ``placing_weight > 0`` (dense v1),
+        also ``reward_placing``: the rise over the step of ``-placing_weight`` times the
+        position and rotation cost read at the set-points (``info["setpoint_error_pos"]``,
+        ``["setpoint_error_rot"]``) instead of the TCPs. It is potential-based shaping
+        (Ng, Harada and Russell 1999), so it leaves the optimal operator as it is and sums
+        over an episode to the last potential less the first; it credits a set-point placed
+        on its target on the step it is placed, where the position and rotation terms pay
+        only as the arm arrives (a set-point past the target moves the arm as fast while
+        it travels, ``python -m benchmarks.reach_miss``). At each switch the potential
+        drops by the new targets' distance from the set-points.
 
     Info
         Per arm: ``target_error_pos`` (m) and ``target_error_rot`` (rad), the TCP's
-        distance and angle to its target; ``setpoint_error_pos`` (m), the distance from the
-        set-point its controller holds or heads to (behind the channel) to the target, so
-        a miss reads as the operator's (a set-point off the target) or the arm's (a TCP
-        short of a set-point on it). ``targets_ended``, ``targets_reached``.
+        distance and angle to its target; ``setpoint_error_pos`` (m) and
+        ``setpoint_error_rot`` (rad), the distance and angle from the set-point its
+        controller holds or heads to (behind the channel) to the target, so a miss reads
+        as the operator's (a set-point off the target) or the arm's (a TCP short of a
+        set-point on it). ``targets_ended``, ``targets_reached``.
 
     Privileged Observation
         ``privileged_observation()``: the targets after the next switch (per arm position
@@ -143,6 +158,9 @@ class ViaPointReachEnv(TeleCoopEnv):
         success_rule: "every_target" (v1) or "at_step" (v0), above.
         success_rotation_tolerance: largest angle to a reached target, rad (v0: 0.05).
         success_bonus: ``reward_success`` on the step both arms first reach a target.
+        placing_weight: scale of the ``reward_placing`` potential (dimensionless: 1 weighs a
+            set-point's distance and angle to its target as the position and rotation terms
+            weigh the TCP's); 0 (the default) leaves the term out.
         **kwargs: :class:`TeleCoopEnv` arguments.
     """
 
@@ -155,6 +173,7 @@ class ViaPointReachEnv(TeleCoopEnv):
         success_rule: str = "every_target",
         success_rotation_tolerance: float = SUCCESS_ROTATION_TOLERANCE,
         success_bonus: float = 1.0,
+        placing_weight: float = 0.0,
         **kwargs: Any,
     ) -> None:
         if success_rule not in SUCCESS_RULES:
@@ -164,6 +183,7 @@ class ViaPointReachEnv(TeleCoopEnv):
         self.success_bonus = checked_positive("success_bonus", success_bonus, allow_zero=True)
         self.position_cost_weight = checked_positive("position_cost_weight", position_cost_weight, allow_zero=True)
         self.rotation_cost_weight = checked_positive("rotation_cost_weight", rotation_cost_weight, allow_zero=True)
+        self.placing_weight = checked_positive("placing_weight", placing_weight, allow_zero=True)
         if not (np.isfinite(target_period) and target_period > 0.0):
             raise ValueError(f"target_period must be finite and > 0 s, got {target_period}")
         if not (np.isfinite(max_target_tilt) and 0.0 <= max_target_tilt < np.pi):
@@ -297,10 +317,28 @@ class ViaPointReachEnv(TeleCoopEnv):
         """Per-arm distance (m) and angle (rad) from the TCP to the task target."""
         return self.pose_errors(self.target_position, self.target_rotation)
 
-    def setpoint_errors(self) -> np.ndarray:
-        """Per-arm distance (m) from the set-point its controller holds or heads to (behind
-        the channel) to the task target."""
-        return np.array([np.linalg.norm(self.link.setpoint(i)[0] - self.target_position[i]) for i in range(self.n_arms)])
+    def setpoint_errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per-arm distance (m) and angle (rad) from the set-point its controller holds or
+        heads to (behind the channel) to the task target."""
+        distance, angle = np.empty(self.n_arms), np.empty(self.n_arms)
+        for i in range(self.n_arms):
+            position, rotation = self.link.setpoint(i)
+            distance[i] = np.linalg.norm(position - self.target_position[i])
+            angle[i] = np.linalg.norm(orientation_error(self.target_rotation[i], rotation))
+        return distance, angle
+
+    def distance_cost(self, distance: np.ndarray, angle: np.ndarray) -> float:
+        """The position and rotation terms' cost of per-arm distances (m) and angles (rad)
+        to the targets: ``position_cost_weight * sum(distance) + rotation_cost_weight *
+        sum(angle)``."""
+        return self.position_cost_weight * float(np.sum(distance)) + self.rotation_cost_weight * float(np.sum(angle))
+
+    def stage_potentials(self) -> dict[str, float]:
+        """The placing potential (dense v1 with ``placing_weight > 0``): ``-placing_weight``
+        times :meth:`distance_cost` of the set-points."""
+        if self.placing_weight == 0.0 or self.reward_type != "dense":
+            return {}
+        return {"placing": -self.placing_weight * self.distance_cost(*self.setpoint_errors())}
 
     def get_reward(self) -> tuple[float, dict[str, float]]:
         position, angle = self.target_errors()
@@ -310,6 +348,8 @@ class ViaPointReachEnv(TeleCoopEnv):
         }
         if self.reward_type == "v0":
             return terms["reward_position"] + terms["reward_rotation"], terms
+        if self.placing_weight > 0.0:
+            terms["reward_placing"] = self.progress("placing")
         return self.staged_reward(terms, self.success_bonus * float(self._reached_now))
 
     def _is_success(self) -> bool:
@@ -319,10 +359,12 @@ class ViaPointReachEnv(TeleCoopEnv):
 
     def task_info(self) -> dict[str, Any]:
         position, angle = self.target_errors()
+        setpoint_distance, setpoint_angle = self.setpoint_errors()
         return {
             "target_error_pos": position,
             "target_error_rot": angle,
-            "setpoint_error_pos": self.setpoint_errors(),
+            "setpoint_error_pos": setpoint_distance,
+            "setpoint_error_rot": setpoint_angle,
             "targets_ended": self._targets_ended,
             "targets_reached": self._targets_reached,
             "is_success": self._is_success(),

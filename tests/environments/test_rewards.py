@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from controllers.so3 import orientation_error
-from scripted_operators import DrillingOperator, ViaPointReachOperator
+from scripted_operators import DrillingOperator, PointingReachOperator, ViaPointReachOperator
 from telecoop_envs import DrillingEnv, ViaPointReachEnv, unwrap
 
 
@@ -41,6 +41,53 @@ def test_reach_reward_weights_are_kwargs() -> None:
     with pytest.raises(ValueError, match="position_cost_weight must be finite and >= 0"):
         gym.make("TeleCoop/ViaPointReach-v0", position_cost_weight=-1.0)
     env.close()
+
+
+def _placing_episode(operator_class: type[ViaPointReachOperator], **kwargs: float) -> tuple[list[dict], float, float]:
+    """One ViaPointReach-v1 episode (seed 4) with the placing potential on: every step's
+    info, and the potential after the reset and at the end."""
+    env = gym.make("TeleCoop/ViaPointReach-v1", placing_weight=2.0, **kwargs)
+    task = unwrap(env, ViaPointReachEnv)
+    operator = operator_class(env)
+    obs, _ = env.reset(seed=4)
+    first = task.stage_potentials()["placing"]
+    infos, done = [], False
+    while not done:
+        obs, reward, terminated, truncated, info = env.step(operator.act(obs))
+        assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")), abs=1e-12)
+        infos.append(info)
+        done = terminated or truncated
+    last = task.stage_potentials()["placing"]
+    env.close()
+    return infos, first, last
+
+
+def test_the_placing_term_is_the_set_points_cost_shaped_by_its_potential() -> None:
+    infos, first, last = _placing_episode(ViaPointReachOperator)
+    placing = np.array([info["reward_placing"] for info in infos])
+    # potential-based shaping: the terms telescope to the last potential less the first
+    assert placing.sum() == pytest.approx(last - first, abs=1e-9)
+    setpoint_cost = [2.0 * (np.sum(i["setpoint_error_pos"]) + 0.1 * np.sum(i["setpoint_error_rot"])) for i in infos]
+    assert -setpoint_cost[-1] == pytest.approx(last, abs=1e-12)
+    # the scripted operator places each set-point on its target the step after the switch:
+    # the potential drops only at the switches and climbs back at once
+    switches = np.flatnonzero(np.diff([i["targets_ended"] for i in infos], prepend=0))
+    assert len(switches) == 4 and np.all(placing[switches] < -0.1)
+    assert np.all(np.delete(placing, switches) > -1e-9)
+    assert np.all(placing[switches[:-1] + 1] == pytest.approx(-placing[switches[:-1]], rel=1e-6))
+    # a set-point past its target (0.3 m, clipped to the workspace box) holds a lower
+    # potential than one on it between the switches, on the same targets
+    pointing, _, _ = _placing_episode(PointingReachOperator)
+    pointing_cost = [2.0 * (np.sum(i["setpoint_error_pos"]) + 0.1 * np.sum(i["setpoint_error_rot"])) for i in pointing]
+    between = np.setdiff1d(np.arange(len(infos)), switches)
+    assert np.max(np.array(setpoint_cost)[between]) < 1e-6 and np.min(np.array(pointing_cost)[between]) > 0.2
+    # off by default, and a bad weight is refused
+    env = gym.make("TeleCoop/ViaPointReach-v1")
+    env.reset(seed=4)
+    assert "reward_placing" not in env.step(env.action_space.sample())[4]
+    env.close()
+    with pytest.raises(ValueError, match="placing_weight must be finite and >= 0"):
+        gym.make("TeleCoop/ViaPointReach-v1", placing_weight=-1.0)
 
 
 def test_drilling_reward_terms_follow_their_definitions() -> None:

@@ -95,6 +95,9 @@ def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_vari
     assert delta.env_kwargs == {"controller": "fic", "target_mode": "delta"} and delta.hyperparams == card.hyperparams
     squashed = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "squashed")
     assert squashed.hyperparams == {**card.hyperparams, "use_sde": True, "sde_sample_freq": 4, "policy_kwargs": {"squash_output": True}}
+    placing = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "placing")
+    assert placing.env_kwargs == {"controller": "fic", "placing_weight": 10.0} and placing.hyperparams == card.hyperparams
+    assert "placing_weight" not in rl_card_run.VARIANTS["placing"].get("action_kwargs", {})  # reported on the v1 reward
     for name, change in rl_card_run.VARIANTS.items():  # a report keeps what the actions mean, nothing else of the training env
         assert change.get("action_kwargs", {}).items() <= change.get("env_kwargs", {}).items(), name
     assert "reward_type" not in rl_card_run.VARIANTS["sparse"].get("action_kwargs", {})
