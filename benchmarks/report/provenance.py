@@ -4,10 +4,12 @@ Every result file records the commit its process's code came from (``machine.com
 :mod:`run_tools.results_file`) and, from 0.26.0, the tracked code files that differed from
 that commit (``machine.uncommitted_code``). The report groups the files by commit and reads
 the rest against the *reference commit*, the one most files ran at: a file at another
-commit is flagged, with the code folders (:data:`~run_tools.results_file.CODE_PATHSPEC`) that changed between its commit
-and the reference. A file whose commit differs but whose code did not change (the RL
-card, made run by run over sessions while only docs and the report moved) still reproduces
-at the reference; one whose code changed may not, to the digit.
+commit is flagged, with the code folders (:data:`~run_tools.results_file.CODE_PATHSPEC`)
+that changed between its commit and the reference. A file whose commit differs but whose
+code did not change (the RL card, made run by run over sessions while only docs and the
+report moved) still reproduces at the reference; one whose code changed may not, to the
+digit. A change anywhere in a folder counts (a new benchmark module too), so the flag is
+conservative: it says where to look, not that a number moved.
 
 Only git is asked, and only about commits the files name: the section is the same whoever
 generates it from the same history. Where git or a commit is missing (a shallow clone) the
