@@ -68,6 +68,9 @@ VARIANTS: dict[str, dict[str, dict[str, Any]]] = {
     # 0.3 m nearer its target earns 3 per arm on the step it is made (python -m
     # benchmarks.reach_miss: the card's PPO points at its targets rather than placing on them)
     "placing": {"env_kwargs": {"placing_weight": 10.0}},
+    # ViaPointReach: reward_setpoint, the same cost every step at the TCPs' weights (the
+    # placing potential's credit is taken back the next step: see the env's Rewards)
+    "setpoint-cost": {"env_kwargs": {"setpoint_cost_weight": 1.0}},
     # PPO only: tanh-squashed actions (SB3 squashes only with gSDE, Raffin et al. 2022's
     # state-dependent exploration, resampled every 4 decisions as rl-zoo3 does), so a mean
     # cannot drift past the action bounds, where a clipped Gaussian's gradient keeps pushing

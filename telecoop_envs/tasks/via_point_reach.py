@@ -16,7 +16,9 @@ Reward per step, the sum of the terms reported in ``info``:
   over the step of the potential ``-placing_weight`` times the position and rotation cost
   above read at the set-points instead of the TCPs, potential-based shaping (Ng, Harada
   and Russell 1999) that pays for placing a set-point on its target as soon as it is
-  placed, before the arm arrives.
+  placed, before the arm arrives;
+- with ``setpoint_cost_weight > 0`` (dense v1 only; 0 by default), ``reward_setpoint =
+  -setpoint_cost_weight`` times that cost at the set-points, every step.
 """
 
 from __future__ import annotations
@@ -106,7 +108,15 @@ class ViaPointReachEnv(TeleCoopEnv):
         on its target on the step it is placed, where the position and rotation terms pay
         only as the arm arrives (a set-point past the target moves the arm as fast while
         it travels, ``python -m benchmarks.reach_miss``). At each switch the potential
-        drops by the new targets' distance from the set-points.
+        drops by the new targets' distance from the set-points. As the set-point is the
+        last action's, the next step takes back what this one paid: a discounted return
+        keeps ``1 - gamma`` of the credit, GAE's advantage ``1 - gamma lambda`` (6 % at
+        SB3's 0.99 and 0.95). With ``setpoint_cost_weight > 0`` (dense v1),
+        ``reward_setpoint``: ``-setpoint_cost_weight`` times that set-point cost, every
+        step, which keeps its whole credit but changes the task: it pays for the command as
+        well as for what the arm does, so v1's best operator stays best only where a
+        set-point on its target serves the TCP best, as it does with a speed-limited
+        via-point path and no delay.
 
     Info
         Per arm: ``target_error_pos`` (m) and ``target_error_rot`` (rad), the TCP's
@@ -161,6 +171,8 @@ class ViaPointReachEnv(TeleCoopEnv):
         placing_weight: scale of the ``reward_placing`` potential (dimensionless: 1 weighs a
             set-point's distance and angle to its target as the position and rotation terms
             weigh the TCP's); 0 (the default) leaves the term out.
+        setpoint_cost_weight: scale of the ``reward_setpoint`` cost (dimensionless, as
+            ``placing_weight``); 0 (the default) leaves the term out.
         **kwargs: :class:`TeleCoopEnv` arguments.
     """
 
@@ -174,6 +186,7 @@ class ViaPointReachEnv(TeleCoopEnv):
         success_rotation_tolerance: float = SUCCESS_ROTATION_TOLERANCE,
         success_bonus: float = 1.0,
         placing_weight: float = 0.0,
+        setpoint_cost_weight: float = 0.0,
         **kwargs: Any,
     ) -> None:
         if success_rule not in SUCCESS_RULES:
@@ -184,6 +197,7 @@ class ViaPointReachEnv(TeleCoopEnv):
         self.position_cost_weight = checked_positive("position_cost_weight", position_cost_weight, allow_zero=True)
         self.rotation_cost_weight = checked_positive("rotation_cost_weight", rotation_cost_weight, allow_zero=True)
         self.placing_weight = checked_positive("placing_weight", placing_weight, allow_zero=True)
+        self.setpoint_cost_weight = checked_positive("setpoint_cost_weight", setpoint_cost_weight, allow_zero=True)
         if not (np.isfinite(target_period) and target_period > 0.0):
             raise ValueError(f"target_period must be finite and > 0 s, got {target_period}")
         if not (np.isfinite(max_target_tilt) and 0.0 <= max_target_tilt < np.pi):
@@ -350,6 +364,8 @@ class ViaPointReachEnv(TeleCoopEnv):
             return terms["reward_position"] + terms["reward_rotation"], terms
         if self.placing_weight > 0.0:
             terms["reward_placing"] = self.progress("placing")
+        if self.setpoint_cost_weight > 0.0:
+            terms["reward_setpoint"] = -self.setpoint_cost_weight * self.distance_cost(*self.setpoint_errors())
         return self.staged_reward(terms, self.success_bonus * float(self._reached_now))
 
     def _is_success(self) -> bool:

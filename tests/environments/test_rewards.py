@@ -62,7 +62,7 @@ def _placing_episode(operator_class: type[ViaPointReachOperator], **kwargs: floa
     return infos, first, last
 
 
-def test_the_placing_term_is_the_set_points_cost_shaped_by_its_potential() -> None:
+def test_the_placing_and_set_point_terms_are_the_set_points_cost_as_a_potential_and_per_step() -> None:
     infos, first, last = _placing_episode(ViaPointReachOperator)
     placing = np.array([info["reward_placing"] for info in infos])
     # potential-based shaping: the terms telescope to the last potential less the first
@@ -81,13 +81,17 @@ def test_the_placing_term_is_the_set_points_cost_shaped_by_its_potential() -> No
     pointing_cost = [2.0 * (np.sum(i["setpoint_error_pos"]) + 0.1 * np.sum(i["setpoint_error_rot"])) for i in pointing]
     between = np.setdiff1d(np.arange(len(infos)), switches)
     assert np.max(np.array(setpoint_cost)[between]) < 1e-6 and np.min(np.array(pointing_cost)[between]) > 0.2
+    # the set-point cost is that cost every step, on the same episode
+    costed, _, _ = _placing_episode(ViaPointReachOperator, setpoint_cost_weight=3.0)
+    assert [i["reward_setpoint"] for i in costed] == pytest.approx([-1.5 * c for c in setpoint_cost], abs=1e-12)
     # off by default, and a bad weight is refused
     env = gym.make("TeleCoop/ViaPointReach-v1")
     env.reset(seed=4)
-    assert "reward_placing" not in env.step(env.action_space.sample())[4]
+    assert not {"reward_placing", "reward_setpoint"} & set(env.step(env.action_space.sample())[4])
     env.close()
-    with pytest.raises(ValueError, match="placing_weight must be finite and >= 0"):
-        gym.make("TeleCoop/ViaPointReach-v1", placing_weight=-1.0)
+    for name in ("placing_weight", "setpoint_cost_weight"):
+        with pytest.raises(ValueError, match=f"{name} must be finite and >= 0"):
+            gym.make("TeleCoop/ViaPointReach-v1", **{name: -1.0})
 
 
 def test_drilling_reward_terms_follow_their_definitions() -> None:

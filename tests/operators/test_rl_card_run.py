@@ -98,6 +98,9 @@ def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_vari
     placing = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "placing")
     assert placing.env_kwargs == {"controller": "fic", "placing_weight": 10.0} and placing.hyperparams == card.hyperparams
     assert "placing_weight" not in rl_card_run.VARIANTS["placing"].get("action_kwargs", {})  # reported on the v1 reward
+    setpoint = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "setpoint-cost")
+    assert setpoint.env_kwargs == {"controller": "fic", "setpoint_cost_weight": 1.0}
+    assert "action_kwargs" not in rl_card_run.VARIANTS["setpoint-cost"]
     for name, change in rl_card_run.VARIANTS.items():  # a report keeps what the actions mean, nothing else of the training env
         assert change.get("action_kwargs", {}).items() <= change.get("env_kwargs", {}).items(), name
     assert "reward_type" not in rl_card_run.VARIANTS["sparse"].get("action_kwargs", {})
