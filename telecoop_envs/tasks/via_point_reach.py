@@ -110,8 +110,8 @@ class ViaPointReachEnv(TeleCoopEnv):
         it travels, ``python -m benchmarks.reach_miss``). At each switch the potential
         drops by the new targets' distance from the set-points. As the set-point is the
         last action's, the next step takes back what this one paid: a discounted return
-        keeps ``1 - gamma`` of the credit, GAE's advantage ``1 - gamma lambda`` (6 % at
-        SB3's 0.99 and 0.95). With ``setpoint_cost_weight > 0`` (dense v1),
+        keeps ``1 - gamma`` of the credit (GAE's advantage ``1 - gamma lambda`` while the
+        critic has not learned the potential: 6 % at SB3's 0.99 and 0.95). With ``setpoint_cost_weight > 0`` (dense v1),
         ``reward_setpoint``: ``-setpoint_cost_weight`` times that set-point cost, every
         step, which keeps its whole credit but changes the task: it pays for the command as
         well as for what the arm does, so v1's best operator stays best only where a
