@@ -71,6 +71,11 @@ VARIANTS: dict[str, dict[str, dict[str, Any]]] = {
     # ViaPointReach: reward_setpoint, the same cost every step at the TCPs' weights (the
     # placing potential's credit is taken back the next step: see the env's Rewards)
     "setpoint-cost": {"env_kwargs": {"setpoint_cost_weight": 1.0}},
+    # PPO only: exploration noise of std e^-2 = 0.14 of the action range's half-width at
+    # the start, not SB3's 1 (rl-zoo3's tuned MuJoCo PPO entries, hyperparams/ppo.yml:
+    # HalfCheetah-v3, Hopper-v3, Humanoid-v3), so a set-point is tried within a few cm of
+    # where the policy puts it rather than anywhere in the workspace box
+    "quiet": {"hyperparams": {"policy_kwargs": {"log_std_init": -2.0}}},
     # PPO only: tanh-squashed actions (SB3 squashes only with gSDE, Raffin et al. 2022's
     # state-dependent exploration, resampled every 4 decisions as rl-zoo3 does), so a mean
     # cannot drift past the action bounds, where a clipped Gaussian's gradient keeps pushing

@@ -101,6 +101,8 @@ def test_an_ablation_variant_changes_only_what_it_names_and_is_tabulated_by_vari
     setpoint = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "setpoint-cost")
     assert setpoint.env_kwargs == {"controller": "fic", "setpoint_cost_weight": 1.0}
     assert "action_kwargs" not in rl_card_run.VARIANTS["setpoint-cost"]
+    quiet = rl_card_run.card_config("TeleCoop/ViaPointReach-v1", "ppo", "fic", 0, 100_000, "quiet")
+    assert quiet.hyperparams == {**card.hyperparams, "policy_kwargs": {"log_std_init": -2.0}} and quiet.env_kwargs == card.env_kwargs
     for name, change in rl_card_run.VARIANTS.items():  # a report keeps what the actions mean, nothing else of the training env
         assert change.get("action_kwargs", {}).items() <= change.get("env_kwargs", {}).items(), name
     assert "reward_type" not in rl_card_run.VARIANTS["sparse"].get("action_kwargs", {})
