@@ -99,24 +99,26 @@ class ViaPointReachEnv(TeleCoopEnv):
         summed over the arms) plus ``reward_rotation`` (``-rotation_cost_weight`` per rad
         of TCP angle to the target) plus, in v1, ``reward_success`` (``success_bonus`` on
         the step both arms first reach the current target, else 0; the whole reward with
-        ``reward_type="sparse"``), each in ``info``. With ``placing_weight > 0`` (dense v1),
-        also ``reward_placing``: the rise over the step of ``-placing_weight`` times the
-        position and rotation cost read at the set-points (``info["setpoint_error_pos"]``,
-        ``["setpoint_error_rot"]``) instead of the TCPs. It is potential-based shaping
-        (Ng, Harada and Russell 1999), so it leaves the optimal operator as it is and sums
-        over an episode to the last potential less the first; it credits a set-point placed
-        on its target on the step it is placed, where the position and rotation terms pay
-        only as the arm arrives (a set-point past the target moves the arm as fast while
-        it travels, ``python -m benchmarks.reach_miss``). At each switch the potential
-        drops by the new targets' distance from the set-points. As the set-point is the
-        last action's, the next step takes back what this one paid: a discounted return
-        keeps ``1 - gamma`` of the credit (GAE's advantage ``1 - gamma lambda`` while the
-        critic has not learned the potential: 6 % at SB3's 0.99 and 0.95). With ``setpoint_cost_weight > 0`` (dense v1),
-        ``reward_setpoint``: ``-setpoint_cost_weight`` times that set-point cost, every
-        step, which keeps its whole credit but changes the task: it pays for the command as
-        well as for what the arm does, so v1's best operator stays best only where a
-        set-point on its target serves the TCP best, as it does with a speed-limited
-        via-point path and no delay.
+        ``reward_type="sparse"``), each in ``info``. Two terms for learners, off by default
+        (dense v1 only), read the same position and rotation cost at the set-points
+        (``info["setpoint_error_pos"]``, ``["setpoint_error_rot"]``) instead of the TCPs,
+        so they pay for placing a set-point on its target when it is placed, where the
+        terms above pay only as the arm arrives (a set-point past the target moves the arm
+        as fast while it travels: ``python -m benchmarks.reach_miss``):
+
+        - ``reward_placing`` (``placing_weight > 0``): the rise over the step of the
+          potential ``-placing_weight`` times that cost, potential-based shaping (Ng, Harada
+          and Russell 1999): the optimal operator is unchanged and the episode's sum is the
+          last potential less the first (each switch drops it by the new targets' distance
+          from the set-points). As the set-point is the last action's, the next step takes
+          back what this one paid: a discounted return keeps ``1 - gamma`` of the credit
+          (GAE's advantage ``1 - gamma lambda``, 6 % at SB3's defaults, until the critic
+          learns the potential).
+        - ``reward_setpoint`` (``setpoint_cost_weight > 0``): ``-setpoint_cost_weight``
+          times that cost, every step. It keeps its whole credit but changes the task: it
+          pays for the command as well as for what the arm does, so v1's best operator
+          stays best only where a set-point on its target serves the TCP best, as it does
+          with a speed-limited via-point path and no delay.
 
     Info
         Per arm: ``target_error_pos`` (m) and ``target_error_rot`` (rad), the TCP's
