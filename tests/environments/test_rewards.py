@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -43,7 +45,7 @@ def test_reach_reward_weights_are_kwargs() -> None:
     env.close()
 
 
-def _placing_episode(operator_class: type[ViaPointReachOperator], **kwargs: float) -> tuple[list[dict], float, float]:
+def _placing_episode(operator_class: type[ViaPointReachOperator], **kwargs: Any) -> tuple[list[dict], float, float]:
     """One ViaPointReach-v1 episode (seed 4) with the placing potential on: every step's
     info, and the potential after the reset and at the end."""
     env = gym.make("TeleCoop/ViaPointReach-v1", placing_weight=2.0, **kwargs)
@@ -89,9 +91,10 @@ def test_the_placing_and_set_point_terms_are_the_set_points_cost_as_a_potential_
     env.reset(seed=4)
     assert not {"reward_placing", "reward_setpoint"} & set(env.step(env.action_space.sample())[4])
     env.close()
-    for name in ("placing_weight", "setpoint_cost_weight"):
-        with pytest.raises(ValueError, match=f"{name} must be finite and >= 0"):
-            gym.make("TeleCoop/ViaPointReach-v1", **{name: -1.0})
+    with pytest.raises(ValueError, match="placing_weight must be finite and >= 0"):
+        gym.make("TeleCoop/ViaPointReach-v1", placing_weight=-1.0)
+    with pytest.raises(ValueError, match="setpoint_cost_weight must be finite and >= 0"):
+        gym.make("TeleCoop/ViaPointReach-v1", setpoint_cost_weight=-1.0)
 
 
 def test_drilling_reward_terms_follow_their_definitions() -> None:
