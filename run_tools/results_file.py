@@ -43,9 +43,8 @@ def _blas_libraries() -> list[dict[str, Any]]:
 
 
 # What a result is a function of, as git pathspecs from the repository's root (from any
-# folder in it): the packages
-# that simulate, control, operate and train, the scene's assets and the benchmarks that
-# drive them. The report (benchmarks/report) only reads results; docs, tests and the
+# folder in it): the packages that simulate, control, operate and train, the scene's
+# assets and the benchmarks that drive them. The report (benchmarks/report) only reads results; docs, tests and the
 # results themselves change no number.
 CODE_FOLDERS = ("assets", "benchmarks", "controllers", "learned_operators", "run_tools", "scripted_operators", "telecoop", "telecoop_envs")
 CODE_PATHSPEC = (*(f":(top){folder}" for folder in CODE_FOLDERS), ":(top,exclude)benchmarks/report")

@@ -13,7 +13,7 @@ from benchmarks.report.cells import Results, Section, Table, html_table, markdow
 from benchmarks.report.headline import headline
 from benchmarks.report.main_job import SECTIONS
 from benchmarks.report.other_benchmarks import MORE_SECTIONS, tank_tables
-from benchmarks.report.provenance import provenance_summary, provenance_table, result_commits
+from benchmarks.report.provenance import provenance, result_commits
 
 
 def _machine_line(record: dict[str, Any]) -> str:
@@ -27,17 +27,15 @@ def _machine_line(record: dict[str, Any]) -> str:
     return line
 
 
-PROVENANCE_TITLE = "Which commit each result ran at"
-
-
-def _provenance(results_dir: pathlib.Path) -> tuple[str, Table]:
-    """The report's last section: a sentence and the table (:mod:`benchmarks.report.provenance`)."""
-    records = result_commits(results_dir)
-    return provenance_summary(records, results_dir), provenance_table(records, results_dir)
+PROVENANCE_TITLE = "Which commit each result ran at"  # the report's last section (benchmarks.report.provenance)
 
 
 def to_markdown(
-    sections: Sequence[Section], others: Sequence[tuple[str, dict[str, Any]]], missing: Sequence[str], results_dir: pathlib.Path
+    sections: Sequence[Section],
+    others: Sequence[tuple[str, dict[str, Any]]],
+    missing: Sequence[str],
+    results_dir: pathlib.Path,
+    commits: tuple[str, Table],
 ) -> str:
     out = [
         "# TeleCoop comparison report",
@@ -63,13 +61,17 @@ def to_markdown(
         out += ["## Not run", "", "No result file for: " + ", ".join(f"`{m}`" for m in missing) + ".", ""]
     out += ["## Other results", "", "| file | command | ran |", "|---|---|---|"]
     out += [f"| [{name}.json]({name}.json) | `{r.get('command', '?')}` | {r.get('date', '?')} |" for name, r in others]
-    summary, table = _provenance(results_dir)
+    summary, table = commits
     out += ["", f"## {PROVENANCE_TITLE}", "", summary, "", markdown_table(table)]
     return "\n".join(out) + "\n"
 
 
 def to_html(
-    sections: Sequence[Section], others: Sequence[tuple[str, dict[str, Any]]], missing: Sequence[str], results_dir: pathlib.Path
+    sections: Sequence[Section],
+    others: Sequence[tuple[str, dict[str, Any]]],
+    missing: Sequence[str],
+    results_dir: pathlib.Path,
+    commits: tuple[str, Table],
 ) -> str:
     esc = html.escape
     parts = [
@@ -92,7 +94,7 @@ def to_html(
         parts.append("<h2>Not run</h2><p>No result file for: " + ", ".join(esc(m) for m in missing) + ".</p>")
     rows = [[f"{name}.json", r.get("command", "?"), r.get("date", "?")] for name, r in others]
     parts += ["<h2>Other results</h2>", html_table(Table(["file", "command", "ran"], rows))]
-    summary, table = _provenance(results_dir)
+    summary, table = commits
     parts += [f"<h2>{PROVENANCE_TITLE}</h2>", f"<p>{esc(summary)}</p>", html_table(table), "</body></html>"]
     return "\n".join(parts) + "\n"
 
@@ -115,4 +117,9 @@ def build(results_dir: pathlib.Path) -> tuple[str, str, Table]:
     sections = [replace(s, tables=[*s.tables, *tank_tables(s.record)]) for s in sections]
     missing = [name for name in builders if name not in results]
     others = [(name, record) for name, record in results.items() if name not in builders]
-    return to_markdown(sections, others, missing, results_dir), to_html(sections, others, missing, results_dir), headline(results)
+    commits = provenance(result_commits(results_dir), results_dir)
+    return (
+        to_markdown(sections, others, missing, results_dir, commits),
+        to_html(sections, others, missing, results_dir, commits),
+        headline(results),
+    )

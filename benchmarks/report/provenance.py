@@ -84,12 +84,11 @@ def code_changes(a: str, b: str, repo: pathlib.Path) -> dict[str, int] | None:
     return dict(sorted(collections.Counter(line.split("/")[0] for line in names.splitlines() if line).items()))
 
 
-def _changes_cell(commit: str | None, reference: str | None, repo: pathlib.Path) -> str:
+def _changes_cell(commit: str | None, reference: str | None, changed: dict[str, int] | None) -> str:
     if commit is None or reference is None:
         return "unknown: no commit recorded"
     if commit == reference:
         return "(reference)"
-    changed = code_changes(commit, reference, repo)
     if changed is None:
         return "unknown: not in this history"
     return "none" if not changed else "**" + ", ".join(f"{folder} ({n})" for folder, n in changed.items()) + "**"
@@ -105,14 +104,19 @@ def _uncommitted_cell(group: Sequence[ResultCommit]) -> str:
     return "none" if len(recorded) == len(group) else f"none in {len(recorded)}, not recorded in {len(group) - len(recorded)}"
 
 
-def provenance_table(records: Sequence[ResultCommit], repo: pathlib.Path) -> Table:
-    """One row per commit, the reference first, then by date: the files at it, when they
-    ran, the code folders with files that differ between it and the reference (how many), and the code that was
-    uncommitted when they ran."""
+def provenance(records: Sequence[ResultCommit], repo: pathlib.Path) -> tuple[str, Table]:
+    """The report's section on ``records`` (git asked once per commit, in ``repo``): a
+    sentence (how many files at how many commits, and how many of those off the reference
+    ran on code that differs from it) and one row per commit, the reference first, then by
+    date: the files at it, when they ran, the code folders with files that differ between
+    it and the reference (how many), and the code that was uncommitted when they ran."""
     reference = reference_commit(records)
     groups: dict[str | None, list[ResultCommit]] = collections.defaultdict(list)
     for r in records:
         groups[r.commit].append(r)
+    changes: dict[str | None, dict[str, int] | None] = {
+        c: code_changes(c, reference, repo) for c in groups if c is not None and reference is not None and c != reference
+    }
     order = sorted(groups, key=lambda c: (c != reference, min(r.date for r in groups[c])))
     rows = []
     for commit in order:
@@ -123,27 +127,19 @@ def provenance_table(records: Sequence[ResultCommit], repo: pathlib.Path) -> Tab
                 "none" if commit is None else f"`{commit[:SHORT]}`",
                 str(len(group)),
                 dates[0] if dates[0] == dates[-1] else f"{dates[0]} to {dates[-1]}",
-                _changes_cell(commit, reference, repo),
+                _changes_cell(commit, reference, changes.get(commit)),
                 _uncommitted_cell(group),
                 ", ".join(r.path.removesuffix(".json") for r in group),
             ]
         )
-    header = ["commit", "files", "ran", "code changed from the reference", "uncommitted code", "files"]
-    return Table(header, rows)
-
-
-def provenance_summary(records: Sequence[ResultCommit], repo: pathlib.Path) -> str:
-    """One sentence: how many files at how many commits, and how many of those off the
-    reference ran on code that differs from it."""
-    reference = reference_commit(records)
-    at_reference = sum(r.commit == reference for r in records)
-    others = {r.commit for r in records if r.commit != reference}
-    changed = [c for c in others if c is None or reference is None or code_changes(c, reference, repo) != {}]
-    off = sum(r.commit in changed for r in records)
-    if not others:
-        return f"All {len(records)} result files ran at one commit, `{(reference or 'none')[:SHORT]}`."
-    return (
-        f"{len(records)} result files ran at {len(others) + 1} commits: {at_reference} at the reference "
-        f"`{(reference or 'none')[:SHORT]}` (the most files'), and {off} at commits whose code differs from it "
+    table = Table(["commit", "files", "ran", "code changed from the reference", "uncommitted code", "files"], rows)
+    shown = f"`{(reference or 'none')[:SHORT]}`"
+    if len(groups) == 1:
+        return f"All {len(records)} result files ran at one commit, {shown}.", table
+    off = sum(len(g) for c, g in groups.items() if c != reference and changes.get(c) != {})  # unknown counts as differing
+    summary = (
+        f"{len(records)} result files ran at {len(groups)} commits: {len(groups.get(reference, []))} at the reference "
+        f"{shown} (the most files'), and {off} at commits whose code differs from it "
         "(flagged in bold below: those may not reproduce at the reference to the digit)."
     )
+    return summary, table

@@ -8,7 +8,7 @@ import pathlib
 import subprocess
 
 from benchmarks.report import build
-from benchmarks.report.provenance import code_changes, provenance_summary, provenance_table, reference_commit, result_commits
+from benchmarks.report.provenance import code_changes, provenance, reference_commit, result_commits
 from run_tools.results_file import source_state
 
 
@@ -58,13 +58,13 @@ def test_the_report_flags_results_off_the_reference_whose_code_differs(tmp_path:
     assert code_changes(first, docs_only, tmp_path) == {}
     assert code_changes(env_changed, docs_only, tmp_path) == {"telecoop_envs": 1}
     assert code_changes("0" * 40, docs_only, tmp_path) is None
-    rows = {row[0]: row for row in provenance_table(records, results).rows}
+    summary, table = provenance(records, results)
+    rows = {row[0]: row for row in table.rows}
     assert next(iter(rows)) == f"`{docs_only[:8]}`" and rows[f"`{docs_only[:8]}`"][1] == "2"
     assert rows[f"`{docs_only[:8]}`"][3] == "(reference)"
     assert rows[f"`{first[:8]}`"][3] == "none"
     assert rows[f"`{env_changed[:8]}`"][3] == "**telecoop_envs (1)**"
     assert rows["`00000000`"][3] == "unknown: not in this history"
-    summary = provenance_summary(records, results)
     assert summary.startswith("5 result files ran at 4 commits: 2 at the reference") and "and 2 at commits whose code differs" in summary
 
 
@@ -73,7 +73,7 @@ def test_one_commit_reads_as_one(tmp_path: pathlib.Path) -> None:
     results = tmp_path / "results"
     for name in ("a", "b"):
         _result(results, name, docs_only, "2026-12-02 10:00:00")
-    assert provenance_summary(result_commits(results), results) == f"All 2 result files ran at one commit, `{docs_only[:8]}`."
+    assert provenance(result_commits(results), results)[0] == f"All 2 result files ran at one commit, `{docs_only[:8]}`."
 
 
 def test_a_result_records_the_uncommitted_code_it_ran_on_but_not_docs(tmp_path: pathlib.Path) -> None:
